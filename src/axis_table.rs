@@ -1,0 +1,114 @@
+//! The ISA of every unordered link pair at one instant: `n(n-1)/2` entries, computed
+//! from the link twists of one velocity solve (not one solve per pair).
+
+use crate::isa::{Isa, MotionKind};
+use crate::mechanism::{pair_index, LinkId, Mechanism};
+use crate::screw::Twist;
+use crate::workspace::Workspace;
+
+/// One pair's entry: the motion of `b` relative to `a`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PairAxis {
+    /// First link (the reference).
+    pub a: LinkId,
+    /// Second link (the moving one).
+    pub b: LinkId,
+    /// Twist of b relative to a, in the base frame, referred to the origin.
+    pub twist: Twist,
+    /// The ISA of `twist`.
+    pub isa: Isa,
+    /// For a pair joined by a one-freedom joint: that joint's axis (unit rate), which is
+    /// the pair's ISA even when the joint's rate is zero at this instant.
+    pub primary: Option<Isa>,
+}
+
+impl PairAxis {
+    pub(crate) fn empty(a: LinkId, b: LinkId) -> Self {
+        PairAxis {
+            a,
+            b,
+            twist: Twist::ZERO,
+            isa: Isa::Rest,
+            primary: None,
+        }
+    }
+
+    /// The kind of relative motion.
+    pub fn motion(&self) -> MotionKind {
+        self.isa.kind()
+    }
+
+    /// The pair's axis: the ISA of its twist, or the joint's own axis for a
+    /// one-freedom pair at rest. `None` for a pair at rest with no such joint.
+    pub fn axis(&self) -> Option<Isa> {
+        match (self.isa, self.primary) {
+            (Isa::Rest, p) => p,
+            (isa, _) => Some(isa),
+        }
+    }
+}
+
+/// A view of the axis table held in a [`Workspace`].
+#[derive(Clone, Copy, Debug)]
+pub struct AxisTable<'a> {
+    n: usize,
+    pairs: &'a [PairAxis],
+}
+
+impl<'a> AxisTable<'a> {
+    /// Every pair, ordered (0,1), (0,2), ..., (1,2), ... by link index.
+    pub fn pairs(&self) -> &'a [PairAxis] {
+        self.pairs
+    }
+
+    /// The entry for the unordered pair {a, b}; its twist is that of the higher-index
+    /// link relative to the lower one (use [`AxisTable::twist_between`] for a given order).
+    pub fn axis_between(&self, a: LinkId, b: LinkId) -> &'a PairAxis {
+        &self.pairs[pair_index(self.n, a, b)]
+    }
+
+    /// Twist of `b` relative to `a`, in that order.
+    pub fn twist_between(&self, a: LinkId, b: LinkId) -> Twist {
+        let p = self.axis_between(a, b);
+        if p.a == a {
+            p.twist
+        } else {
+            -p.twist
+        }
+    }
+}
+
+/// Fills the axis table of `ws` from the link twists of the last solved motion and
+/// returns a view of it. No allocation.
+///
+/// # Panics
+/// In debug builds, if no motion was solved for the current screws.
+pub fn compute_axis_table<'w>(mech: &Mechanism, ws: &'w mut Workspace) -> AxisTable<'w> {
+    debug_assert!(ws.solved, "solve the velocities first");
+    let scale = ws.scale;
+    let unit = crate::isa::MotionScale {
+        speed: 1.0,
+        ..scale
+    };
+    for p in ws.pairs.iter_mut() {
+        p.twist = ws.link_twists[p.b.0] - ws.link_twists[p.a.0];
+        p.isa = Isa::of(&p.twist, &scale);
+        p.primary = mech.joint_between(p.a, p.b).map(|j| {
+            let joint = mech.joint(j);
+            let s = ws.screws[joint.first_freedom];
+            Isa::of(&s, &unit)
+        });
+    }
+    AxisTable {
+        n: mech.links().len(),
+        pairs: &ws.pairs,
+    }
+}
+
+/// The table last computed in `ws` (see [`compute_axis_table`]).
+pub fn axis_table<'w>(mech: &Mechanism, ws: &'w Workspace) -> AxisTable<'w> {
+    AxisTable {
+        n: mech.links().len(),
+        pairs: &ws.pairs,
+    }
+}

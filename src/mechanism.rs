@@ -1,0 +1,413 @@
+//! The immutable mechanism model: links, joints, the ground link, a spanning tree and
+//! an independent set of loops (Pinocchio's `Model`; per-update data lives in
+//! [`crate::Workspace`]).
+//!
+//! The topology is a graph with links as vertices and joints as edges. A breadth-first
+//! spanning tree from the ground orders the links so that `parent(i)` comes before `i`;
+//! each joint outside the tree (a *chord*) closes exactly one independent loop, so a
+//! connected mechanism with `n` links and `j` joints has `j - n + 1` loops (multi-loop
+//! mechanisms included). Parallel joints between the same two links are allowed: each
+//! extra one is a chord of a two-link loop.
+
+use crate::joint::JointKind;
+use std::collections::{HashMap, VecDeque};
+
+/// Index of a link in its [`Mechanism`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct LinkId(pub usize);
+
+/// Index of a joint in its [`Mechanism`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct JointId(pub usize);
+
+/// A rigid link.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Link {
+    /// Unique name (a URDF link name, or the thesis's link number as text).
+    pub name: String,
+}
+
+/// A joint: its screws give the twist of `links[1]` relative to `links[0]`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Joint {
+    /// Unique name.
+    pub name: String,
+    /// Its type.
+    pub kind: JointKind,
+    /// `[a, b]`: the joint's twist is that of b relative to a.
+    pub links: [LinkId; 2],
+    /// Index of the joint's first freedom in the vector of all joint rates.
+    pub first_freedom: usize,
+}
+
+impl Joint {
+    /// The range of this joint's freedoms in the vector of all joint rates.
+    pub fn freedoms(&self) -> std::ops::Range<usize> {
+        self.first_freedom..self.first_freedom + self.kind.dof()
+    }
+}
+
+/// One edge of the spanning tree: `link` hangs from `parent` through `joint`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TreeEdge {
+    /// The child link.
+    pub link: LinkId,
+    /// Its parent, closer to the ground.
+    pub parent: LinkId,
+    /// The joint between them.
+    pub joint: JointId,
+    /// +1 when the joint's twist is `link` relative to `parent`, -1 when reversed.
+    pub sign: f64,
+}
+
+/// An independent loop: the chord that closes it and the signed joints around it.
+/// Going around the loop, `sum(sign * twist of joint) = 0`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Loop {
+    /// The joint outside the spanning tree that closes this loop.
+    pub chord: JointId,
+    /// Every joint of the loop with its sign (the chord included, with -1).
+    pub joints: Vec<(JointId, f64)>,
+}
+
+/// Errors found while building a mechanism; each names the offending item.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ModelError {
+    /// The mechanism has no links.
+    #[error("the mechanism has no links")]
+    NoLinks,
+    /// Two links share a name.
+    #[error("duplicate link name `{name}`")]
+    DuplicateLink {
+        /// The repeated name.
+        name: String,
+    },
+    /// Two joints share a name.
+    #[error("duplicate joint name `{name}`")]
+    DuplicateJoint {
+        /// The repeated name.
+        name: String,
+    },
+    /// A joint names a link that does not exist.
+    #[error("joint `{joint}` names unknown link `{link}`")]
+    UnknownLink {
+        /// The joint.
+        joint: String,
+        /// The missing link.
+        link: String,
+    },
+    /// The ground is not a link of the mechanism.
+    #[error("ground link `{link}` is not a link of the mechanism")]
+    UnknownGround {
+        /// The name given.
+        link: String,
+    },
+    /// A joint connects a link to itself.
+    #[error("joint `{joint}` connects link `{link}` to itself")]
+    SelfJoint {
+        /// The joint.
+        joint: String,
+        /// The link.
+        link: String,
+    },
+    /// Some links cannot be reached from the ground through joints.
+    #[error("links not connected to the ground `{ground}`: {}", links.join(", "))]
+    Disconnected {
+        /// The ground link.
+        ground: String,
+        /// The unreachable links.
+        links: Vec<String>,
+    },
+}
+
+/// Builds a [`Mechanism`] link by link and joint by joint.
+#[derive(Clone, Debug, Default)]
+pub struct MechanismBuilder {
+    name: String,
+    links: Vec<String>,
+    joints: Vec<(String, JointKind, String, String)>,
+    ground: Option<String>,
+}
+
+impl MechanismBuilder {
+    /// A new, empty mechanism called `name`.
+    pub fn new(name: impl Into<String>) -> Self {
+        MechanismBuilder {
+            name: name.into(),
+            ..Default::default()
+        }
+    }
+
+    /// Adds a link.
+    pub fn link(&mut self, name: impl Into<String>) -> &mut Self {
+        self.links.push(name.into());
+        self
+    }
+
+    /// Adds a joint whose twist is that of link `b` relative to link `a`.
+    pub fn joint(
+        &mut self,
+        name: impl Into<String>,
+        kind: JointKind,
+        a: impl Into<String>,
+        b: impl Into<String>,
+    ) -> &mut Self {
+        self.joints.push((name.into(), kind, a.into(), b.into()));
+        self
+    }
+
+    /// Sets the ground (base) link; the first link by default.
+    pub fn ground(&mut self, name: impl Into<String>) -> &mut Self {
+        self.ground = Some(name.into());
+        self
+    }
+
+    /// Validates the graph and builds the immutable model.
+    pub fn build(&self) -> Result<Mechanism, ModelError> {
+        if self.links.is_empty() {
+            return Err(ModelError::NoLinks);
+        }
+        let mut link_index = HashMap::new();
+        for (i, name) in self.links.iter().enumerate() {
+            if link_index.insert(name.clone(), LinkId(i)).is_some() {
+                return Err(ModelError::DuplicateLink { name: name.clone() });
+            }
+        }
+        let mut joint_index = HashMap::new();
+        let mut joints = Vec::with_capacity(self.joints.len());
+        let mut first_freedom = 0;
+        for (i, (name, kind, a, b)) in self.joints.iter().enumerate() {
+            if joint_index.insert(name.clone(), JointId(i)).is_some() {
+                return Err(ModelError::DuplicateJoint { name: name.clone() });
+            }
+            let find = |l: &String| {
+                link_index
+                    .get(l)
+                    .copied()
+                    .ok_or_else(|| ModelError::UnknownLink {
+                        joint: name.clone(),
+                        link: l.clone(),
+                    })
+            };
+            let (la, lb) = (find(a)?, find(b)?);
+            if la == lb {
+                return Err(ModelError::SelfJoint {
+                    joint: name.clone(),
+                    link: a.clone(),
+                });
+            }
+            joints.push(Joint {
+                name: name.clone(),
+                kind: *kind,
+                links: [la, lb],
+                first_freedom,
+            });
+            first_freedom += kind.dof();
+        }
+        let ground = match &self.ground {
+            None => LinkId(0),
+            Some(g) => *link_index
+                .get(g)
+                .ok_or_else(|| ModelError::UnknownGround { link: g.clone() })?,
+        };
+        let links: Vec<Link> = self
+            .links
+            .iter()
+            .map(|n| Link { name: n.clone() })
+            .collect();
+        let n = links.len();
+
+        // Breadth-first spanning tree from the ground.
+        let mut adjacency: Vec<Vec<(JointId, LinkId, f64)>> = vec![Vec::new(); n];
+        for (j, joint) in joints.iter().enumerate() {
+            let [a, b] = joint.links;
+            adjacency[a.0].push((JointId(j), b, 1.0));
+            adjacency[b.0].push((JointId(j), a, -1.0));
+        }
+        let mut parent_edge: Vec<Option<TreeEdge>> = vec![None; n];
+        let mut reached = vec![false; n];
+        let mut in_tree = vec![false; joints.len()];
+        let mut order = vec![ground];
+        reached[ground.0] = true;
+        let mut queue = VecDeque::from([ground]);
+        let mut tree = Vec::with_capacity(n.saturating_sub(1));
+        while let Some(l) = queue.pop_front() {
+            for &(j, other, sign) in &adjacency[l.0] {
+                if !reached[other.0] {
+                    reached[other.0] = true;
+                    in_tree[j.0] = true;
+                    let edge = TreeEdge {
+                        link: other,
+                        parent: l,
+                        joint: j,
+                        sign,
+                    };
+                    parent_edge[other.0] = Some(edge);
+                    tree.push(edge);
+                    order.push(other);
+                    queue.push_back(other);
+                }
+            }
+        }
+        if order.len() != n {
+            return Err(ModelError::Disconnected {
+                ground: links[ground.0].name.clone(),
+                links: (0..n)
+                    .filter(|&i| !reached[i])
+                    .map(|i| links[i].name.clone())
+                    .collect(),
+            });
+        }
+
+        // Signed tree path from the ground to each link: twist_of(l) = sum sign * joint.
+        let mut path_to_ground: Vec<Vec<(JointId, f64)>> = vec![Vec::new(); n];
+        for e in &tree {
+            let mut p = path_to_ground[e.parent.0].clone();
+            p.push((e.joint, e.sign));
+            path_to_ground[e.link.0] = p;
+        }
+        // Each chord a->b closes a loop: path(b) - path(a) - chord = 0.
+        let mut loops = Vec::new();
+        for (j, joint) in joints.iter().enumerate() {
+            if in_tree[j] {
+                continue;
+            }
+            let [a, b] = joint.links;
+            let mut coef: HashMap<JointId, f64> = HashMap::new();
+            for &(jj, s) in &path_to_ground[b.0] {
+                *coef.entry(jj).or_default() += s;
+            }
+            for &(jj, s) in &path_to_ground[a.0] {
+                *coef.entry(jj).or_default() -= s;
+            }
+            let mut lj: Vec<(JointId, f64)> = coef.into_iter().filter(|&(_, s)| s != 0.0).collect();
+            lj.sort_by_key(|&(jj, _)| jj);
+            lj.push((JointId(j), -1.0));
+            loops.push(Loop {
+                chord: JointId(j),
+                joints: lj,
+            });
+        }
+
+        // The one-freedom joint (if any) of each pair, for primary axes.
+        let mut pair_joint = vec![None; n * n.saturating_sub(1) / 2];
+        for (j, joint) in joints.iter().enumerate() {
+            if joint.kind.dof() == 1 {
+                let k = pair_index(n, joint.links[0], joint.links[1]);
+                pair_joint[k].get_or_insert(JointId(j));
+            }
+        }
+
+        Ok(Mechanism {
+            name: self.name.clone(),
+            links,
+            joints,
+            ground,
+            tree,
+            parent_edge,
+            loops,
+            link_index,
+            joint_index,
+            freedoms: first_freedom,
+            pair_joint,
+        })
+    }
+}
+
+/// Index of the unordered pair {a, b} (a != b) in the list
+/// (0,1), (0,2), ..., (0,n-1), (1,2), ... of `n` links.
+#[inline]
+pub fn pair_index(n: usize, a: LinkId, b: LinkId) -> usize {
+    let (i, j) = if a.0 < b.0 { (a.0, b.0) } else { (b.0, a.0) };
+    debug_assert!(i != j && j < n);
+    i * (2 * n - i - 1) / 2 + (j - i - 1)
+}
+
+/// An immutable closed-chain mechanism (topology and joint types).
+#[derive(Clone, Debug)]
+pub struct Mechanism {
+    name: String,
+    links: Vec<Link>,
+    joints: Vec<Joint>,
+    ground: LinkId,
+    tree: Vec<TreeEdge>,
+    parent_edge: Vec<Option<TreeEdge>>,
+    loops: Vec<Loop>,
+    link_index: HashMap<String, LinkId>,
+    joint_index: HashMap<String, JointId>,
+    freedoms: usize,
+    pair_joint: Vec<Option<JointId>>,
+}
+
+impl Mechanism {
+    /// The mechanism's name.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+    /// All links, indexed by [`LinkId`].
+    pub fn links(&self) -> &[Link] {
+        &self.links
+    }
+    /// All joints, indexed by [`JointId`].
+    pub fn joints(&self) -> &[Joint] {
+        &self.joints
+    }
+    /// One link.
+    pub fn link(&self, id: LinkId) -> &Link {
+        &self.links[id.0]
+    }
+    /// One joint.
+    pub fn joint(&self, id: JointId) -> &Joint {
+        &self.joints[id.0]
+    }
+    /// The ground (base) link.
+    pub fn ground(&self) -> LinkId {
+        self.ground
+    }
+    /// Spanning-tree edges in breadth-first order (a parent always comes before its child).
+    pub fn tree(&self) -> &[TreeEdge] {
+        &self.tree
+    }
+    /// The tree edge that attaches `link` (None for the ground).
+    pub fn parent_edge(&self, link: LinkId) -> Option<&TreeEdge> {
+        self.parent_edge[link.0].as_ref()
+    }
+    /// The independent loops (one per chord).
+    pub fn loops(&self) -> &[Loop] {
+        &self.loops
+    }
+    /// Total number of joint freedoms (columns of the constraint matrix).
+    pub fn freedoms(&self) -> usize {
+        self.freedoms
+    }
+    /// Number of unordered link pairs, `n(n-1)/2`.
+    pub fn pair_count(&self) -> usize {
+        self.pair_joint.len()
+    }
+    /// The one-freedom joint joining `a` and `b`, if there is one.
+    pub fn joint_between(&self, a: LinkId, b: LinkId) -> Option<JointId> {
+        if a == b {
+            return None;
+        }
+        self.pair_joint[pair_index(self.links.len(), a, b)]
+    }
+    /// Looks a link up by name.
+    pub fn link_id(&self, name: &str) -> Option<LinkId> {
+        self.link_index.get(name).copied()
+    }
+    /// Looks a joint up by name.
+    pub fn joint_id(&self, name: &str) -> Option<JointId> {
+        self.joint_index.get(name).copied()
+    }
+    /// The Chebychev–Grübler–Kutzbach count `6(n - 1) - sum(6 - f_i)`, for comparison
+    /// only: the real mobility comes from the rank of the constraints.
+    pub fn gruebler_count(&self) -> i64 {
+        let n = self.links.len() as i64;
+        6 * (n - 1)
+            - self
+                .joints
+                .iter()
+                .map(|j| 6 - j.kind.dof() as i64)
+                .sum::<i64>()
+    }
+}

@@ -1,0 +1,213 @@
+//! The `axode axes` report: one velocity solve at the unit input, then the axis table,
+//! in the JSON layout of the CLI and as an aligned table for people. The CLI and the
+//! fixture tests share this code path.
+
+use crate::axis_table::compute_axis_table;
+use crate::isa::{Isa, MotionKind};
+use crate::math::Real;
+use crate::mechanism::{JointId, Mechanism};
+use crate::velocity::{self, Analysis, Input, VelocityError};
+use crate::workspace::Workspace;
+use serde::Serialize;
+use std::fmt::Write as _;
+
+/// One pair of the report: the motion of `b` relative to `a`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct PairReport {
+    /// Reference link name.
+    pub a: String,
+    /// Moving link name.
+    pub b: String,
+    /// screw | translation | rest.
+    pub motion: MotionKind,
+    /// Unit direction of the axis (of the translation); zeros for a pair at rest with
+    /// no joint of its own.
+    pub direction: [Real; 3],
+    /// Foot of the perpendicular from the origin; null for a translation or no axis.
+    pub point: Option<[Real; 3]>,
+    /// Pitch; null for a translation (infinite pitch) or no axis.
+    pub pitch: Option<Real>,
+    /// Twist `[w; v_O]` of b relative to a for the unit input.
+    pub twist: [Real; 6],
+}
+
+/// The whole report.
+#[derive(Clone, Debug, Serialize)]
+pub struct AxesReport {
+    /// Mechanism name.
+    pub mechanism: String,
+    /// Mobility found by the velocity analysis.
+    pub mobility: usize,
+    /// Every unordered pair.
+    pub pairs: Vec<PairReport>,
+    /// Rank, redundancy and scale of the instant (not part of the JSON).
+    #[serde(skip)]
+    pub analysis: Analysis,
+    /// Warnings about the instant (not part of the JSON).
+    #[serde(skip)]
+    pub notes: Vec<String>,
+}
+
+fn arr3(v: crate::math::Vec3) -> [Real; 3] {
+    [v.x, v.y, v.z]
+}
+
+/// Analyses the instant held in `ws` and reports every pair's axis for a unit rate of
+/// `input` (for mobility 1; with more freedoms pass rates through the library API).
+/// When the input cannot move at this instant (a toggle position of the input) the
+/// null-space motion itself is used, and a note says so.
+pub fn axes_report(
+    mech: &Mechanism,
+    ws: &mut Workspace,
+    input: Option<JointId>,
+    nominal_mobility: Option<usize>,
+) -> Result<AxesReport, VelocityError> {
+    let analysis = velocity::analyse(mech, ws, nominal_mobility)?;
+    let mut notes = Vec::new();
+    if analysis.singular {
+        notes.push(format!(
+            "singular instant: mobility {} exceeds the nominal {}",
+            analysis.mobility,
+            nominal_mobility.unwrap_or(0)
+        ));
+    }
+    let inputs: Vec<Input> = input.map(Input::unit).into_iter().collect();
+    match velocity::solve_rates(mech, ws, &inputs) {
+        Ok(()) => {}
+        Err(VelocityError::Underdetermined { locked, .. })
+            if analysis.mobility == 1 && !locked.is_empty() =>
+        {
+            notes.push(format!(
+                "input joint {} cannot move at this instant; rates are the normalised null-space motion",
+                locked.join(", ")
+            ));
+            velocity::solve_rates_normalized(mech, ws)?;
+        }
+        Err(VelocityError::Underdetermined { .. }) if inputs.is_empty() => {
+            velocity::solve_rates_normalized(mech, ws)?;
+        }
+        Err(e) => return Err(e),
+    }
+    let table = compute_axis_table(mech, ws);
+    let pairs = table
+        .pairs()
+        .iter()
+        .map(|p| {
+            let axis = p.axis();
+            let (direction, point, pitch) = match axis {
+                Some(Isa::Screw {
+                    direction,
+                    point,
+                    pitch,
+                    ..
+                }) => (arr3(direction), Some(arr3(point)), Some(pitch)),
+                Some(Isa::Translation { direction, .. }) => (arr3(direction), None, None),
+                Some(Isa::Rest) | None => ([0.0; 3], None, None),
+            };
+            PairReport {
+                a: mech.link(p.a).name.clone(),
+                b: mech.link(p.b).name.clone(),
+                motion: p.motion(),
+                direction,
+                point,
+                pitch,
+                twist: p.twist.to_array(),
+            }
+        })
+        .collect();
+    Ok(AxesReport {
+        mechanism: mech.name().to_string(),
+        mobility: analysis.mobility,
+        pairs,
+        analysis,
+        notes,
+    })
+}
+
+impl AxesReport {
+    /// The JSON of `axode axes --format json`.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).expect("a report always serialises")
+    }
+
+    /// Aligned columns, one row per pair, with a header on the instant.
+    pub fn to_table(&self) -> String {
+        let a = &self.analysis;
+        let mut out = String::new();
+        let _ = writeln!(
+            out,
+            "mechanism {}: mobility {}, constraint rank {} of {} equations ({} redundant), {} joint freedoms",
+            self.mechanism,
+            self.mobility,
+            a.rank,
+            a.equations,
+            a.redundant(),
+            a.freedoms
+        );
+        for n in &self.notes {
+            let _ = writeln!(out, "warning: {n}");
+        }
+        let head = [
+            "a",
+            "b",
+            "motion",
+            "direction",
+            "point (foot)",
+            "pitch",
+            "twist [w; v_O]",
+        ];
+        let rows: Vec<[String; 7]> = self
+            .pairs
+            .iter()
+            .map(|p| {
+                let f3 = |v: &[Real; 3]| {
+                    format!("({:.6}, {:.6}, {:.6})", v[0] + 0.0, v[1] + 0.0, v[2] + 0.0)
+                };
+                [
+                    p.a.clone(),
+                    p.b.clone(),
+                    format!("{:?}", p.motion).to_lowercase(),
+                    f3(&p.direction),
+                    p.point
+                        .as_ref()
+                        .map(f3)
+                        .unwrap_or_else(|| "at infinity".into()),
+                    match (p.pitch, p.motion) {
+                        (Some(h), _) => format!("{h:.6}"),
+                        (None, MotionKind::Translation) => "inf".into(),
+                        (None, _) => "-".into(),
+                    },
+                    format!(
+                        "[{}]",
+                        p.twist
+                            .iter()
+                            .map(|x| format!("{:.6}", x + 0.0))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                ]
+            })
+            .collect();
+        let mut width = head.map(str::len);
+        for r in &rows {
+            for (w, c) in width.iter_mut().zip(r) {
+                *w = (*w).max(c.chars().count());
+            }
+        }
+        let line = |cells: &[String]| {
+            cells
+                .iter()
+                .zip(width)
+                .map(|(c, w)| format!("{c:<w$}"))
+                .collect::<Vec<_>>()
+                .join("  ")
+                .trim_end()
+                .to_string()
+        };
+        let _ = writeln!(out, "{}", line(&head.map(String::from)));
+        for r in &rows {
+            let _ = writeln!(out, "{}", line(r));
+        }
+        out
+    }
+}

@@ -1,0 +1,423 @@
+//! Velocity analysis of a closed chain at one instant (thesis sec. 2.4; DESIGN.md).
+//!
+//! Around each independent loop the relative twists add up to zero,
+//! `sum_j sign_j sum_k qdot_jk S_jk = 0`: six scalar equations per loop, linear in the
+//! joint rates. Stacked, they form the constraint matrix `A` (6L x F, F = all joint
+//! freedoms); its null space holds every instantaneous motion the joints allow.
+//!
+//! **Mobility** is the dimension of that null space, computed numerically (never from
+//! Grübler's count, which is wrong for the planar, spherical, y_u and Schönflies chains of
+//! the thesis and for the Bennett linkage, whose constraint matrices are rank-deficient).
+//!
+//! **Numerical rank.** Before factorising, `A` is made dimensionless: linear rows are
+//! referred to the mechanism's centre `c` (a row operation, `v_c = v_O + w x c`, which
+//! does not change the null space) and divided by its radius `L`, and each column is
+//! divided by its largest part (so a prismatic column is multiplied by `L`). The rank is
+//! then the number of pivots of a column-pivoted Householder QR with
+//! `|R_kk| > RANK_TOL * |R_00|`, `RANK_TOL = 1e-9`. The ratio of the last kept pivot to
+//! the first dropped one is reported as [`Analysis::rank_gap`]: near a singular instant
+//! it shrinks towards 1 and says how clear-cut the decision was.
+//!
+//! **Redundant constraints** (`6L - rank`) are reported, not hidden: planar, spherical
+//! and other subalgebra chains and overconstrained linkages have them. A mobility above
+//! the model's nominal one is an instantaneous singularity ([`Analysis::singular`]).
+//!
+//! **Inputs.** Rates measured at chosen joint freedoms pick one motion out of the null
+//! space (`N c = rates` at those freedoms, least squares when over-given). For mobility
+//! 1 a unit input rate is enough for the axes: they do not depend on the rate.
+
+use crate::isa::MotionScale;
+use crate::linalg;
+use crate::math::{Real, Vec3};
+use crate::mechanism::{JointId, Mechanism};
+use crate::screw::Twist;
+use crate::workspace::Workspace;
+
+/// Relative pivot threshold of the numerical rank (see the module docs).
+pub const RANK_TOL: Real = 1e-9;
+/// Relative threshold under which an input cannot drive the mechanism or inputs conflict.
+pub const INPUT_TOL: Real = 1e-9;
+
+/// Errors of the velocity analysis; each names the offending item.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum VelocityError {
+    /// A joint was given the wrong number of screws.
+    #[error("joint `{joint}` of type {kind} needs {expected} screw(s), got {got}")]
+    ScrewCount {
+        /// The joint.
+        joint: String,
+        /// Its type symbol.
+        kind: &'static str,
+        /// Its number of freedoms.
+        expected: usize,
+        /// The number given.
+        got: usize,
+    },
+    /// A screw has a non-finite component.
+    #[error("joint `{joint}` screw {index} has a non-finite component")]
+    NonFiniteScrew {
+        /// The joint.
+        joint: String,
+        /// Which of its screws.
+        index: usize,
+    },
+    /// A screw is zero (a zero axis).
+    #[error("joint `{joint}` screw {index} is zero (zero axis)")]
+    ZeroScrew {
+        /// The joint.
+        joint: String,
+        /// Which of its screws.
+        index: usize,
+    },
+    /// The screws of a joint were never set.
+    #[error("joint `{joint}` has no screws set for this instant")]
+    ScrewsNotSet {
+        /// The joint.
+        joint: String,
+    },
+    /// An input names a freedom the joint does not have.
+    #[error("joint `{joint}` has {dof} freedom(s); input freedom {freedom} does not exist")]
+    UnknownFreedom {
+        /// The joint.
+        joint: String,
+        /// Its number of freedoms.
+        dof: usize,
+        /// The index asked for.
+        freedom: usize,
+    },
+    /// An input rate is NaN or infinite.
+    #[error("input rate of joint `{joint}` is not finite")]
+    NonFiniteRate {
+        /// The joint.
+        joint: String,
+    },
+    /// The mechanism cannot move at this instant.
+    #[error("the mechanism is rigid at this instant (mobility 0, constraint rank {rank})")]
+    Rigid {
+        /// Rank of the constraint matrix.
+        rank: usize,
+    },
+    /// The inputs do not fix one motion.
+    #[error("mobility {mobility} but the inputs fix only {fixed} direction(s) of motion{}", locked_hint(.locked))]
+    Underdetermined {
+        /// Dimension of the null space.
+        mobility: usize,
+        /// How many independent directions the inputs determine.
+        fixed: usize,
+        /// Input joints that cannot move at this instant (e.g. at a toggle position).
+        locked: Vec<String>,
+    },
+    /// More inputs than mobility and they contradict each other.
+    #[error(
+        "the input rates are inconsistent with the loop closure (relative residual {residual:.3e})"
+    )]
+    InconsistentInputs {
+        /// Relative least-squares residual.
+        residual: Real,
+    },
+}
+
+fn locked_hint(locked: &[String]) -> String {
+    if locked.is_empty() {
+        String::new()
+    } else {
+        format!(
+            " (input joint(s) {} cannot move at this instant)",
+            locked.join(", ")
+        )
+    }
+}
+
+/// A measured rate of one freedom of one joint.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Input {
+    /// The joint.
+    pub joint: JointId,
+    /// Which of its freedoms (0 for a one-freedom joint).
+    pub freedom: usize,
+    /// The rate (rad/s, m/s).
+    pub rate: Real,
+}
+
+impl Input {
+    /// Unit rate on the first freedom of `joint`.
+    pub fn unit(joint: JointId) -> Self {
+        Input {
+            joint,
+            freedom: 0,
+            rate: 1.0,
+        }
+    }
+}
+
+/// What the analysis found about the instant.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Analysis {
+    /// Dimension of the null space of the loop constraints.
+    pub mobility: usize,
+    /// Numerical rank of the constraint matrix.
+    pub rank: usize,
+    /// Number of scalar loop equations, 6 per loop.
+    pub equations: usize,
+    /// Number of joint freedoms (columns).
+    pub freedoms: usize,
+    /// Ratio of the smallest kept pivot to the largest dropped one (infinite when
+    /// nothing was dropped or kept): a measure of how clear the rank decision was.
+    pub rank_gap: Real,
+    /// Mobility above the nominal one of the model: a singular instant.
+    pub singular: bool,
+    /// Centre of the mechanism (centroid of the joint axes' foot points).
+    pub centre: Vec3,
+    /// Characteristic length (largest distance of a joint axis from the centre).
+    pub length: Real,
+}
+
+impl Analysis {
+    /// Redundant constraints: equations that repeat others (`equations - rank`).
+    pub fn redundant(&self) -> usize {
+        self.equations - self.rank
+    }
+}
+
+/// Assembles the loop-closure constraints from the joint screws in `ws`, finds the
+/// numerical rank and the null space. `nominal_mobility`, when known, flags singular
+/// instants. No allocation.
+pub fn analyse(
+    mech: &Mechanism,
+    ws: &mut Workspace,
+    nominal_mobility: Option<usize>,
+) -> Result<Analysis, VelocityError> {
+    if let Some(j) = ws.unset_joint() {
+        return Err(VelocityError::ScrewsNotSet {
+            joint: mech.joint(j).name.clone(),
+        });
+    }
+    let f = mech.freedoms();
+    let m = 6 * mech.loops().len();
+
+    // Centre and size: centroid of the foot points of the rotational screws.
+    let (mut centre, mut count) = (Vec3::zeros(), 0usize);
+    for s in &ws.screws {
+        let w2 = s.w.norm_squared();
+        if w2 > 0.0 {
+            centre += s.w.cross(&s.v) / w2;
+            count += 1;
+        }
+    }
+    if count > 0 {
+        centre /= count as Real;
+    }
+    let mut length: Real = 0.0;
+    for s in &ws.screws {
+        let w2 = s.w.norm_squared();
+        if w2 > 0.0 {
+            length = length.max((s.w.cross(&s.v) / w2 - centre).norm());
+        }
+    }
+    // With concurrent axes (spherical chains) or translations only there is no length:
+    // any is right as long as it is not below the rounding of the coordinates.
+    let floor = 1e-6 * centre.norm().max(1.0);
+    let length = if length > floor {
+        length
+    } else {
+        floor.max(1.0)
+    };
+
+    // Column scales: each scaled column has a largest part of 1.
+    for (c, s) in ws.screws.iter().enumerate() {
+        let vc = s.velocity_at(centre) / length;
+        ws.col_scale[c] = 1.0 / s.w.norm().max(vc.norm());
+    }
+
+    // Dimensionless constraint matrix, column-major 6L x F.
+    ws.a.iter_mut().for_each(|x| *x = 0.0);
+    for (l, lp) in mech.loops().iter().enumerate() {
+        for &(j, sign) in &lp.joints {
+            for c in mech.joint(j).freedoms() {
+                let s = ws.screws[c];
+                let vc = s.velocity_at(centre) / length;
+                let k = sign * ws.col_scale[c];
+                let col = &mut ws.a[c * m + 6 * l..c * m + 6 * l + 6];
+                for i in 0..3 {
+                    col[i] += k * s.w[i];
+                    col[3 + i] += k * vc[i];
+                }
+            }
+        }
+    }
+    let rank = linalg::qr_pivoted(&mut ws.a, m, f, &mut ws.perm, &mut ws.tau, RANK_TOL);
+    let pivot = |k: usize| ws.a[k + k * m].abs();
+    let rank_gap = if rank == 0 || rank == m.min(f) {
+        Real::INFINITY
+    } else {
+        // The first dropped pivot is the norm of the best remaining column.
+        let dropped = (rank..f)
+            .map(|j| {
+                ws.a[j * m + rank..j * m + m]
+                    .iter()
+                    .map(|x| x * x)
+                    .sum::<Real>()
+                    .sqrt()
+            })
+            .fold(0.0, Real::max);
+        if dropped == 0.0 {
+            Real::INFINITY
+        } else {
+            pivot(rank - 1) / dropped
+        }
+    };
+    let mobility = f - rank;
+    // The basis stays in the dimensionless rates y (each vector of max-norm 1);
+    // physical rates are q = col_scale * y.
+    linalg::null_basis(&ws.a, m, f, rank, &ws.perm, &mut ws.null, &mut ws.tmp);
+    let analysis = Analysis {
+        mobility,
+        rank,
+        equations: m,
+        freedoms: f,
+        rank_gap,
+        singular: nominal_mobility.is_some_and(|n| mobility > n),
+        centre,
+        length,
+    };
+    ws.analysis = analysis;
+    ws.analysed = true;
+    Ok(analysis)
+}
+
+/// Picks the motion fixed by `inputs` out of the null space found by [`analyse`],
+/// and computes every joint rate and every link's twist relative to the ground.
+/// No allocation.
+pub fn solve_rates(
+    mech: &Mechanism,
+    ws: &mut Workspace,
+    inputs: &[Input],
+) -> Result<(), VelocityError> {
+    debug_assert!(ws.analysed, "call analyse first");
+    let f = mech.freedoms();
+    let mobility = ws.analysis.mobility;
+    if mobility == 0 {
+        return Err(VelocityError::Rigid {
+            rank: ws.analysis.rank,
+        });
+    }
+    let k = inputs.len();
+    // M (k x mobility): the null-basis rows of the input freedoms.
+    for (i, input) in inputs.iter().enumerate() {
+        let joint = mech.joint(input.joint);
+        if input.freedom >= joint.kind.dof() {
+            return Err(VelocityError::UnknownFreedom {
+                joint: joint.name.clone(),
+                dof: joint.kind.dof(),
+                freedom: input.freedom,
+            });
+        }
+        if !input.rate.is_finite() {
+            return Err(VelocityError::NonFiniteRate {
+                joint: joint.name.clone(),
+            });
+        }
+        let c = joint.first_freedom + input.freedom;
+        for b in 0..mobility {
+            ws.m[i + b * k] = ws.null[b * f + c];
+        }
+        ws.rhs[i] = input.rate / ws.col_scale[c];
+    }
+    let rank = linalg::qr_pivoted(
+        &mut ws.m[..k * mobility],
+        k,
+        mobility,
+        &mut ws.perm_m,
+        &mut ws.tau_m,
+        INPUT_TOL,
+    );
+    // Inputs whose rows are all (nearly) zero cannot move at this instant. The basis
+    // vectors have max-norm 1 in dimensionless rates, so |R_00| is a relative measure.
+    let rank = if rank > 0 && ws.m[0].abs() <= INPUT_TOL {
+        0
+    } else {
+        rank
+    };
+    if rank < mobility {
+        let locked = inputs
+            .iter()
+            .filter(|inp| {
+                let c = mech.joint(inp.joint).first_freedom + inp.freedom;
+                (0..mobility).all(|b| ws.null[b * f + c].abs() <= INPUT_TOL)
+            })
+            .map(|inp| mech.joint(inp.joint).name.clone())
+            .collect();
+        return Err(VelocityError::Underdetermined {
+            mobility,
+            fixed: rank,
+            locked,
+        });
+    }
+    let rhs_norm = ws.rhs[..k].iter().map(|x| x * x).sum::<Real>().sqrt();
+    linalg::apply_qt(&ws.m, k, rank, &ws.tau_m, &mut ws.rhs[..k]);
+    let residual = ws.rhs[rank..k].iter().map(|x| x * x).sum::<Real>().sqrt();
+    if residual > 1e-6 * rhs_norm.max(Real::MIN_POSITIVE) {
+        return Err(VelocityError::InconsistentInputs {
+            residual: residual / rhs_norm,
+        });
+    }
+    linalg::solve_upper(&ws.m, k, rank, &mut ws.rhs[..k]);
+    for (i, &p) in ws.perm_m[..mobility].iter().enumerate() {
+        ws.coef[p] = ws.rhs[i];
+    }
+    for c in 0..f {
+        let y: Real = (0..mobility).map(|b| ws.coef[b] * ws.null[b * f + c]).sum();
+        ws.rates[c] = ws.col_scale[c] * y;
+    }
+    link_twists_from_rates(mech, ws);
+    Ok(())
+}
+
+/// Uses the null-space motion itself, scaled so its largest dimensionless rate is 1: for
+/// instants where no chosen input can drive (mobility 1 only; the axes are the same).
+pub fn solve_rates_normalized(mech: &Mechanism, ws: &mut Workspace) -> Result<(), VelocityError> {
+    let f = mech.freedoms();
+    match ws.analysis.mobility {
+        0 => Err(VelocityError::Rigid {
+            rank: ws.analysis.rank,
+        }),
+        1 => {
+            for c in 0..f {
+                ws.rates[c] = ws.col_scale[c] * ws.null[c];
+            }
+            link_twists_from_rates(mech, ws);
+            Ok(())
+        }
+        mobility => Err(VelocityError::Underdetermined {
+            mobility,
+            fixed: 0,
+            locked: Vec::new(),
+        }),
+    }
+}
+
+/// Twist of every link relative to the ground from the joint rates, down the tree
+/// (a parent is always computed before its child).
+fn link_twists_from_rates(mech: &Mechanism, ws: &mut Workspace) {
+    ws.link_twists[mech.ground().0] = Twist::ZERO;
+    for e in mech.tree() {
+        let mut t = ws.link_twists[e.parent.0];
+        for c in mech.joint(e.joint).freedoms() {
+            t += ws.screws[c] * (e.sign * ws.rates[c]);
+        }
+        ws.link_twists[e.link.0] = t;
+    }
+    let scale = MotionScale {
+        length: ws.analysis.length,
+        centre: ws.analysis.centre,
+        speed: 0.0,
+        rel: MotionScale::DEFAULT_REL,
+    };
+    let speed = ws
+        .link_twists
+        .iter()
+        .map(|t| scale.size_of(t))
+        .fold(0.0, Real::max);
+    ws.scale = MotionScale { speed, ..scale };
+    ws.solved = true;
+}

@@ -1,0 +1,156 @@
+//! The reusable per-update buffers of one [`Mechanism`] (Pinocchio's `Data`): built once,
+//! then every analysis writes into it without allocating.
+
+use crate::axis_table::PairAxis;
+use crate::isa::MotionScale;
+use crate::mechanism::{JointId, LinkId, Mechanism};
+use crate::screw::Twist;
+use crate::velocity::{Analysis, VelocityError};
+
+/// Per-instant data of a mechanism: joint screws in the base frame, the constraint
+/// factorisation, joint rates, link twists and the axis table.
+#[derive(Clone, Debug)]
+pub struct Workspace {
+    /// Unit screw of every joint freedom in the base frame, referred to the origin.
+    pub(crate) screws: Vec<Twist>,
+    pub(crate) screw_set: Vec<bool>,
+    pub(crate) col_scale: Vec<f64>,
+    /// Constraint matrix, then its QR factors (column-major 6L x F).
+    pub(crate) a: Vec<f64>,
+    pub(crate) perm: Vec<usize>,
+    pub(crate) tau: Vec<f64>,
+    /// Null-space basis in dimensionless rates (F x mobility, column-major).
+    pub(crate) null: Vec<f64>,
+    pub(crate) tmp: Vec<f64>,
+    /// Input system (k x mobility) and its factors.
+    pub(crate) m: Vec<f64>,
+    pub(crate) rhs: Vec<f64>,
+    pub(crate) perm_m: Vec<usize>,
+    pub(crate) tau_m: Vec<f64>,
+    pub(crate) coef: Vec<f64>,
+    /// Joint rates (one per freedom).
+    pub(crate) rates: Vec<f64>,
+    /// Twist of every link relative to the ground.
+    pub(crate) link_twists: Vec<Twist>,
+    pub(crate) pairs: Vec<PairAxis>,
+    pub(crate) analysis: Analysis,
+    pub(crate) scale: MotionScale,
+    pub(crate) analysed: bool,
+    pub(crate) solved: bool,
+}
+
+impl Workspace {
+    /// Buffers sized for `mech`. Inputs beyond the number of freedoms are never needed.
+    pub fn new(mech: &Mechanism) -> Self {
+        let f = mech.freedoms();
+        let m = 6 * mech.loops().len();
+        let n = mech.links().len();
+        Workspace {
+            screws: vec![Twist::ZERO; f],
+            screw_set: vec![false; mech.joints().len()],
+            col_scale: vec![1.0; f],
+            a: vec![0.0; m * f],
+            perm: vec![0; f],
+            tau: vec![0.0; m.min(f)],
+            null: vec![0.0; f * f],
+            tmp: vec![0.0; f],
+            m: vec![0.0; f * f],
+            rhs: vec![0.0; f],
+            perm_m: vec![0; f],
+            tau_m: vec![0.0; f],
+            coef: vec![0.0; f],
+            rates: vec![0.0; f],
+            link_twists: vec![Twist::ZERO; n],
+            pairs: (0..n)
+                .flat_map(|a| (a + 1..n).map(move |b| PairAxis::empty(LinkId(a), LinkId(b))))
+                .collect(),
+            analysis: Analysis::default(),
+            scale: MotionScale::unit(),
+            analysed: false,
+            solved: false,
+        }
+    }
+
+    /// Sets the unit screws of `joint` at this instant (base frame, referred to the
+    /// origin), after checking their number and that they are finite and non-zero.
+    pub fn set_joint_screws(
+        &mut self,
+        mech: &Mechanism,
+        joint: JointId,
+        screws: &[Twist],
+    ) -> Result<(), VelocityError> {
+        let j = mech.joint(joint);
+        if screws.len() != j.kind.dof() {
+            return Err(VelocityError::ScrewCount {
+                joint: j.name.clone(),
+                kind: j.kind.symbol(),
+                expected: j.kind.dof(),
+                got: screws.len(),
+            });
+        }
+        for (i, s) in screws.iter().enumerate() {
+            if !s.is_finite() {
+                return Err(VelocityError::NonFiniteScrew {
+                    joint: j.name.clone(),
+                    index: i,
+                });
+            }
+            if s.w.norm() == 0.0 && s.v.norm() == 0.0 {
+                return Err(VelocityError::ZeroScrew {
+                    joint: j.name.clone(),
+                    index: i,
+                });
+            }
+        }
+        self.screws[j.freedoms()].copy_from_slice(screws);
+        self.screw_set[joint.0] = true;
+        self.analysed = false;
+        self.solved = false;
+        Ok(())
+    }
+
+    pub(crate) fn unset_joint(&self) -> Option<JointId> {
+        self.screw_set.iter().position(|s| !s).map(JointId)
+    }
+
+    /// The screws of `joint` at this instant.
+    pub fn joint_screws(&self, mech: &Mechanism, joint: JointId) -> &[Twist] {
+        &self.screws[mech.joint(joint).freedoms()]
+    }
+
+    /// The result of the last [`crate::velocity::analyse`].
+    pub fn analysis(&self) -> &Analysis {
+        &self.analysis
+    }
+
+    /// Joint rates of the last solved motion, one per freedom (see [`crate::Joint::freedoms`]).
+    pub fn rates(&self) -> &[f64] {
+        &self.rates
+    }
+
+    /// Rate of one freedom of a joint in the last solved motion.
+    pub fn rate_of(&self, mech: &Mechanism, joint: JointId, freedom: usize) -> f64 {
+        self.rates[mech.joint(joint).first_freedom + freedom]
+    }
+
+    /// Twist of `link` relative to the ground in the last solved motion.
+    pub fn twist_of(&self, link: LinkId) -> Twist {
+        self.link_twists[link.0]
+    }
+
+    /// Twist of `b` relative to `a`: `^aV^b = V_b - V_a` (theorem of three axes with the ground
+    /// as the intermediate body).
+    pub fn twist_between(&self, a: LinkId, b: LinkId) -> Twist {
+        self.link_twists[b.0] - self.link_twists[a.0]
+    }
+
+    /// The scale on which twists of this instant count as zero.
+    pub fn motion_scale(&self) -> &MotionScale {
+        &self.scale
+    }
+
+    /// True when a motion has been solved for the current screws.
+    pub fn is_solved(&self) -> bool {
+        self.solved
+    }
+}
