@@ -48,6 +48,7 @@
 #![warn(missing_docs)]
 
 pub mod axis_table;
+pub mod cli;
 pub mod fixture;
 pub mod isa;
 pub mod joint;
