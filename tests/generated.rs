@@ -1,0 +1,459 @@
+//! Generated mechanisms at many configurations: the ISAs of the velocity analysis are
+//! checked against finite differences of closed-form positions; plus overconstrained
+//! (Bennett), toggle and singular instants.
+
+use axode::axis_table::compute_axis_table;
+use axode::math::{vec3, Iso3, Real, Rot3, Vec3};
+use axode::velocity::{analyse, solve_rates};
+use axode::{
+    Input, Isa, JointId, JointKind, Mechanism, MechanismBuilder, MotionKind, Twist, VelocityError,
+    Workspace,
+};
+
+/// Planar pose of a link: angle and the position of a reference point of it.
+#[derive(Clone, Copy)]
+struct Pose2 {
+    angle: Real,
+    point: Vec3,
+}
+
+/// Twist (relative to the ground) of a planar body from central differences of its pose:
+/// `w = dangle/dt`, `v_O = v_P - w x P`.
+fn fd_twist(before: Pose2, after: Pose2, dt: Real, at: Pose2) -> Twist {
+    let w = vec3(0.0, 0.0, (after.angle - before.angle) / dt);
+    let vp = (after.point - before.point) / dt;
+    Twist::new(w, vp - w.cross(&at.point))
+}
+
+fn circle_intersection(c1: Vec3, r1: Real, c2: Vec3, r2: Real, upper: bool) -> Option<Vec3> {
+    let d = c2 - c1;
+    let dist = d.norm();
+    let l = (r1 * r1 - r2 * r2 + dist * dist) / (2.0 * dist);
+    let h2 = r1 * r1 - l * l;
+    if h2 < 0.0 {
+        return None;
+    }
+    let h = h2.sqrt();
+    let base = c1 + d * (l / dist);
+    let perp = vec3(-d.y, d.x, 0.0) / dist;
+    Some(if upper {
+        base + perp * h
+    } else {
+        base - perp * h
+    })
+}
+
+fn planar_r(p: Vec3) -> Twist {
+    Twist::rotation_about(Vec3::z(), p)
+}
+
+fn four_bar() -> Mechanism {
+    let mut b = MechanismBuilder::new("four_bar");
+    for l in ["ground", "crank", "coupler", "rocker"] {
+        b.link(l);
+    }
+    b.joint("J12", JointKind::Revolute, "ground", "crank")
+        .joint("J23", JointKind::Revolute, "crank", "coupler")
+        .joint("J34", JointKind::Revolute, "coupler", "rocker")
+        .joint("J41", JointKind::Revolute, "rocker", "ground");
+    b.build().unwrap()
+}
+
+/// Crank-rocker: ground pivots (0,0) and (d,0), crank a, coupler b, rocker c (metres).
+const A: Real = 0.10;
+const B: Real = 0.25;
+const C: Real = 0.20;
+const D: Real = 0.30;
+
+/// Poses of crank, coupler, rocker at crank angle `th` (closed form).
+fn four_bar_poses(th: Real) -> [Pose2; 3] {
+    let pa = vec3(A * th.cos(), A * th.sin(), 0.0);
+    let o4 = vec3(D, 0.0, 0.0);
+    let pb = circle_intersection(pa, B, o4, C, true).expect("crank-rocker assembles");
+    let ab = pb - pa;
+    let rb = pb - o4;
+    [
+        Pose2 {
+            angle: th,
+            point: Vec3::zeros(),
+        },
+        Pose2 {
+            angle: ab.y.atan2(ab.x),
+            point: pa,
+        },
+        Pose2 {
+            angle: rb.y.atan2(rb.x),
+            point: o4,
+        },
+    ]
+}
+
+fn assert_same_axis(got: &Isa, want: &Isa, length: Real, tol: Real, what: &str) {
+    match (got, want) {
+        (
+            Isa::Screw {
+                direction: d1,
+                point: p1,
+                pitch: h1,
+                ..
+            },
+            Isa::Screw {
+                direction: d2,
+                point: p2,
+                pitch: h2,
+                ..
+            },
+        ) => {
+            assert!(
+                d1.cross(d2).norm() < tol,
+                "{what}: directions {d1:?} {d2:?}"
+            );
+            let dist = axode::isa::line_distance(*p1, *d1, *p2, *d2);
+            assert!(
+                dist < tol * length.max(p2.norm()),
+                "{what}: axes {dist:e} apart ({p1:?} vs {p2:?})"
+            );
+            assert!((h1 - h2).abs() < tol * length, "{what}: pitch {h1} vs {h2}");
+        }
+        (Isa::Rest, Isa::Rest) => {}
+        (Isa::Translation { direction: d1, .. }, Isa::Translation { direction: d2, .. }) => {
+            assert!(
+                d1.cross(d2).norm() < tol,
+                "{what}: directions {d1:?} {d2:?}"
+            );
+        }
+        _ => panic!("{what}: {got:?} vs {want:?}"),
+    }
+}
+
+#[test]
+fn four_bar_axes_match_finite_differences_over_a_revolution() {
+    let mech = four_bar();
+    let mut ws = Workspace::new(&mech);
+    let o4 = vec3(D, 0.0, 0.0);
+    let h = 1e-5;
+    let steps = 72;
+    for s in 0..steps {
+        let th = (s as Real) * std::f64::consts::TAU / steps as Real;
+        let [crank, coupler, rocker] = four_bar_poses(th);
+        let pb = circle_intersection(coupler.point, B, o4, C, true).unwrap();
+        let pts = [Vec3::zeros(), coupler.point, pb, o4];
+        for (j, p) in pts.iter().enumerate() {
+            ws.set_joint_screws(&mech, JointId(j), &[planar_r(*p)])
+                .unwrap();
+        }
+        let an = analyse(&mech, &mut ws, Some(1)).unwrap();
+        assert_eq!(an.mobility, 1, "theta {th}");
+        assert!(!an.singular);
+        solve_rates(&mech, &mut ws, &[Input::unit(JointId(0))]).unwrap();
+        let scale = *ws.motion_scale();
+        let table = compute_axis_table(&mech, &mut ws);
+
+        // Finite differences of the closed-form poses, unit crank rate.
+        let before = four_bar_poses(th - h);
+        let after = four_bar_poses(th + h);
+        let fd: Vec<Twist> = std::iter::once(Twist::ZERO)
+            .chain(
+                (0..3).map(|i| fd_twist(before[i], after[i], 2.0 * h, [crank, coupler, rocker][i])),
+            )
+            .collect();
+        for p in table.pairs() {
+            let want = fd[p.b.0] - fd[p.a.0];
+            let err = (p.twist - want).magnitude(D);
+            assert!(
+                err < 1e-7,
+                "theta {th}: pair {:?}-{:?} twist {:?} vs {want:?}",
+                p.a,
+                p.b,
+                p.twist
+            );
+            let want_isa = Isa::of(&want, &scale);
+            assert_same_axis(
+                &p.isa,
+                &want_isa,
+                D,
+                1e-6,
+                &format!("theta {th} pair {:?}-{:?}", p.a, p.b),
+            );
+        }
+    }
+}
+
+fn slider_crank() -> Mechanism {
+    let mut b = MechanismBuilder::new("slider_crank");
+    for l in ["ground", "crank", "rod", "slider"] {
+        b.link(l);
+    }
+    b.joint("crank", JointKind::Revolute, "ground", "crank")
+        .joint("pin", JointKind::Revolute, "crank", "rod")
+        .joint("wrist", JointKind::Revolute, "rod", "slider")
+        .joint("slide", JointKind::Prismatic, "slider", "ground");
+    b.build().unwrap()
+}
+
+#[test]
+fn slider_crank_axes_match_finite_differences() {
+    // Crank r = 0.05 m, rod l = 0.18 m, offset e = 0.02 m; slider along x.
+    let (r, l, e) = (0.05, 0.18, 0.02);
+    let poses = |th: Real| {
+        let pa = vec3(r * th.cos(), r * th.sin(), 0.0);
+        let x = pa.x + (l * l - (e - pa.y).powi(2)).sqrt();
+        let pb = vec3(x, e, 0.0);
+        let ab = pb - pa;
+        [
+            Pose2 {
+                angle: th,
+                point: Vec3::zeros(),
+            },
+            Pose2 {
+                angle: ab.y.atan2(ab.x),
+                point: pa,
+            },
+            Pose2 {
+                angle: 0.0,
+                point: pb,
+            },
+        ]
+    };
+    let mech = slider_crank();
+    let mut ws = Workspace::new(&mech);
+    let h = 1e-5;
+    for s in 0..36 {
+        let th = 0.05 + s as Real * std::f64::consts::TAU / 36.0;
+        let p = poses(th);
+        ws.set_joint_screws(&mech, JointId(0), &[planar_r(Vec3::zeros())])
+            .unwrap();
+        ws.set_joint_screws(&mech, JointId(1), &[planar_r(p[1].point)])
+            .unwrap();
+        ws.set_joint_screws(&mech, JointId(2), &[planar_r(p[2].point)])
+            .unwrap();
+        ws.set_joint_screws(&mech, JointId(3), &[Twist::translation_along(-Vec3::x())])
+            .unwrap();
+        assert_eq!(analyse(&mech, &mut ws, Some(1)).unwrap().mobility, 1);
+        solve_rates(&mech, &mut ws, &[Input::unit(JointId(0))]).unwrap();
+        let scale = *ws.motion_scale();
+        let table = compute_axis_table(&mech, &mut ws);
+        let (b, a) = (poses(th - h), poses(th + h));
+        let fd: Vec<Twist> = std::iter::once(Twist::ZERO)
+            .chain((0..3).map(|i| fd_twist(b[i], a[i], 2.0 * h, p[i])))
+            .collect();
+        let slider = mech.link_id("slider").unwrap();
+        let ground = mech.ground();
+        let gs = table.axis_between(ground, slider);
+        assert_eq!(
+            gs.motion(),
+            MotionKind::Translation,
+            "the slider translates"
+        );
+        for pair in table.pairs() {
+            let want = fd[pair.b.0] - fd[pair.a.0];
+            assert!(
+                (pair.twist - want).magnitude(l) < 1e-7,
+                "theta {th}: {pair:?} vs {want:?}"
+            );
+            let want_isa = Isa::of(&want, &scale);
+            assert_same_axis(
+                &pair.isa,
+                &want_isa,
+                l,
+                1e-6,
+                &format!("theta {th} {:?}-{:?}", pair.a, pair.b),
+            );
+        }
+        // Kennedy: the crank-slider centre lies on the perpendicular to the slide at the crank pivot.
+        let cs = table.axis_between(mech.link_id("crank").unwrap(), slider);
+        if let Isa::Screw { point, .. } = cs.isa {
+            assert!(point.x.abs() < 1e-12, "theta {th}: centre 24 at {point:?}");
+        }
+    }
+}
+
+#[test]
+fn toggle_position_reports_a_locked_input_and_finite_axes() {
+    // Crank-rocker at its limit position: crank and coupler aligned, so the rocker's rate is
+    // zero; driving the rocker cannot move the mechanism at this instant.
+    let mech = four_bar();
+    let mut ws = Workspace::new(&mech);
+    let o4 = vec3(D, 0.0, 0.0);
+    // Extended limit: |O2 B| = A + B; B on the circle of radius C about O4.
+    let pb = circle_intersection(Vec3::zeros(), A + B, o4, C, true).unwrap();
+    let pa = pb * (A / (A + B));
+    for (j, p) in [Vec3::zeros(), pa, pb, o4].iter().enumerate() {
+        ws.set_joint_screws(&mech, JointId(j), &[planar_r(*p)])
+            .unwrap();
+    }
+    assert_eq!(analyse(&mech, &mut ws, Some(1)).unwrap().mobility, 1);
+    match solve_rates(&mech, &mut ws, &[Input::unit(JointId(3))]) {
+        Err(VelocityError::Underdetermined {
+            locked,
+            mobility: 1,
+            fixed: 0,
+        }) => assert_eq!(locked, vec!["J41".to_string()]),
+        other => panic!("{other:?}"),
+    }
+    // Driving the crank works; the rocker is at rest relative to the ground but its
+    // primary axis is still its joint.
+    solve_rates(&mech, &mut ws, &[Input::unit(JointId(0))]).unwrap();
+    assert!(ws.rate_of(&mech, JointId(3), 0).abs() < 1e-12);
+    let table = compute_axis_table(&mech, &mut ws);
+    let gr = table.axis_between(mech.ground(), mech.link_id("rocker").unwrap());
+    assert_eq!(gr.motion(), MotionKind::Rest);
+    assert_eq!(gr.axis().unwrap().point(), Some(o4));
+    // The report (CLI path) falls back to the null-space motion with a note.
+    let report = axode::report::axes_report(&mech, &mut ws, Some(JointId(3)), Some(1)).unwrap();
+    assert!(
+        report.notes.iter().any(|n| n.contains("J41")),
+        "{:?}",
+        report.notes
+    );
+    assert!(report
+        .pairs
+        .iter()
+        .all(|p| p.twist.iter().all(|x| x.is_finite())));
+}
+
+#[test]
+fn collinear_four_bar_is_a_singular_instant_with_extra_mobility() {
+    let mech = four_bar();
+    let mut ws = Workspace::new(&mech);
+    for (j, x) in [0.0, 0.1, 0.35, 0.3].iter().enumerate() {
+        ws.set_joint_screws(&mech, JointId(j), &[planar_r(vec3(*x, 0.0, 0.0))])
+            .unwrap();
+    }
+    let an = analyse(&mech, &mut ws, Some(1)).unwrap();
+    assert_eq!(an.mobility, 2);
+    assert!(an.singular);
+    match solve_rates(&mech, &mut ws, &[Input::unit(JointId(0))]) {
+        Err(VelocityError::Underdetermined {
+            mobility: 2,
+            fixed: 1,
+            ..
+        }) => {}
+        other => panic!("{other:?}"),
+    }
+    // Two inputs pick one motion.
+    solve_rates(
+        &mech,
+        &mut ws,
+        &[
+            Input::unit(JointId(0)),
+            Input {
+                joint: JointId(3),
+                freedom: 0,
+                rate: 0.5,
+            },
+        ],
+    )
+    .unwrap();
+    assert!((ws.rate_of(&mech, JointId(3), 0) - 0.5).abs() < 1e-12);
+}
+
+/// Denavit–Hartenberg transform: rotate theta about z, translate d along z, translate a
+/// along x, rotate alpha about x.
+fn dh(theta: Real, d: Real, a: Real, alpha: Real) -> Iso3 {
+    Iso3::from_parts(
+        vec3(0.0, 0.0, d).into(),
+        Rot3::from_axis_angle(&Vec3::z_axis(), theta),
+    ) * Iso3::from_parts(
+        vec3(a, 0.0, 0.0).into(),
+        Rot3::from_axis_angle(&Vec3::x_axis(), alpha),
+    )
+}
+
+#[test]
+fn bennett_linkage_is_overconstrained_with_mobility_one() {
+    // Bennett: a1 = a3 = a, a2 = a4 = b, alpha1 = alpha3 = al, alpha2 = alpha4 = be,
+    // a / sin(al) = b / sin(be); tan(t1/2) tan(t2/2) = sin((be+al)/2) / sin((be-al)/2).
+    let (al, be): (Real, Real) = (0.5, 1.1);
+    let a = 0.2;
+    let b = a * be.sin() / al.sin();
+    let k = ((be + al) / 2.0).sin() / ((be - al) / 2.0).sin();
+    let mut mech_b = MechanismBuilder::new("bennett");
+    for l in ["1", "2", "3", "4"] {
+        mech_b.link(l);
+    }
+    mech_b
+        .joint("J12", JointKind::Revolute, "1", "2")
+        .joint("J23", JointKind::Revolute, "2", "3")
+        .joint("J34", JointKind::Revolute, "3", "4")
+        .joint("J41", JointKind::Revolute, "4", "1");
+    let mech = mech_b.build().unwrap();
+    assert_eq!(mech.gruebler_count(), -2, "Grübler says it cannot move");
+    let mut ws = Workspace::new(&mech);
+    for &t1 in &[0.3, 1.0, 2.0] {
+        let t2 = 2.0 * (k / (t1 / 2.0 as Real).tan()).atan();
+        // With x along the common normals the loop closes for (t1, t2, -t1, -t2).
+        let frames = [
+            Iso3::identity(),
+            dh(t1, 0.0, a, al),
+            dh(t1, 0.0, a, al) * dh(t2, 0.0, b, be),
+            dh(t1, 0.0, a, al) * dh(t2, 0.0, b, be) * dh(-t1, 0.0, a, al),
+        ];
+        let end = frames[3] * dh(-t2, 0.0, b, be);
+        assert!(
+            end.translation.vector.norm() + end.rotation.angle() < 1e-12,
+            "the loop closes"
+        );
+        for (j, f) in frames.iter().enumerate() {
+            let axis = f.rotation * Vec3::z();
+            ws.set_joint_screws(
+                &mech,
+                JointId(j),
+                &[Twist::rotation_about(axis, f.translation.vector)],
+            )
+            .unwrap();
+        }
+        let an = analyse(&mech, &mut ws, Some(1)).unwrap();
+        assert_eq!(an.mobility, 1, "t1 {t1}");
+        assert_eq!(an.rank, 3);
+        assert_eq!(an.redundant(), 3);
+        assert!(!an.singular);
+        solve_rates(&mech, &mut ws, &[Input::unit(JointId(0))]).unwrap();
+        // Loop closure holds for the solved rates: the twists around the loop add to zero.
+        let rates: Vec<Real> = ws.rates().to_vec();
+        let table = compute_axis_table(&mech, &mut ws);
+        let l = |n: &str| mech.link_id(n).unwrap();
+        let sum = table.twist_between(l("1"), l("2"))
+            + table.twist_between(l("2"), l("3"))
+            + table.twist_between(l("3"), l("4"))
+            + table.twist_between(l("4"), l("1"));
+        assert!(sum.magnitude(a) < 1e-12);
+        // Opposite joints of a Bennett linkage turn at opposite rates (t3 = -t1, t4 = -t2).
+        let rate = |j: usize| rates[j];
+        assert!((rate(2) + rate(0)).abs() < 1e-9 && (rate(3) + rate(1)).abs() < 1e-9);
+        assert!(matches!(
+            table.axis_between(l("1"), l("3")).isa,
+            Isa::Screw { .. }
+        ));
+    }
+}
+
+#[test]
+fn a_rigid_structure_has_mobility_zero_and_says_so() {
+    // A triangle of three R joints is a rigid structure.
+    let mut b = MechanismBuilder::new("triangle");
+    for l in ["1", "2", "3"] {
+        b.link(l);
+    }
+    b.joint("J12", JointKind::Revolute, "1", "2")
+        .joint("J23", JointKind::Revolute, "2", "3")
+        .joint("J31", JointKind::Revolute, "3", "1");
+    let mech = b.build().unwrap();
+    let mut ws = Workspace::new(&mech);
+    for (j, p) in [
+        vec3(0.0, 0.0, 0.0),
+        vec3(1.0, 0.0, 0.0),
+        vec3(0.0, 1.0, 0.0),
+    ]
+    .iter()
+    .enumerate()
+    {
+        ws.set_joint_screws(&mech, JointId(j), &[planar_r(*p)])
+            .unwrap();
+    }
+    assert_eq!(analyse(&mech, &mut ws, Some(0)).unwrap().mobility, 0);
+    assert!(matches!(
+        solve_rates(&mech, &mut ws, &[Input::unit(JointId(0))]),
+        Err(VelocityError::Rigid { rank: 3 })
+    ));
+}
