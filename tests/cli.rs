@@ -1,0 +1,156 @@
+//! The `axode` binary end to end: JSON layout, table, and bad input giving a named
+//! error, a non-zero exit code and no panic.
+
+mod common;
+
+use std::process::{Command, Output};
+
+fn axode(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_axode"))
+        .args(args)
+        .output()
+        .expect("run axode")
+}
+
+fn write_tmp(name: &str, text: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("axode-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+const FOUR_BAR: &str = r#"{"name": "fb", "mobility": 1, "links": [1, 2, 3, 4], "ground": 1,
+ "joints": [
+  {"name": "J12", "type": "R", "links": [1, 2], "screws": [[0,0,1, 0,0,0]]},
+  {"name": "J23", "type": "R", "links": [2, 3], "screws": [[0,0,1, 1,0,0]]},
+  {"name": "J34", "type": "R", "links": [3, 4], "screws": [[0,0,1, 1.5,-2,0]]},
+  {"name": "J41", "type": "R", "links": [4, 1], "screws": [[0,0,1, 0,-2,0]]}],
+ "expected": []}"#;
+
+#[test]
+fn json_output_has_exactly_the_documented_layout() {
+    let f = common::fixtures_dir().join("schoenflies_hhhhp.json");
+    let out = axode(&["axes", f.to_str().unwrap(), "--format", "json"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    // serde_json's map sorts keys: compare the sets.
+    let top: Vec<&str> = v.as_object().unwrap().keys().map(|k| k.as_str()).collect();
+    assert_eq!(top, ["mechanism", "mobility", "pairs"]);
+    assert_eq!(v["mechanism"], "schoenflies_hhhhp");
+    assert_eq!(v["mobility"], 1);
+    let pairs = v["pairs"].as_array().unwrap();
+    assert_eq!(pairs.len(), 10);
+    for p in pairs {
+        let keys: Vec<&str> = p.as_object().unwrap().keys().map(|k| k.as_str()).collect();
+        assert_eq!(
+            keys,
+            ["a", "b", "direction", "motion", "pitch", "point", "twist"]
+        );
+        assert_eq!(p["twist"].as_array().unwrap().len(), 6);
+    }
+    // Link 5 relative to link 1 slides along (1,1,0)/sqrt2: a translation, no point, no pitch.
+    let p15 = pairs
+        .iter()
+        .find(|p| p["a"] == "1" && p["b"] == "5")
+        .unwrap();
+    assert_eq!(p15["motion"], "translation");
+    assert!(p15["point"].is_null() && p15["pitch"].is_null());
+    let d: Vec<f64> = p15["direction"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    let s = std::f64::consts::FRAC_1_SQRT_2;
+    assert!((d[0].abs() - s).abs() < 1e-12 && (d[1].abs() - s).abs() < 1e-12 && d[2].abs() < 1e-12);
+    // Link 2 relative to 1 turns at the unit input rate about J12 (pitch -5).
+    let p12 = pairs
+        .iter()
+        .find(|p| p["a"] == "1" && p["b"] == "2")
+        .unwrap();
+    assert_eq!(p12["twist"][2].as_f64().unwrap(), 1.0);
+    assert!((p12["pitch"].as_f64().unwrap() + 5.0).abs() < 1e-12);
+}
+
+#[test]
+fn table_output_is_aligned_and_the_demo_runs_without_a_file() {
+    let out = axode(&["axes"]);
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert!(lines[0].contains("mobility 1"), "{text}");
+    let header = lines[1];
+    let col = header.find("motion").unwrap();
+    assert_eq!(
+        lines.len(),
+        2 + 6,
+        "one row per pair of the 4-link demo:\n{text}"
+    );
+    for row in &lines[2..] {
+        assert!(
+            row[col..].starts_with("screw"),
+            "column 'motion' aligned:\n{text}"
+        );
+    }
+}
+
+fn assert_fails(args: &[&str], needle: &str) {
+    let out = axode(args);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{args:?}: {err}");
+    assert!(
+        err.contains(needle),
+        "{args:?}: stderr lacks `{needle}`:\n{err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+#[test]
+fn bad_input_names_the_offending_item() {
+    assert_fails(
+        &["axes", "/no/such/file.json"],
+        "cannot read `/no/such/file.json`",
+    );
+    let cases: Vec<(&str, String, &str)> = vec![
+        ("malformed.json", "{\"name\": \"x\", \"links\": [1, 2".into(), "not a valid fixture"),
+        ("unknown_link.json", FOUR_BAR.replace("\"links\": [3, 4]", "\"links\": [3, 9]"), "joint `J34` names unknown link `9`"),
+        (
+            "disconnected.json",
+            FOUR_BAR.replace("\"links\": [1, 2, 3, 4]", "\"links\": [1, 2, 3, 4, 7]"),
+            "links not connected to the ground `1`: 7",
+        ),
+        ("zero_axis.json", FOUR_BAR.replace("[[0,0,1, 1,0,0]]", "[[0,0,0, 0,0,0]]"), "joint `J23` screw 0 is zero"),
+        ("huge.json", FOUR_BAR.replace("1.5,-2,0", "1.5,-2e999,0"), "not a valid fixture"),
+        ("type.json", FOUR_BAR.replace("\"type\": \"R\", \"links\": [2, 3]", "\"type\": \"Q\", \"links\": [2, 3]"), "unknown joint type `Q`"),
+        ("count.json", FOUR_BAR.replace("[[0,0,1, 1,0,0]]", "[[0,0,1, 1,0,0], [0,0,0, 1,0,0]]"), "joint `J23` of type R needs 1 screw(s), got 2"),
+        ("short.json", FOUR_BAR.replace("[[0,0,1, 1,0,0]]", "[[0,0,1, 1,0]]"), "joint `J23` screw 0 has 5 components"),
+        ("dup.json", FOUR_BAR.replace("\"J34\"", "\"J23\""), "duplicate joint name `J23`"),
+        ("ground.json", FOUR_BAR.replace("\"ground\": 1", "\"ground\": 8"), "ground link `8`"),
+        ("self.json", FOUR_BAR.replace("[3, 4]", "[3, 3]"), "joint `J34` connects link `3` to itself"),
+        (
+            "driver.json",
+            FOUR_BAR.replace("\"expected\": []", "\"expected\": [], \"driver\": {\"joint\": \"J99\", \"rate\": 1}"),
+            "driver names unknown joint `J99`",
+        ),
+        (
+            "rigid.json",
+            FOUR_BAR.replace("\"links\": [1, 2, 3, 4]", "\"links\": [1, 2, 3, 4]").replace(
+                "{\"name\": \"J41\"",
+                "{\"name\": \"J13\", \"type\": \"R\", \"links\": [1, 3], \"screws\": [[0,0,1, 1,-1,0]]},\n  {\"name\": \"J41\"",
+            ),
+            "rigid at this instant",
+        ),
+    ];
+    for (name, text, needle) in cases {
+        let p = write_tmp(name, &text);
+        assert_fails(&["axes", p.to_str().unwrap()], needle);
+    }
+    // The base case itself is fine (so each failure above is due to its one change).
+    let ok = write_tmp("ok.json", FOUR_BAR);
+    assert!(axode(&["axes", ok.to_str().unwrap()]).status.success());
+}
