@@ -139,7 +139,7 @@ fn bad_input_names_the_offending_item() {
         ),
         (
             "rigid.json",
-            FOUR_BAR.replace("\"links\": [1, 2, 3, 4]", "\"links\": [1, 2, 3, 4]").replace(
+            FOUR_BAR.replace(
                 "{\"name\": \"J41\"",
                 "{\"name\": \"J13\", \"type\": \"R\", \"links\": [1, 3], \"screws\": [[0,0,1, 1,-1,0]]},\n  {\"name\": \"J41\"",
             ),

@@ -2,6 +2,8 @@
 //! rigid transforms, the twist -> ISA -> twist round trip, and the theorem of three axes
 //! `V_ik = V_ij + V_jk` on solved mechanisms.
 
+#![allow(clippy::needless_range_loop)] // joints are indexed by number, as in the thesis
+
 use axode::axis_table::{axis_table, compute_axis_table};
 use axode::math::{vec3, Iso3, Real, Rot3, Vec3};
 use axode::velocity::{analyse, solve_rates};
