@@ -52,11 +52,14 @@ pub mod cli;
 pub mod fixture;
 pub mod isa;
 pub mod joint;
+pub mod kinematics;
 mod linalg;
 pub mod math;
 pub mod mechanism;
+pub mod position;
 pub mod report;
 pub mod screw;
+pub mod urdf;
 pub mod velocity;
 pub mod workspace;
 

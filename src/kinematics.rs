@@ -1,0 +1,907 @@
+//! The immutable kinematic model of a closed chain loaded from URDF: every joint's
+//! placement in its parent link frame, its type and axis, the spanning tree and the
+//! loop closures, and the [`Mechanism`] (topology) the velocity analysis works on.
+//!
+//! ## Geometry
+//! Each joint `j` joins a parent link `P` and a child link `C`. Its *joint frame* `J`
+//! sits at `origin_j` in `P`'s frame; the joint's own motion is `M_j(q_j)`, a rigid
+//! motion expressed in `J`:
+//!
+//! | type | coordinates | `M(q)` |
+//! |---|---|---|
+//! | revolute, continuous | angle `q0` | `Rot(a, q0)` |
+//! | prismatic | length `q0` | `Trans(a q0)` |
+//! | helical (pitch h) | angle `q0` | `Rot(a, q0) Trans(h a q0)` |
+//! | cylindrical | angle `q0`, length `q1` | `Rot(a, q0) Trans(a q1)` |
+//! | universal | angles `q0, q1` | `Rot(a, q0) Rot(a2, q1)` (a2 turns with q0) |
+//! | spherical | a rotation `R` | `R` |
+//! | fixed | none | identity |
+//!
+//! For a **tree joint** the child's frame is the joint frame after the motion:
+//! `T_0_C = T_0_P origin_j M_j(q_j)`. A **closure** (a `<loop_joint>`, an extra
+//! `<joint>` whose child already has a parent, or a sidecar entry) does not place a
+//! link; it states that the joint frame seen from `link1 = P` (through the closure's own
+//! motion) and from `link2 = C` coincide:
+//!
+//! `T_a = T_0_P origin_j M_j(q_j)`, `T_b = T_0_C child_origin_j`, and the
+//! **closure error** is the twist `xi = log(T_a T_b^-1)` in the base frame (`[w; v_O]`),
+//! zero exactly when the loop is closed.
+//!
+//! ## Screws
+//! A change `dq` of a freedom with unit screw `S` (base frame, `[w; v_O]`) moves every
+//! link below the joint by `exp(S dq)` from the left, so to first order
+//! `xi(q + dq) = xi(q) + sum_f c_lf S_f dq_f`, with `c_lf = +1` for joints on the tree
+//! path from the root to `link1` of loop `l` (and the closure itself), `-1` on the path
+//! to `link2`, common joints cancelling. This is the loop-closure matrix of the velocity
+//! analysis ([`crate::velocity`]): the position solver's Jacobian and the velocity
+//! constraints are the same screws. The screw of a one-freedom joint is its axis carried
+//! into the base frame, `Ad(T_0_P origin_j) X`, with `X = [a; 0]` (R), `[0; a]` (P) or
+//! `[a; h a]` (H); the second axis of a universal joint is carried by
+//! `T_0_P origin_j Rot(a, q0)`; a spherical joint has the three rotations about the
+//! axes of `T_0_P origin_j` through its centre.
+//!
+//! ## Rigid bodies and the Mechanism
+//! A URDF `fixed` joint is not a freedom: links joined by fixed joints (tree or closure)
+//! form one rigid body, which is one link of the [`Mechanism`], named after its link
+//! nearest the root. The Mechanism's joints are the non-fixed URDF joints, with the
+//! URDF names. A prismatic joint that mimics an adjacent coaxial revolute
+//! (`q_P = m q_R + offset`) is a helical pair of pitch `m` between the outer links; the
+//! Mechanism gets an extra helical joint named `<prismatic>+<revolute>` between them,
+//! which closes a trivial loop and so adds exactly the mimic constraint to the velocity
+//! analysis.
+
+use crate::joint::JointKind;
+use crate::math::{Iso3, Real, Rot3, Vec3};
+use crate::mechanism::{JointId, Mechanism, MechanismBuilder};
+use crate::screw::Twist;
+use crate::urdf::UrdfError;
+use crate::velocity::VelocityError;
+use crate::workspace::Workspace;
+use nalgebra::{Translation3, Unit};
+use std::collections::HashMap;
+
+/// Joint types of the URDF loader (standard joints and `<loop_joint>` types).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum JointType {
+    /// Rotation about the axis (limited).
+    Revolute,
+    /// Rotation about the axis (unlimited).
+    Continuous,
+    /// Translation along the axis.
+    Prismatic,
+    /// Screw motion about the axis.
+    Helical {
+        /// Translation per radian (m/rad).
+        pitch: Real,
+    },
+    /// Rotation about and translation along the axis.
+    Cylindrical,
+    /// Rotation about `axis`, then about `axis2`.
+    Universal,
+    /// Ball joint.
+    Spherical,
+    /// No motion: the two links are one rigid body.
+    Fixed,
+}
+
+impl JointType {
+    /// Position coordinates held in the configuration vector (a spherical joint keeps
+    /// its rotation apart).
+    pub const fn coords(&self) -> usize {
+        match self {
+            JointType::Revolute
+            | JointType::Continuous
+            | JointType::Prismatic
+            | JointType::Helical { .. } => 1,
+            JointType::Cylindrical | JointType::Universal => 2,
+            JointType::Spherical | JointType::Fixed => 0,
+        }
+    }
+
+    /// Freedoms (dimension of the joint's screw system).
+    pub const fn freedoms(&self) -> usize {
+        match self {
+            JointType::Spherical => 3,
+            t => t.coords(),
+        }
+    }
+
+    /// The Mechanism joint kind (None for fixed).
+    pub fn kind(&self) -> Option<JointKind> {
+        Some(match *self {
+            JointType::Revolute | JointType::Continuous => JointKind::Revolute,
+            JointType::Prismatic => JointKind::Prismatic,
+            JointType::Helical { pitch } => JointKind::Helical { pitch },
+            JointType::Cylindrical => JointKind::Cylindrical,
+            JointType::Universal => JointKind::Universal,
+            JointType::Spherical => JointKind::Spherical,
+            JointType::Fixed => return None,
+        })
+    }
+
+    /// True for a type whose freedoms are lengths only (prismatic).
+    fn is_prismatic(&self) -> bool {
+        matches!(self, JointType::Prismatic)
+    }
+
+    /// Parses a URDF / `<loop_joint>` type name (`helical` needs its pitch).
+    pub fn parse(name: &str, pitch: Option<Real>) -> Option<JointType> {
+        Some(match name {
+            "revolute" => JointType::Revolute,
+            "continuous" => JointType::Continuous,
+            "prismatic" => JointType::Prismatic,
+            "helical" | "screw" => JointType::Helical { pitch: pitch? },
+            "cylindrical" => JointType::Cylindrical,
+            "universal" => JointType::Universal,
+            "spherical" | "ball" => JointType::Spherical,
+            "fixed" => JointType::Fixed,
+            _ => return None,
+        })
+    }
+}
+
+/// How a joint was declared.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Declared {
+    /// A standard `<joint>` (a tree joint, or a closure when its child already has a parent).
+    Joint,
+    /// A `<loop_joint>`.
+    LoopJoint,
+    /// An entry of a YAML closure sidecar.
+    Sidecar,
+}
+
+/// `value = multiplier * value(joint) + offset`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MimicSpec {
+    /// The master joint.
+    pub joint: String,
+    /// Multiplier (1 by default).
+    pub multiplier: Real,
+    /// Offset (0 by default).
+    pub offset: Real,
+}
+
+/// A link as read from the file.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LinkSpec {
+    /// Its name.
+    pub name: String,
+    /// True when it has an inertial, visual or collision element (false for dummy frames).
+    pub has_geometry: bool,
+}
+
+/// A joint as read from the file (tree joint or closure), before validation.
+#[derive(Clone, Debug, PartialEq)]
+pub struct JointSpec {
+    /// Its name.
+    pub name: String,
+    /// Its type.
+    pub jtype: JointType,
+    /// How it was declared.
+    pub declared: Declared,
+    /// Parent link (`<parent>`, `link1`).
+    pub parent: String,
+    /// Child link (`<child>`, `link2`).
+    pub child: String,
+    /// The joint frame in the parent's frame (`<origin>`, `link1` xyz/rpy).
+    pub origin: Iso3,
+    /// The joint frame in the child's frame (identity for standard joints; `link2` xyz/rpy).
+    pub child_origin: Iso3,
+    /// The axis in the joint frame (not yet normalised).
+    pub axis: Vec3,
+    /// The second axis of a universal joint.
+    pub axis2: Option<Vec3>,
+    /// A mimic relation.
+    pub mimic: Option<MimicSpec>,
+}
+
+/// A validated joint of the model.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ModelJoint {
+    /// Its name.
+    pub name: String,
+    /// Its type.
+    pub jtype: JointType,
+    /// How it was declared.
+    pub declared: Declared,
+    /// Parent link index (`link1` of a closure).
+    pub parent: usize,
+    /// Child link index (`link2` of a closure).
+    pub child: usize,
+    /// Joint frame in the parent's frame.
+    pub origin: Iso3,
+    /// Joint frame in the child's frame (identity for tree joints).
+    pub child_origin: Iso3,
+    /// Unit axis in the joint frame.
+    pub axis: Vec3,
+    /// Unit second axis (universal joints; `axis` otherwise).
+    pub axis2: Vec3,
+    /// True for a closure (not a tree edge).
+    pub closure: bool,
+    /// Index of its first coordinate in the configuration vector.
+    pub first_coord: usize,
+    /// Index of its rotation among the spherical joints' rotations.
+    pub sphere: Option<usize>,
+    /// Index of its first freedom (in the vector of all freedoms).
+    pub first_freedom: usize,
+    /// `(master joint index, multiplier, offset)`.
+    pub mimic: Option<(usize, Real, Real)>,
+    /// The Mechanism joint (None for fixed joints).
+    pub mech_joint: Option<JointId>,
+}
+
+/// A Mechanism joint made from two URDF joints: a prismatic mimicking a coaxial
+/// revolute (a helical pair). Its screw is `S_R + m S_P`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VirtualHelical {
+    /// The revolute (master).
+    pub revolute: usize,
+    /// The prismatic (mimic).
+    pub prismatic: usize,
+    /// The multiplier m.
+    pub multiplier: Real,
+    /// Its Mechanism joint.
+    pub mech_joint: JointId,
+}
+
+/// The immutable kinematic model.
+#[derive(Clone, Debug)]
+pub struct KinematicModel {
+    name: String,
+    links: Vec<LinkSpec>,
+    joints: Vec<ModelJoint>,
+    root: usize,
+    tree: Vec<usize>,
+    closures: Vec<usize>,
+    /// coef[l * njoints + j]: sign of joint j in loop l.
+    coef: Vec<Real>,
+    /// Mimic dependents of each joint: (joint, multiplier).
+    dependents: Vec<Vec<(usize, Real)>>,
+    body: Vec<usize>,
+    body_names: Vec<String>,
+    body_geometry: Vec<bool>,
+    mechanism: Mechanism,
+    helical: Vec<VirtualHelical>,
+    coords: usize,
+    spheres: usize,
+    freedoms: usize,
+    /// Freedom -> (joint, k).
+    freedom_joint: Vec<(usize, usize)>,
+    length: Real,
+    joint_index: HashMap<String, usize>,
+    link_index: HashMap<String, usize>,
+}
+
+fn unit_or_err(v: Vec3, joint: &str) -> Result<Vec3, UrdfError> {
+    let n = v.norm();
+    if !(n.is_finite() && n > 1e-12) {
+        return Err(UrdfError::ZeroAxis {
+            joint: joint.to_string(),
+        });
+    }
+    Ok(v / n)
+}
+
+fn find(set: &mut [usize], i: usize) -> usize {
+    let mut r = i;
+    let mut guard = 0;
+    while set[r] != r && guard < set.len() {
+        r = set[r];
+        guard += 1;
+    }
+    r
+}
+
+impl KinematicModel {
+    /// Validates links and joints (in document order) and builds the model.
+    ///
+    /// Checks, in this order: duplicate link and joint names, joints naming missing
+    /// links, zero (or parallel universal) axes, the root (the first link that is no
+    /// joint's child), links not reachable from the root through tree joints, closures
+    /// between frames of one rigid body, and mimic relations. The first standard joint
+    /// naming a child is its tree joint; any later one closes a loop.
+    pub fn build(
+        name: &str,
+        links: Vec<LinkSpec>,
+        specs: Vec<JointSpec>,
+    ) -> Result<KinematicModel, UrdfError> {
+        let mut link_index = HashMap::new();
+        for (i, l) in links.iter().enumerate() {
+            if link_index.insert(l.name.clone(), i).is_some() {
+                return Err(UrdfError::DuplicateLink {
+                    name: l.name.clone(),
+                });
+            }
+        }
+        let mut joint_index = HashMap::new();
+        for (i, j) in specs.iter().enumerate() {
+            if joint_index.insert(j.name.clone(), i).is_some() {
+                return Err(UrdfError::DuplicateJoint {
+                    name: j.name.clone(),
+                });
+            }
+        }
+        let n = links.len();
+        let mut has_parent = vec![None::<usize>; n];
+        let mut joints = Vec::with_capacity(specs.len());
+        let (mut coords, mut spheres, mut freedoms) = (0, 0, 0);
+        let mut freedom_joint = Vec::new();
+        for (i, s) in specs.iter().enumerate() {
+            let get = |l: &String| {
+                link_index
+                    .get(l)
+                    .copied()
+                    .ok_or_else(|| UrdfError::MissingLink {
+                        joint: s.name.clone(),
+                        link: l.clone(),
+                    })
+            };
+            let (p, c) = (get(&s.parent)?, get(&s.child)?);
+            let needs_axis = !matches!(s.jtype, JointType::Fixed | JointType::Spherical);
+            let axis = if needs_axis {
+                unit_or_err(s.axis, &s.name)?
+            } else {
+                s.axis.try_normalize(1e-12).unwrap_or_else(Vec3::x)
+            };
+            let axis2 = if s.jtype == JointType::Universal {
+                let a2 = s.axis2.ok_or_else(|| UrdfError::Missing {
+                    item: format!("universal joint `{}`", s.name),
+                    what: "<axis2 xyz=...>".into(),
+                })?;
+                let a2 = unit_or_err(a2, &s.name)?;
+                if a2.cross(&axis).norm() < 1e-9 {
+                    return Err(UrdfError::ParallelAxes {
+                        joint: s.name.clone(),
+                    });
+                }
+                a2
+            } else {
+                axis
+            };
+            if p == c {
+                return Err(UrdfError::ClosureWithinBody {
+                    joint: s.name.clone(),
+                    link1: s.parent.clone(),
+                    link2: s.child.clone(),
+                });
+            }
+            let closure = match s.declared {
+                Declared::Joint => has_parent[c].is_some(),
+                _ => true,
+            };
+            if !closure {
+                has_parent[c] = Some(i);
+            }
+            let sphere = (s.jtype == JointType::Spherical).then(|| {
+                spheres += 1;
+                spheres - 1
+            });
+            for k in 0..s.jtype.freedoms() {
+                freedom_joint.push((i, k));
+            }
+            joints.push(ModelJoint {
+                name: s.name.clone(),
+                jtype: s.jtype,
+                declared: s.declared,
+                parent: p,
+                child: c,
+                origin: s.origin,
+                child_origin: if closure { s.child_origin } else { Iso3::identity() },
+                axis,
+                axis2,
+                closure,
+                first_coord: coords,
+                sphere,
+                first_freedom: freedoms,
+                mimic: None,
+                mech_joint: None,
+            });
+            coords += s.jtype.coords();
+            freedoms += s.jtype.freedoms();
+        }
+        let root = (0..n)
+            .find(|&l| has_parent[l].is_none())
+            .ok_or(UrdfError::NoRoot)?;
+        // Breadth-first tree order from the root.
+        let mut children: Vec<Vec<usize>> = vec![Vec::new(); n];
+        for (i, j) in joints.iter().enumerate() {
+            if !j.closure {
+                children[j.parent].push(i);
+            }
+        }
+        let mut reached = vec![false; n];
+        reached[root] = true;
+        let mut tree = Vec::with_capacity(n);
+        let mut queue = std::collections::VecDeque::from([root]);
+        while let Some(l) = queue.pop_front() {
+            for &j in &children[l] {
+                let c = joints[j].child;
+                if !reached[c] {
+                    reached[c] = true;
+                    tree.push(j);
+                    queue.push_back(c);
+                }
+            }
+        }
+        if tree.len() + 1 != n {
+            return Err(UrdfError::NotConnected {
+                root: links[root].name.clone(),
+                links: (0..n)
+                    .filter(|&l| !reached[l])
+                    .map(|l| links[l].name.clone())
+                    .collect(),
+            });
+        }
+        let closures: Vec<usize> = (0..joints.len()).filter(|&j| joints[j].closure).collect();
+
+        // Rigid bodies: union of links joined by fixed joints.
+        let mut set: Vec<usize> = (0..n).collect();
+        let mut order_pos = vec![0usize; n];
+        order_pos[root] = 0;
+        for (k, &j) in tree.iter().enumerate() {
+            order_pos[joints[j].child] = k + 1;
+        }
+        for j in &joints {
+            if j.jtype != JointType::Fixed {
+                continue;
+            }
+            let (a, b) = (find(&mut set, j.parent), find(&mut set, j.child));
+            if a == b {
+                return Err(UrdfError::ClosureWithinBody {
+                    joint: j.name.clone(),
+                    link1: links[j.parent].name.clone(),
+                    link2: links[j.child].name.clone(),
+                });
+            }
+            // The representative is the link nearest the root.
+            if order_pos[a] < order_pos[b] {
+                set[b] = a;
+            } else {
+                set[a] = b;
+            }
+        }
+        let reps: Vec<usize> = (0..n).map(|l| find(&mut set, l)).collect();
+        let mut body_of_rep = HashMap::new();
+        let mut body_names = Vec::new();
+        // Bodies numbered in tree order, the root's body first.
+        let mut link_order = vec![root];
+        link_order.extend(tree.iter().map(|&j| joints[j].child));
+        for &l in &link_order {
+            body_of_rep.entry(reps[l]).or_insert_with(|| {
+                body_names.push(links[reps[l]].name.clone());
+                body_names.len() - 1
+            });
+        }
+        let body: Vec<usize> = (0..n).map(|l| body_of_rep[&reps[l]]).collect();
+        let mut body_geometry = vec![false; body_names.len()];
+        for (l, spec) in links.iter().enumerate() {
+            body_geometry[body[l]] |= spec.has_geometry;
+        }
+        for j in &joints {
+            if j.jtype != JointType::Fixed && body[j.parent] == body[j.child] {
+                return Err(UrdfError::ClosureWithinBody {
+                    joint: j.name.clone(),
+                    link1: links[j.parent].name.clone(),
+                    link2: links[j.child].name.clone(),
+                });
+            }
+        }
+
+        // Mimic relations.
+        let mut dependents = vec![Vec::new(); joints.len()];
+        let mut helical_pairs = Vec::new();
+        for (i, s) in specs.iter().enumerate() {
+            let Some(m) = &s.mimic else { continue };
+            let bad = || UrdfError::BadMimic {
+                joint: s.name.clone(),
+                master: m.joint.clone(),
+            };
+            let master = *joint_index.get(&m.joint).ok_or_else(bad)?;
+            if master == i
+                || specs[master].mimic.is_some()
+                || joints[master].jtype.coords() != 1
+                || joints[i].jtype.coords() != 1
+                || joints[i].closure
+            {
+                return Err(bad());
+            }
+            joints[i].mimic = Some((master, m.multiplier, m.offset));
+            dependents[master].push((i, m.multiplier));
+            let (jm, jp) = (&joints[master], &joints[i]);
+            let revolute = matches!(jm.jtype, JointType::Revolute | JointType::Continuous);
+            let adjacent = !jm.closure && (jm.child == jp.parent || jp.child == jm.parent);
+            if !(revolute && jp.jtype.is_prismatic() && adjacent) {
+                return Err(UrdfError::UnsupportedMimic {
+                    joint: s.name.clone(),
+                    master: m.joint.clone(),
+                });
+            }
+            helical_pairs.push((master, i, m.multiplier));
+        }
+
+        let mut model = KinematicModel {
+            name: name.to_string(),
+            links,
+            joints,
+            root,
+            tree,
+            closures,
+            coef: Vec::new(),
+            dependents,
+            body,
+            body_names,
+            body_geometry,
+            mechanism: MechanismBuilder::new(name).build().unwrap_or_else(|_| {
+                // Placeholder replaced below; a one-link mechanism always builds.
+                let mut b = MechanismBuilder::new(name);
+                b.link("_");
+                b.build().expect("one link")
+            }),
+            helical: Vec::new(),
+            coords,
+            spheres,
+            freedoms,
+            freedom_joint,
+            length: 1.0,
+            joint_index: HashMap::new(),
+            link_index,
+        };
+        model.joint_index = model
+            .joints
+            .iter()
+            .enumerate()
+            .map(|(i, j)| (j.name.clone(), i))
+            .collect();
+
+        // Coaxiality of the helical pairs, checked at the reference pose.
+        let q0 = vec![0.0; coords];
+        let s0 = vec![Rot3::identity(); spheres];
+        let mut poses = vec![Iso3::identity(); n];
+        model.link_poses(&q0, &s0, &mut poses);
+        for &(r, p, _) in &helical_pairs {
+            let fr = poses[model.joints[r].parent] * model.joints[r].origin;
+            let fp = poses[model.joints[p].parent] * model.joints[p].origin;
+            let (ar, ap) = (fr.rotation * model.joints[r].axis, fp.rotation * model.joints[p].axis);
+            let offset = fp.translation.vector - fr.translation.vector;
+            let off_axis = (offset - ar * offset.dot(&ar)).norm();
+            if ar.cross(&ap).norm() > 1e-9 || off_axis > 1e-9 * (1.0 + offset.norm()) {
+                return Err(UrdfError::UnsupportedMimic {
+                    joint: model.joints[p].name.clone(),
+                    master: model.joints[r].name.clone(),
+                });
+            }
+        }
+        // Characteristic length: spread of the joint frames about their centroid.
+        let centres: Vec<Vec3> = model
+            .joints
+            .iter()
+            .map(|j| (poses[j.parent] * j.origin).translation.vector)
+            .collect();
+        if !centres.is_empty() {
+            let c = centres.iter().sum::<Vec3>() / centres.len() as Real;
+            let l = centres.iter().map(|p| (p - c).norm()).fold(0.0, Real::max);
+            model.length = if l > 1e-9 { l } else { 1.0 };
+        }
+
+        // Loop coefficients: +1 on the path to link1, -1 on the path to link2.
+        let nj = model.joints.len();
+        let mut path: Vec<Vec<usize>> = vec![Vec::new(); n];
+        for &j in &model.tree {
+            let mut p = path[model.joints[j].parent].clone();
+            p.push(j);
+            path[model.joints[j].child] = p;
+        }
+        model.coef = vec![0.0; model.closures.len() * nj];
+        for (l, &c) in model.closures.iter().enumerate() {
+            let row = &mut model.coef[l * nj..(l + 1) * nj];
+            for &j in &path[model.joints[c].parent] {
+                row[j] += 1.0;
+            }
+            for &j in &path[model.joints[c].child] {
+                row[j] -= 1.0;
+            }
+            row[c] += 1.0;
+        }
+
+        // The Mechanism: bodies as links, non-fixed joints, virtual helical pairs.
+        let mut b = MechanismBuilder::new(name);
+        for bn in &model.body_names {
+            b.link(bn.clone());
+        }
+        b.ground(model.body_names[model.body[model.root]].clone());
+        let mut count = 0;
+        for j in model.joints.iter_mut() {
+            if let Some(kind) = j.jtype.kind() {
+                b.joint(
+                    j.name.clone(),
+                    kind,
+                    model.body_names[model.body[j.parent]].clone(),
+                    model.body_names[model.body[j.child]].clone(),
+                );
+                j.mech_joint = Some(JointId(count));
+                count += 1;
+            }
+        }
+        for &(r, p, m) in &helical_pairs {
+            let (jr, jp) = (&model.joints[r], &model.joints[p]);
+            // Outer links: R = a->b, P = b->c (or P = a->b, R = b->c).
+            let (a, c) = if jr.child == jp.parent {
+                (jr.parent, jp.child)
+            } else {
+                (jp.parent, jr.child)
+            };
+            let fr = poses[jr.parent] * jr.origin;
+            let fp = poses[jp.parent] * jp.origin;
+            let pitch = m * (fr.rotation * jr.axis).dot(&(fp.rotation * jp.axis));
+            b.joint(
+                format!("{}+{}", jp.name, jr.name),
+                JointKind::Helical { pitch },
+                model.body_names[model.body[a]].clone(),
+                model.body_names[model.body[c]].clone(),
+            );
+            model.helical.push(VirtualHelical {
+                revolute: r,
+                prismatic: p,
+                multiplier: m,
+                mech_joint: JointId(count),
+            });
+            count += 1;
+        }
+        model.mechanism = b.build()?;
+        Ok(model)
+    }
+
+    /// The model's name (the URDF robot name).
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+    /// Every URDF link, in document order.
+    pub fn links(&self) -> &[LinkSpec] {
+        &self.links
+    }
+    /// Every joint (tree joints and closures), in declaration order.
+    pub fn joints(&self) -> &[ModelJoint] {
+        &self.joints
+    }
+    /// Index of the root link.
+    pub fn root(&self) -> usize {
+        self.root
+    }
+    /// Tree joints in breadth-first order (a parent is placed before its child).
+    pub fn tree(&self) -> &[usize] {
+        &self.tree
+    }
+    /// The closures (one loop each).
+    pub fn closures(&self) -> &[usize] {
+        &self.closures
+    }
+    /// Sign of joint `j` in loop `l` (see the module docs).
+    pub fn loop_coef(&self, l: usize, j: usize) -> Real {
+        self.coef[l * self.joints.len() + j]
+    }
+    /// The joints that mimic joint `j`, with their multipliers.
+    pub fn dependents(&self, j: usize) -> &[(usize, Real)] {
+        &self.dependents[j]
+    }
+    /// The Mechanism (rigid bodies and non-fixed joints) for the velocity analysis.
+    pub fn mechanism(&self) -> &Mechanism {
+        &self.mechanism
+    }
+    /// The helical pairs made from a prismatic mimicking a revolute.
+    pub fn virtual_helical(&self) -> &[VirtualHelical] {
+        &self.helical
+    }
+    /// Rigid body (Mechanism link index) of URDF link `l`.
+    pub fn body_of(&self, l: usize) -> usize {
+        self.body[l]
+    }
+    /// True when some link of body `b` has an inertial, visual or collision element.
+    pub fn body_has_geometry(&self, b: usize) -> bool {
+        self.body_geometry[b]
+    }
+    /// Names of the Mechanism links that are not dummy frames: the default selection
+    /// of the axis table.
+    pub fn default_links(&self) -> Vec<String> {
+        self.body_names
+            .iter()
+            .zip(&self.body_geometry)
+            .filter(|(_, g)| **g)
+            .map(|(n, _)| n.clone())
+            .collect()
+    }
+    /// Length of the configuration vector.
+    pub fn coords(&self) -> usize {
+        self.coords
+    }
+    /// Number of spherical joints (rotations kept apart from the configuration vector).
+    pub fn spheres(&self) -> usize {
+        self.spheres
+    }
+    /// Number of freedoms of all joints.
+    pub fn freedoms(&self) -> usize {
+        self.freedoms
+    }
+    /// Joint and local index of freedom `f`.
+    pub fn freedom_joint(&self, f: usize) -> (usize, usize) {
+        self.freedom_joint[f]
+    }
+    /// The characteristic length (m): radius of the joint frames about their centroid
+    /// at the reference pose.
+    pub fn length(&self) -> Real {
+        self.length
+    }
+    /// Looks a joint up by name.
+    pub fn joint_id(&self, name: &str) -> Option<usize> {
+        self.joint_index.get(name).copied()
+    }
+    /// Looks a URDF link up by name.
+    pub fn link_id(&self, name: &str) -> Option<usize> {
+        self.link_index.get(name).copied()
+    }
+
+    /// The motion `M_j(q)` of joint `j` in its joint frame.
+    pub fn joint_motion(&self, j: usize, q: &[Real], sph: &[Rot3]) -> Iso3 {
+        let jt = &self.joints[j];
+        let c = jt.first_coord;
+        let ax = Unit::new_unchecked(jt.axis);
+        match jt.jtype {
+            JointType::Revolute | JointType::Continuous => {
+                Iso3::from_parts(Translation3::identity(), Rot3::from_axis_angle(&ax, q[c]))
+            }
+            JointType::Prismatic => {
+                Iso3::from_parts(Translation3::from(jt.axis * q[c]), Rot3::identity())
+            }
+            JointType::Helical { pitch } => Iso3::from_parts(
+                Translation3::from(jt.axis * (pitch * q[c])),
+                Rot3::from_axis_angle(&ax, q[c]),
+            ),
+            JointType::Cylindrical => Iso3::from_parts(
+                Translation3::from(jt.axis * q[c + 1]),
+                Rot3::from_axis_angle(&ax, q[c]),
+            ),
+            JointType::Universal => Iso3::from_parts(
+                Translation3::identity(),
+                Rot3::from_axis_angle(&ax, q[c])
+                    * Rot3::from_axis_angle(&Unit::new_unchecked(jt.axis2), q[c + 1]),
+            ),
+            JointType::Spherical => {
+                Iso3::from_parts(Translation3::identity(), sph[jt.sphere.unwrap_or(0)])
+            }
+            JointType::Fixed => Iso3::identity(),
+        }
+    }
+
+    /// Pose of every URDF link in the root frame (`poses[l] = T_0_l`), down the tree.
+    /// No allocation.
+    pub fn link_poses(&self, q: &[Real], sph: &[Rot3], poses: &mut [Iso3]) {
+        poses[self.root] = Iso3::identity();
+        for &j in &self.tree {
+            let jt = &self.joints[j];
+            poses[jt.child] = poses[jt.parent] * jt.origin * self.joint_motion(j, q, sph);
+        }
+    }
+
+    /// The closure error `xi = log(T_a T_b^-1)` of loop `l` (base frame, `[w; v_O]`).
+    pub fn closure_error(&self, l: usize, q: &[Real], sph: &[Rot3], poses: &[Iso3]) -> Twist {
+        let j = self.closures[l];
+        let jt = &self.joints[j];
+        let ta = poses[jt.parent] * jt.origin * self.joint_motion(j, q, sph);
+        let tb = poses[jt.child] * jt.child_origin;
+        log_se3(&(ta * tb.inverse()))
+    }
+
+    /// The unit screws of joint `j` (base frame) into `out` (length = its freedoms).
+    pub fn joint_screws(&self, j: usize, q: &[Real], poses: &[Iso3], out: &mut [Twist]) {
+        let jt = &self.joints[j];
+        let f = poses[jt.parent] * jt.origin;
+        let a = jt.axis;
+        let z = Vec3::zeros();
+        match jt.jtype {
+            JointType::Revolute | JointType::Continuous => {
+                out[0] = Twist::new(a, z).transformed(&f)
+            }
+            JointType::Prismatic => out[0] = Twist::new(z, a).transformed(&f),
+            JointType::Helical { pitch } => out[0] = Twist::new(a, a * pitch).transformed(&f),
+            JointType::Cylindrical => {
+                out[0] = Twist::new(a, z).transformed(&f);
+                out[1] = Twist::new(z, a).transformed(&f);
+            }
+            JointType::Universal => {
+                out[0] = Twist::new(a, z).transformed(&f);
+                let r = Rot3::from_axis_angle(&Unit::new_unchecked(a), q[jt.first_coord]);
+                out[1] = Twist::new(r * jt.axis2, z).transformed(&f);
+            }
+            JointType::Spherical => {
+                for (k, o) in out.iter_mut().enumerate().take(3) {
+                    let mut e = Vec3::zeros();
+                    e[k] = 1.0;
+                    *o = Twist::new(e, z).transformed(&f);
+                }
+            }
+            JointType::Fixed => {}
+        }
+    }
+
+    /// Computes every Mechanism joint's unit screws at the configuration (q, sph) with
+    /// link poses `poses` (from [`KinematicModel::link_poses`]) and writes them into
+    /// `ws` with [`Workspace::set_joint_screws`]. No allocation.
+    pub fn write_screws(
+        &self,
+        q: &[Real],
+        poses: &[Iso3],
+        ws: &mut Workspace,
+    ) -> Result<(), VelocityError> {
+        let mut buf = [Twist::ZERO; 3];
+        for (j, jt) in self.joints.iter().enumerate() {
+            let Some(mj) = jt.mech_joint else { continue };
+            let nf = jt.jtype.freedoms();
+            self.joint_screws(j, q, poses, &mut buf[..nf]);
+            ws.set_joint_screws(&self.mechanism, mj, &buf[..nf])?;
+        }
+        for h in &self.helical {
+            let mut r = [Twist::ZERO];
+            let mut p = [Twist::ZERO];
+            self.joint_screws(h.revolute, q, poses, &mut r);
+            self.joint_screws(h.prismatic, q, poses, &mut p);
+            ws.set_joint_screws(&self.mechanism, h.mech_joint, &[r[0] + p[0] * h.multiplier])?;
+        }
+        Ok(())
+    }
+}
+
+/// The logarithm of a rigid motion as a twist `[w; v_O]` (the motion is `exp` of it for
+/// unit time): `w` is the rotation vector of `R`, and `v = V(w)^-1 p` with
+/// `V = I + (1 - cos t)/t^2 [w] + (t - sin t)/t^3 [w]^2`, `t = |w|`, whose inverse is
+/// `V^-1 = I - [w]/2 + (1 - t sin t / (2 (1 - cos t)))/t^2 [w]^2`.
+pub fn log_se3(t: &Iso3) -> Twist {
+    let w = t.rotation.scaled_axis();
+    let p = t.translation.vector;
+    let th = w.norm();
+    let wp = w.cross(&p);
+    let wwp = w.cross(&wp);
+    let c = if th < 1e-6 {
+        1.0 / 12.0 + th * th / 720.0
+    } else {
+        (1.0 - th * th.sin() / (2.0 * (1.0 - th.cos()))) / (th * th)
+    };
+    Twist::new(w, p - wp * 0.5 + wwp * c)
+}
+
+/// The rigid motion `exp(xi)` of a twist `[w; v_O]` (inverse of [`log_se3`]).
+pub fn exp_se3(xi: &Twist) -> Iso3 {
+    let w = xi.w;
+    let th = w.norm();
+    let (a, b) = if th < 1e-6 {
+        (0.5 - th * th / 24.0, 1.0 / 6.0 - th * th / 120.0)
+    } else {
+        ((1.0 - th.cos()) / (th * th), (th - th.sin()) / (th * th * th))
+    };
+    let wv = w.cross(&xi.v);
+    let p = xi.v + wv * a + w.cross(&wv) * b;
+    Iso3::from_parts(Translation3::from(p), Rot3::from_scaled_axis(w))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn log_inverts_exp() {
+        for xi in [
+            Twist::from_array([0.3, -0.2, 0.9, 0.1, 0.5, -0.7]),
+            Twist::from_array([0.0, 0.0, 1e-9, 0.1, 0.0, 0.0]),
+            Twist::from_array([0.0, 0.0, 3.0, 1.0, 2.0, 0.5]),
+        ] {
+            let back = log_se3(&exp_se3(&xi));
+            assert!((back - xi).magnitude(1.0) < 1e-12, "{back:?} vs {xi:?}");
+        }
+        // A rotation of 1 rad about z through (1, 0, 0): v_O = r x w = (0, -1, 0).
+        let t = Iso3::translation(1.0, 0.0, 0.0)
+            * Iso3::rotation(Vec3::new(0.0, 0.0, 1.0))
+            * Iso3::translation(-1.0, 0.0, 0.0);
+        let xi = log_se3(&t);
+        assert!((xi.w - Vec3::z()).norm() < 1e-14);
+        assert!((xi.v - Vec3::new(0.0, -1.0, 0.0)).norm() < 1e-14);
+    }
+}
