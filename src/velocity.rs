@@ -85,6 +85,22 @@ pub enum VelocityError {
         /// The index asked for.
         freedom: usize,
     },
+    /// An input names a joint the mechanism does not have.
+    #[error("input names joint index {index}, but the mechanism has {joints} joints")]
+    UnknownJoint {
+        /// The index given.
+        index: usize,
+        /// Number of joints.
+        joints: usize,
+    },
+    /// More inputs than joint freedoms (some must repeat).
+    #[error("{given} inputs for a mechanism with {freedoms} joint freedoms")]
+    TooManyInputs {
+        /// Number of inputs given.
+        given: usize,
+        /// Number of freedoms.
+        freedoms: usize,
+    },
     /// An input rate is NaN or infinite.
     #[error("input rate of joint `{joint}` is not finite")]
     NonFiniteRate {
@@ -302,8 +318,20 @@ pub fn solve_rates(
         });
     }
     let k = inputs.len();
+    if k > f {
+        return Err(VelocityError::TooManyInputs {
+            given: k,
+            freedoms: f,
+        });
+    }
     // M (k x mobility): the null-basis rows of the input freedoms.
     for (i, input) in inputs.iter().enumerate() {
+        if input.joint.0 >= mech.joints().len() {
+            return Err(VelocityError::UnknownJoint {
+                index: input.joint.0,
+                joints: mech.joints().len(),
+            });
+        }
         let joint = mech.joint(input.joint);
         if input.freedom >= joint.kind.dof() {
             return Err(VelocityError::UnknownFreedom {

@@ -457,3 +457,80 @@ fn a_rigid_structure_has_mobility_zero_and_says_so() {
         Err(VelocityError::Rigid { rank: 3 })
     ));
 }
+
+#[test]
+fn bad_inputs_are_errors_that_name_the_joint() {
+    let mech = four_bar();
+    let mut ws = Workspace::new(&mech);
+    for (j, x) in [0.0, 0.1, 0.35, 0.3].iter().enumerate() {
+        ws.set_joint_screws(
+            &mech,
+            JointId(j),
+            &[planar_r(vec3(*x, 0.1 * j as Real, 0.0))],
+        )
+        .unwrap();
+    }
+    analyse(&mech, &mut ws, Some(1)).unwrap();
+    let nan = Input {
+        joint: JointId(1),
+        freedom: 0,
+        rate: Real::NAN,
+    };
+    let msg = solve_rates(&mech, &mut ws, &[nan]).unwrap_err().to_string();
+    assert_eq!(msg, "input rate of joint `J23` is not finite");
+    let bad_freedom = Input {
+        joint: JointId(0),
+        freedom: 1,
+        rate: 1.0,
+    };
+    assert!(matches!(
+        solve_rates(&mech, &mut ws, &[bad_freedom]),
+        Err(VelocityError::UnknownFreedom {
+            dof: 1,
+            freedom: 1,
+            ..
+        })
+    ));
+    assert!(matches!(
+        solve_rates(&mech, &mut ws, &[Input::unit(JointId(7))]),
+        Err(VelocityError::UnknownJoint {
+            index: 7,
+            joints: 4
+        })
+    ));
+    assert!(matches!(
+        solve_rates(&mech, &mut ws, &[Input::unit(JointId(0)); 5]),
+        Err(VelocityError::TooManyInputs {
+            given: 5,
+            freedoms: 4
+        })
+    ));
+    // Two inputs that agree are fine; two that contradict the loop closure are not.
+    solve_rates(&mech, &mut ws, &[Input::unit(JointId(0))]).unwrap();
+    let r23 = ws.rate_of(&mech, JointId(1), 0);
+    let agree = Input {
+        joint: JointId(1),
+        freedom: 0,
+        rate: r23,
+    };
+    solve_rates(&mech, &mut ws, &[Input::unit(JointId(0)), agree]).unwrap();
+    let conflict = Input {
+        joint: JointId(1),
+        freedom: 0,
+        rate: r23 + 1.0,
+    };
+    assert!(matches!(
+        solve_rates(&mech, &mut ws, &[Input::unit(JointId(0)), conflict]),
+        Err(VelocityError::InconsistentInputs { .. })
+    ));
+    // A zero or non-finite screw is refused when set.
+    let e = ws.set_joint_screws(
+        &mech,
+        JointId(2),
+        &[Twist::new(vec3(0.0, 0.0, Real::INFINITY), Vec3::zeros())],
+    );
+    assert_eq!(
+        e.unwrap_err().to_string(),
+        "joint `J34` screw 0 has a non-finite component"
+    );
+}
