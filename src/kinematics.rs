@@ -387,7 +387,11 @@ impl KinematicModel {
                 parent: p,
                 child: c,
                 origin: s.origin,
-                child_origin: if closure { s.child_origin } else { Iso3::identity() },
+                child_origin: if closure {
+                    s.child_origin
+                } else {
+                    Iso3::identity()
+                },
                 axis,
                 axis2,
                 closure,
@@ -464,9 +468,9 @@ impl KinematicModel {
         let reps: Vec<usize> = (0..n).map(|l| find(&mut set, l)).collect();
         let mut body_of_rep = HashMap::new();
         let mut body_names = Vec::new();
-        // Bodies numbered in tree order, the root's body first.
+        // Bodies numbered in document order of their links, the root's body first.
         let mut link_order = vec![root];
-        link_order.extend(tree.iter().map(|&j| joints[j].child));
+        link_order.extend((0..n).filter(|&l| l != root));
         for &l in &link_order {
             body_of_rep.entry(reps[l]).or_insert_with(|| {
                 body_names.push(links[reps[l]].name.clone());
@@ -562,7 +566,10 @@ impl KinematicModel {
         for &(r, p, _) in &helical_pairs {
             let fr = poses[model.joints[r].parent] * model.joints[r].origin;
             let fp = poses[model.joints[p].parent] * model.joints[p].origin;
-            let (ar, ap) = (fr.rotation * model.joints[r].axis, fp.rotation * model.joints[p].axis);
+            let (ar, ap) = (
+                fr.rotation * model.joints[r].axis,
+                fp.rotation * model.joints[p].axis,
+            );
             let offset = fp.translation.vector - fr.translation.vector;
             let off_axis = (offset - ar * offset.dot(&ar)).norm();
             if ar.cross(&ap).norm() > 1e-9 || off_axis > 1e-9 * (1.0 + offset.norm()) {
@@ -875,7 +882,10 @@ pub fn exp_se3(xi: &Twist) -> Iso3 {
     let (a, b) = if th < 1e-6 {
         (0.5 - th * th / 24.0, 1.0 / 6.0 - th * th / 120.0)
     } else {
-        ((1.0 - th.cos()) / (th * th), (th - th.sin()) / (th * th * th))
+        (
+            (1.0 - th.cos()) / (th * th),
+            (th - th.sin()) / (th * th * th),
+        )
     };
     let wv = w.cross(&xi.v);
     let p = xi.v + wv * a + w.cross(&wv) * b;
