@@ -56,6 +56,7 @@ pub mod kinematics;
 mod linalg;
 pub mod math;
 pub mod mechanism;
+pub mod msg;
 pub mod position;
 pub mod report;
 pub mod screw;

@@ -1,0 +1,24 @@
+# The ROS 2 interface package axode_msgs. Build it in a colcon workspace that contains
+# this repository (or a link to this msg/ directory):
+#   colcon build --packages-select axode_msgs && source install/setup.bash
+#   ros2 topic echo /axode/axes axode_msgs/msg/ScrewAxisArray
+cmake_minimum_required(VERSION 3.8)
+project(axode_msgs)
+
+find_package(ament_cmake REQUIRED)
+find_package(rosidl_default_generators REQUIRED)
+find_package(std_msgs REQUIRED)
+find_package(geometry_msgs REQUIRED)
+
+# The .msg files live directly in this directory (the Rust crate reads them too), so they
+# are given as "<base>:<relative path>" with the base one level up: rosidl then sees
+# msg/ScrewAxis.msg, as for an ordinary package layout.
+get_filename_component(AXODE_MSG_BASE "${CMAKE_CURRENT_SOURCE_DIR}/.." ABSOLUTE)
+rosidl_generate_interfaces(${PROJECT_NAME}
+  "${AXODE_MSG_BASE}:msg/ScrewAxis.msg"
+  "${AXODE_MSG_BASE}:msg/ScrewAxisArray.msg"
+  DEPENDENCIES std_msgs geometry_msgs
+)
+
+ament_export_dependencies(rosidl_default_runtime)
+ament_package()

@@ -1,0 +1,34 @@
+# The instantaneous screw axis (ISA) of the motion of link b relative to link a at one
+# instant, expressed in the frame of the enclosing ScrewAxisArray's header.
+
+uint8 MOTION_SCREW=0
+uint8 MOTION_TRANSLATION=1
+uint8 MOTION_REST=2
+
+uint8 CLASS_SECONDARY=0
+uint8 CLASS_PRIMARY=1
+uint8 CLASS_KENNEDY=2
+uint8 CLASS_INDETERMINATE=3
+
+# Link names: the motion of b relative to a.
+string a
+string b
+# MOTION_SCREW: a finite axis (pitch 0 for a rotation); MOTION_TRANSLATION: the axis is at
+# infinity (pitch infinite); MOTION_REST: no relative motion at this instant.
+uint8 motion
+# CLASS_PRIMARY: a one-freedom joint joins a and b and this is its axis;
+# CLASS_SECONDARY: found by the velocity analysis; CLASS_KENNEDY / CLASS_INDETERMINATE:
+# located by the theorem of three axes directly / by the indeterminate method.
+uint8 axis_class
+# False only for a pair at rest with no joint of its own (direction and point are zero).
+bool has_axis
+# Unit direction of the axis (of the translation for MOTION_TRANSLATION).
+geometry_msgs/Vector3 direction
+# Foot of the perpendicular from the frame origin to the axis; zero unless the axis is finite.
+geometry_msgs/Point point
+# Translation per radian (m/rad); 0 unless MOTION_SCREW (a translation's pitch is infinite).
+float64 pitch
+# Angular speed |w| (rad/s) for MOTION_SCREW, speed |v| (m/s) for MOTION_TRANSLATION, 0 at rest.
+float64 rate
+# Twist of b relative to a: angular w and linear velocity v of the body point at the frame origin.
+geometry_msgs/Twist twist

@@ -1,0 +1,254 @@
+use super::axode::{ScrewAxis, ScrewAxisArray};
+use super::geometry::{Point, Pose, Quaternion, Twist, TwistStamped, Vector3};
+use super::sensor::JointState;
+use super::std::{ColorRGBA, Header, Time};
+use super::visualization::{Marker, MarkerArray, UVCoordinate};
+use super::*;
+
+fn header() -> Header {
+    Header {
+        stamp: Time {
+            sec: 12,
+            nanosec: 345_678_901,
+        },
+        frame_id: "base_link".into(),
+    }
+}
+
+fn round_trip<M: RosMessage + PartialEq + ::std::fmt::Debug>(m: &M) -> Vec<u8> {
+    let bytes = to_cdr(m).unwrap();
+    assert_eq!(&bytes[..4], &[0, 1, 0, 0]);
+    let back: M = from_cdr(&bytes).unwrap();
+    assert_eq!(&back, m);
+    bytes
+}
+
+#[test]
+fn joint_state_bytes_are_ros2_cdr() {
+    let js = JointState {
+        header: header(),
+        name: vec!["crank".into()],
+        position: vec![0.5],
+        velocity: vec![],
+        effort: vec![],
+    };
+    let b = round_trip(&js);
+    // stamp: sec, nanosec; frame_id: length 10 incl. NUL, "base_link\0", pad to 4.
+    let mut want = vec![0u8, 1, 0, 0];
+    want.extend_from_slice(&12i32.to_le_bytes());
+    want.extend_from_slice(&345_678_901u32.to_le_bytes());
+    want.extend_from_slice(&10u32.to_le_bytes());
+    want.extend_from_slice(b"base_link\0");
+    want.extend_from_slice(&[0, 0]); // align 4
+    want.extend_from_slice(&1u32.to_le_bytes()); // one name
+    want.extend_from_slice(&6u32.to_le_bytes());
+    want.extend_from_slice(b"crank\0");
+    want.extend_from_slice(&[0, 0]); // align 4
+    want.extend_from_slice(&1u32.to_le_bytes()); // one position
+                                                 // f64 aligned to 8 in the body (offset after the 4-byte header): body offset now 36.
+    want.extend_from_slice(&[0, 0, 0, 0]);
+    want.extend_from_slice(&0.5f64.to_le_bytes());
+    want.extend_from_slice(&0u32.to_le_bytes());
+    want.extend_from_slice(&0u32.to_le_bytes());
+    assert_eq!(b, want);
+}
+
+#[test]
+fn marker_array_round_trips_with_every_jazzy_field() {
+    let mut m = Marker {
+        header: header(),
+        ns: "axes".into(),
+        id: 7,
+        type_: Marker::LINE_LIST,
+        action: Marker::ADD,
+        pose: Pose {
+            position: Point {
+                x: 1.0,
+                y: -2.0,
+                z: 0.25,
+            },
+            orientation: Quaternion::default(),
+        },
+        scale: Vector3 {
+            x: 0.01,
+            y: 0.0,
+            z: 0.0,
+        },
+        color: ColorRGBA::new(1.0, 0.5, 0.0, 1.0),
+        points: vec![
+            Point::default(),
+            Point {
+                x: 1.0,
+                y: 2.0,
+                z: 3.0,
+            },
+        ],
+        colors: vec![ColorRGBA::new(0.0, 1.0, 0.0, 1.0); 2],
+        texture_resource: "embedded://t".into(),
+        uv_coordinates: vec![UVCoordinate { u: 0.25, v: 0.75 }],
+        text: "1/3 h=0".into(),
+        mesh_resource: "package://x/y.stl".into(),
+        mesh_use_embedded_materials: true,
+        ..Default::default()
+    };
+    m.texture.format = "png".into();
+    m.texture.data = vec![1, 2, 3];
+    m.mesh_file.filename = "a.stl".into();
+    m.mesh_file.data = vec![9; 5];
+    let arr = MarkerArray {
+        markers: vec![m.clone(), Marker::default()],
+    };
+    round_trip(&arr);
+}
+
+#[test]
+fn twist_and_axes_round_trip() {
+    round_trip(&TwistStamped {
+        header: header(),
+        twist: Twist {
+            linear: Vector3 {
+                x: 1.0,
+                y: 2.0,
+                z: 3.0,
+            },
+            angular: Vector3 {
+                x: -1.0,
+                y: 0.0,
+                z: 0.5,
+            },
+        },
+    });
+    round_trip(&ScrewAxisArray {
+        header: header(),
+        mechanism: "four_bar".into(),
+        mobility: 1,
+        unit_rate: true,
+        axes: vec![ScrewAxis {
+            a: "ground".into(),
+            b: "crank".into(),
+            motion: ScrewAxis::MOTION_SCREW,
+            axis_class: ScrewAxis::CLASS_PRIMARY,
+            has_axis: true,
+            direction: Vector3 {
+                x: 0.0,
+                y: 0.0,
+                z: 1.0,
+            },
+            pitch: 0.0,
+            rate: 1.0,
+            ..Default::default()
+        }],
+    });
+}
+
+#[test]
+fn schemas_list_every_dependency_once() {
+    fn deps(schema: &str) -> Vec<&str> {
+        schema
+            .lines()
+            .filter_map(|l| l.strip_prefix("MSG: "))
+            .collect()
+    }
+    for (schema, want) in [
+        (JointState::SCHEMA, 2),
+        (TwistStamped::SCHEMA, 4),
+        (MarkerArray::SCHEMA, 12),
+        (ScrewAxisArray::SCHEMA, 6),
+    ] {
+        let d = deps(schema);
+        let mut u = d.clone();
+        u.sort();
+        u.dedup();
+        assert_eq!(u.len(), d.len(), "{schema}");
+        assert_eq!(d.len(), want, "{d:?}");
+        assert_eq!(
+            schema.matches(SCHEMA_SEPARATOR).count(),
+            want,
+            "separator count"
+        );
+    }
+    // Every complex field type of every definition in a schema is itself in the schema.
+    for schema in [
+        MarkerArray::SCHEMA,
+        ScrewAxisArray::SCHEMA,
+        TwistStamped::SCHEMA,
+    ] {
+        let have = deps(schema);
+        for line in schema.lines() {
+            let line = line.trim();
+            if line.is_empty()
+                || line.starts_with('#')
+                || line.starts_with("MSG:")
+                || line.contains('=')
+            {
+                continue;
+            }
+            let ty = line
+                .split_whitespace()
+                .next()
+                .unwrap()
+                .trim_end_matches("[]");
+            if ty.contains('/') {
+                assert!(have.contains(&ty), "{ty} missing from schema");
+            }
+        }
+    }
+    assert!(MarkerArray::SCHEMA.starts_with("visualization_msgs/Marker[] markers\n"));
+    assert_eq!(
+        Marker::dds_type_name(),
+        "visualization_msgs::msg::dds_::Marker_"
+    );
+    assert_eq!(ScrewAxisArray::TYPE_NAME, "axode_msgs/msg/ScrewAxisArray");
+}
+
+#[test]
+fn marker_fields_in_jazzy_order() {
+    let fields: Vec<&str> = Marker::DEFINITION
+        .lines()
+        .filter(|l| !l.is_empty() && !l.starts_with('#') && !l.contains('='))
+        .map(|l| l.split_whitespace().nth(1).unwrap())
+        .collect();
+    assert_eq!(
+        fields,
+        [
+            "header",
+            "ns",
+            "id",
+            "type",
+            "action",
+            "pose",
+            "scale",
+            "color",
+            "lifetime",
+            "frame_locked",
+            "points",
+            "colors",
+            "texture_resource",
+            "texture",
+            "uv_coordinates",
+            "text",
+            "mesh_resource",
+            "mesh_file",
+            "mesh_use_embedded_materials"
+        ]
+    );
+}
+
+#[test]
+fn bad_cdr_is_an_error() {
+    assert!(from_cdr::<JointState>(&[0, 1]).is_err());
+    assert!(from_cdr::<JointState>(&[0, 1, 0, 0, 1]).is_err());
+    assert!(from_cdr::<JointState>(&[0, 9, 0, 0, 0, 0, 0, 0]).is_err());
+}
+
+#[test]
+fn time_from_nanos() {
+    assert_eq!(
+        Time::from_nanos(-1),
+        Time {
+            sec: -1,
+            nanosec: 999_999_999
+        }
+    );
+    assert_eq!(Time::from_nanos(1_500_000_000).as_secs_f64(), 1.5);
+}
