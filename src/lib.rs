@@ -57,6 +57,8 @@ mod linalg;
 pub mod math;
 pub mod mechanism;
 pub mod msg;
+#[cfg(feature = "ros")]
+pub mod node;
 pub mod position;
 pub mod report;
 pub mod screw;

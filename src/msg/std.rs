@@ -105,3 +105,17 @@ impl ColorRGBA {
         ColorRGBA { r, g, b, a }
     }
 }
+
+macro_rules! def_string {
+    () => {
+        "string data\n"
+    };
+}
+
+/// `std_msgs/msg/String` (the `/robot_description` topic).
+#[derive(Clone, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub struct RosString {
+    /// The text.
+    pub data: String,
+}
+ros_message!(RosString, "std_msgs", "String", def_string);

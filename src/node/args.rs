@@ -1,0 +1,275 @@
+//! The command line of `axode_node`, with `--ros-args` handled as ROS 2 tools do:
+//! `-r/--remap [node:]from:=to` (including `__node:=` and `__ns:=`), `-p/--param name:=value`,
+//! `--params-file FILE`, and the flags rcl accepts and this node ignores
+//! (`--log-level`, `--enclave`, `-e`, `--disable-rosout-logs`, ...). `--ros-args` runs to a
+//! lone `--` or the end; anything before it is the node's own arguments.
+
+use super::params::{ParamValue, Params};
+use std::path::PathBuf;
+
+/// A topic remap rule `from:=to`, optionally restricted to one node name.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Remap {
+    /// Node name this rule applies to (`node:from:=to`), if any.
+    pub node: Option<String>,
+    /// Name to replace (as written; resolved against the node's namespace when used).
+    pub from: String,
+    /// Replacement.
+    pub to: String,
+}
+
+/// Everything the command line says.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct NodeArgs {
+    /// `--demo`: also publish `/joint_states` for the built-in mechanism.
+    pub demo: bool,
+    /// `--help`.
+    pub help: bool,
+    /// `--version`.
+    pub version: bool,
+    /// `--relay`: benchmark mode, republish a MarkerArray per JointState without computation.
+    pub relay: bool,
+    /// Seconds after which the node exits by itself (`--exit-after S`, for scripts).
+    pub exit_after: Option<f64>,
+    /// `-r __node:=NAME`.
+    pub node_name: Option<String>,
+    /// `-r __ns:=/NS`.
+    pub namespace: Option<String>,
+    /// Topic remaps in command-line order.
+    pub remaps: Vec<Remap>,
+    /// `--params-file` files in order (later files win).
+    pub params_files: Vec<PathBuf>,
+    /// `-p name:=value` in order (they win over files).
+    pub params: Vec<(String, ParamValue)>,
+}
+
+/// Usage text.
+pub const USAGE: &str = "\
+usage: axode_node [--demo] [--relay] [--exit-after SECONDS] [--ros-args ...]
+
+The ROS 2 node of axode: the instantaneous screw axis of every selected link pair of a
+closed-chain mechanism, from /joint_states, published as markers, twists and an axis array.
+
+  --demo                also publish /joint_states, driving the built-in mechanism
+  --relay               benchmark baseline: answer each JointState with an empty MarkerArray
+  --exit-after SECONDS  stop by itself after this long
+  --ros-args ... [--]   ROS 2 arguments: -r from:=to, -r __node:=NAME, -r __ns:=/NS,
+                        -p name:=value, --params-file FILE
+Environment: ROS_DOMAIN_ID, ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST or ROS_LOCALHOST_ONLY=1.
+Parameters (defaults in config/axode.yaml): robot_description, urdf_path,
+robot_description_topic, base_frame, pairs, max_rate, joint_states_qos, marker.*.";
+
+/// Errors of the command line.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ArgsError {
+    /// An option needs a value.
+    #[error("{0} needs a value")]
+    MissingValue(String),
+    /// A `-r` rule is not `from:=to`.
+    #[error("bad remap rule `{0}` (expected from:=to)")]
+    BadRemap(String),
+    /// A `-p` rule is not `name:=value`.
+    #[error("bad parameter rule `{0}` (expected name:=value)")]
+    BadParam(String),
+    /// An unknown argument.
+    #[error("unknown argument `{0}` (see --help)")]
+    Unknown(String),
+    /// A bad number.
+    #[error("bad number `{0}` for {1}")]
+    BadNumber(String, String),
+}
+
+fn split_rule(rule: &str) -> Option<(&str, &str)> {
+    let (a, b) = rule.split_once(":=")?;
+    (!a.is_empty()).then_some((a, b))
+}
+
+/// Parses the arguments after the program name.
+pub fn parse(args: &[String]) -> Result<NodeArgs, ArgsError> {
+    let mut out = NodeArgs::default();
+    let mut i = 0;
+    let mut ros = false;
+    let value = |i: &mut usize, opt: &str| -> Result<String, ArgsError> {
+        *i += 1;
+        args.get(*i)
+            .cloned()
+            .ok_or_else(|| ArgsError::MissingValue(opt.to_string()))
+    };
+    while i < args.len() {
+        let a = args[i].as_str();
+        if ros {
+            match a {
+                "--" => ros = false,
+                "--ros-args" => {}
+                "-r" | "--remap" => {
+                    let rule = value(&mut i, a)?;
+                    let (from, to) =
+                        split_rule(&rule).ok_or_else(|| ArgsError::BadRemap(rule.clone()))?;
+                    // `node:from` restricts the rule to one node (rcl's syntax).
+                    let (node, from) = match from.split_once(':') {
+                        Some((n, f)) if !n.is_empty() && !n.starts_with('~') => {
+                            (Some(n.to_string()), f)
+                        }
+                        _ => (None, from),
+                    };
+                    match from {
+                        "__node" | "__name" => out.node_name = Some(to.to_string()),
+                        "__ns" => out.namespace = Some(to.to_string()),
+                        _ => out.remaps.push(Remap {
+                            node,
+                            from: from.to_string(),
+                            to: to.to_string(),
+                        }),
+                    }
+                }
+                "-p" | "--param" => {
+                    let rule = value(&mut i, a)?;
+                    let (name, v) =
+                        split_rule(&rule).ok_or_else(|| ArgsError::BadParam(rule.clone()))?;
+                    // rcl accepts `node:name:=value`; this process has one node.
+                    let name = name.rsplit_once(':').map_or(name, |(_, n)| n);
+                    out.params
+                        .push((name.to_string(), ParamValue::parse_cli(v)));
+                }
+                "--params-file" => out.params_files.push(PathBuf::from(value(&mut i, a)?)),
+                "--log-level" | "--enclave" | "-e" | "--log-config-file" => {
+                    value(&mut i, a)?;
+                }
+                "--disable-rosout-logs"
+                | "--enable-rosout-logs"
+                | "--disable-stdout-logs"
+                | "--enable-stdout-logs"
+                | "--disable-external-lib-logs"
+                | "--enable-external-lib-logs" => {}
+                other => return Err(ArgsError::Unknown(other.to_string())),
+            }
+        } else {
+            match a {
+                "--ros-args" => ros = true,
+                "--demo" => out.demo = true,
+                "--relay" => out.relay = true,
+                "-h" | "--help" => out.help = true,
+                "-V" | "--version" => out.version = true,
+                "--exit-after" => {
+                    let v = value(&mut i, a)?;
+                    let s: f64 = v
+                        .parse()
+                        .ok()
+                        .filter(|s: &f64| s.is_finite() && *s >= 0.0)
+                        .ok_or_else(|| ArgsError::BadNumber(v.clone(), a.to_string()))?;
+                    out.exit_after = Some(s);
+                }
+                other => return Err(ArgsError::Unknown(other.to_string())),
+            }
+        }
+        i += 1;
+    }
+    Ok(out)
+}
+
+impl NodeArgs {
+    /// The parameters: `defaults`, then each params file, then `-p` rules, for the node
+    /// `fq_node_name` (e.g. `/axode` or `/robot1/axode`).
+    pub fn resolve_params(&self, defaults: Params, fq_node_name: &str) -> Result<Params, String> {
+        let mut p = defaults;
+        for f in &self.params_files {
+            let text = std::fs::read_to_string(f)
+                .map_err(|e| format!("cannot read params file {}: {e}", f.display()))?;
+            p.merge_params_file(&text, fq_node_name)
+                .map_err(|e| format!("{}: {e}", f.display()))?;
+        }
+        for (k, v) in &self.params {
+            p.set(k, v.clone());
+        }
+        Ok(p)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn s(v: &[&str]) -> Vec<String> {
+        v.iter().map(|x| x.to_string()).collect()
+    }
+
+    #[test]
+    fn ros_args_as_rcl_reads_them() {
+        let a = parse(&s(&[
+            "--demo",
+            "--ros-args",
+            "-r",
+            "__node:=isa",
+            "-r",
+            "__ns:=/robot1",
+            "-r",
+            "joint_states:=/arm/joint_states",
+            "--remap",
+            "isa:~/markers:=/viz",
+            "-p",
+            "max_rate:=30.5",
+            "--param",
+            "pairs:=[link2/link5, link3/link6]",
+            "-p",
+            "axode:base_frame:=world",
+            "--params-file",
+            "/tmp/p.yaml",
+            "--log-level",
+            "debug",
+            "--",
+            "--exit-after",
+            "2",
+        ]))
+        .unwrap();
+        assert!(a.demo);
+        assert_eq!(a.exit_after, Some(2.0));
+        assert_eq!(a.node_name.as_deref(), Some("isa"));
+        assert_eq!(a.namespace.as_deref(), Some("/robot1"));
+        assert_eq!(
+            a.remaps,
+            vec![
+                Remap {
+                    node: None,
+                    from: "joint_states".into(),
+                    to: "/arm/joint_states".into()
+                },
+                Remap {
+                    node: Some("isa".into()),
+                    from: "~/markers".into(),
+                    to: "/viz".into()
+                }
+            ]
+        );
+        assert_eq!(a.params[0], ("max_rate".into(), ParamValue::Double(30.5)));
+        assert_eq!(
+            a.params[1].1,
+            ParamValue::StringArray(vec!["link2/link5".into(), "link3/link6".into()])
+        );
+        assert_eq!(
+            a.params[2],
+            ("base_frame".into(), ParamValue::String("world".into()))
+        );
+        assert_eq!(a.params_files, vec![PathBuf::from("/tmp/p.yaml")]);
+    }
+
+    #[test]
+    fn bad_rules_are_named() {
+        assert_eq!(
+            parse(&s(&["--ros-args", "-r", "nothing"])),
+            Err(ArgsError::BadRemap("nothing".into()))
+        );
+        assert_eq!(
+            parse(&s(&["--ros-args", "-p", ":=1"])),
+            Err(ArgsError::BadParam(":=1".into()))
+        );
+        assert_eq!(
+            parse(&s(&["--ros-args", "-p"])),
+            Err(ArgsError::MissingValue("-p".into()))
+        );
+        assert_eq!(
+            parse(&s(&["--bogus"])),
+            Err(ArgsError::Unknown("--bogus".into()))
+        );
+        assert!(parse(&s(&["--exit-after", "-1"])).is_err());
+    }
+}

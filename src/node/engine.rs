@@ -1,0 +1,563 @@
+//! The node's computation, free of DDS: JointState in, axis table out.
+//!
+//! [`Engine::ingest`] validates a JointState and merges it into the measured state
+//! (partial messages are normal: unknown names are ignored and reported, joints not in
+//! the message keep their last value). [`Engine::compute`] then solves the position
+//! closure from every measured joint (warm-started), the velocities (the measured rates
+//! of the first `mobility` measured joints, or a unit rate of them when the message had
+//! no velocities), and the axis table; the outputs are read from the engine in the base
+//! frame. Ingesting is cheap, so a burst is coalesced by ingesting all of it and computing
+//! once.
+
+use super::params::PairSelection;
+use crate::axis_table::{axis_table, compute_axis_table, AxisTable};
+use crate::isa::Isa;
+use crate::kinematics::KinematicModel;
+use crate::math::{Iso3, Real, Vec3};
+use crate::mechanism::LinkId;
+use crate::msg::axode::ScrewAxis;
+use crate::msg::sensor::JointState;
+use crate::position::PositionSolver;
+use crate::screw::Twist;
+use crate::velocity::{self, Input, VelocityError};
+use crate::workspace::Workspace;
+use std::collections::{BTreeSet, HashMap};
+
+/// A selected pair: the motion of `b` relative to `a` (Mechanism links).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct SelectedPair {
+    /// Reference link.
+    pub a: LinkId,
+    /// Moving link.
+    pub b: LinkId,
+    /// Names as given.
+    pub a_name: String,
+    /// Names as given.
+    pub b_name: String,
+}
+
+impl SelectedPair {
+    /// `a/b`.
+    pub fn label(&self) -> String {
+        format!("{}/{}", self.a_name, self.b_name)
+    }
+}
+
+/// Why a JointState was rejected (nothing of it is used).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum Rejected {
+    /// `position` is not as long as `name`.
+    #[error("{names} names but {positions} positions")]
+    PositionLength {
+        /// Names.
+        names: usize,
+        /// Positions.
+        positions: usize,
+    },
+    /// `velocity` is neither empty nor as long as `name`.
+    #[error("{names} names but {velocities} velocities")]
+    VelocityLength {
+        /// Names.
+        names: usize,
+        /// Velocities.
+        velocities: usize,
+    },
+    /// A NaN or infinite value.
+    #[error("non-finite {what} of joint `{joint}`")]
+    NonFinite {
+        /// position or velocity.
+        what: &'static str,
+        /// The joint.
+        joint: String,
+    },
+    /// A name given twice.
+    #[error("joint `{0}` appears twice")]
+    Duplicate(String),
+}
+
+/// What [`Engine::ingest`] did with an accepted message.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Ingested {
+    /// Joints of the model whose position was updated.
+    pub used: usize,
+    /// Names that are not one-coordinate joints of the model (ignored).
+    pub unknown: Vec<String>,
+}
+
+/// Why no axis table could be computed (the last good state is kept).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum ComputeError {
+    /// No joint position has been received yet.
+    #[error("no joint position received yet")]
+    NoInput,
+    /// The position closure failed.
+    #[error(transparent)]
+    Position(#[from] crate::position::PositionError),
+    /// The velocity analysis failed.
+    #[error(transparent)]
+    Velocity(#[from] VelocityError),
+}
+
+/// Result of a successful [`Engine::compute`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Computed {
+    /// Mobility at this instant.
+    pub mobility: usize,
+    /// Rates are for unit input rates (no measured velocities, or they could not be used).
+    pub unit_rate: bool,
+    /// Position residual.
+    pub residual: Real,
+}
+
+/// Errors of building an engine.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum SetupError {
+    /// base_frame is not a link.
+    #[error("base_frame `{0}` is not a link of the URDF")]
+    BaseFrame(String),
+    /// A pair names an unknown link.
+    #[error("pair `{pair}`: `{link}` is not a link of the URDF")]
+    UnknownLink {
+        /// The pair.
+        pair: String,
+        /// The link.
+        link: String,
+    },
+    /// Both links of a pair are one rigid body.
+    #[error("pair `{0}`: both links are one rigid body (joined by fixed joints)")]
+    SameBody(String),
+}
+
+/// Every per-model state of the node.
+#[derive(Debug)]
+pub struct Engine {
+    model: KinematicModel,
+    solver: PositionSolver,
+    ws: Workspace,
+    base_link: usize,
+    base_frame: String,
+    pairs: Vec<SelectedPair>,
+    /// Measured joints (model joint index, coordinate, value, last rate), in first-seen order.
+    measured: Vec<Measured>,
+    slot: HashMap<usize, usize>,
+    had_velocity: bool,
+    given: Vec<(usize, Real)>,
+    inputs: Vec<Input>,
+    computed: Option<Computed>,
+    nominal_mobility: Option<usize>,
+    body_link: Vec<usize>,
+}
+
+#[derive(Clone, Copy, Debug)]
+struct Measured {
+    joint: usize,
+    coord: usize,
+    value: Real,
+    rate: Real,
+}
+
+impl Engine {
+    /// Builds the engine: the base frame (empty = the URDF root) and the pair selection.
+    pub fn new(
+        model: KinematicModel,
+        base_frame: &str,
+        pairs: &PairSelection,
+    ) -> Result<Engine, SetupError> {
+        let root = model.root();
+        let base_link = if base_frame.is_empty() {
+            root
+        } else {
+            model
+                .link_id(base_frame)
+                .ok_or_else(|| SetupError::BaseFrame(base_frame.to_string()))?
+        };
+        let base_frame = model.links()[base_link].name.clone();
+        let mech = model.mechanism();
+        let nb = mech.links().len();
+        // A URDF link of each body (the one the body is named after).
+        let body_link: Vec<usize> = (0..nb)
+            .map(|b| {
+                model
+                    .link_id(&mech.link(LinkId(b)).name)
+                    .unwrap_or_else(|| {
+                        (0..model.links().len())
+                            .find(|&l| model.body_of(l) == b)
+                            .unwrap_or(root)
+                    })
+            })
+            .collect();
+        let body = |name: &str, pair: &str| -> Result<LinkId, SetupError> {
+            let l = model.link_id(name).ok_or_else(|| SetupError::UnknownLink {
+                pair: pair.to_string(),
+                link: name.to_string(),
+            })?;
+            Ok(LinkId(model.body_of(l)))
+        };
+        let shown: Vec<String> = model.default_links();
+        let mut selected = Vec::new();
+        match pairs {
+            PairSelection::All => {
+                for (i, a) in shown.iter().enumerate() {
+                    for b in &shown[i + 1..] {
+                        let (la, lb) = (body(a, a)?, body(b, b)?);
+                        if la != lb {
+                            selected.push(SelectedPair {
+                                a: la,
+                                b: lb,
+                                a_name: a.clone(),
+                                b_name: b.clone(),
+                            });
+                        }
+                    }
+                }
+            }
+            PairSelection::Ground => {
+                let g = LinkId(model.body_of(base_link));
+                let gname = mech.link(g).name.clone();
+                for b in &shown {
+                    let lb = body(b, b)?;
+                    if lb != g {
+                        selected.push(SelectedPair {
+                            a: g,
+                            b: lb,
+                            a_name: gname.clone(),
+                            b_name: b.clone(),
+                        });
+                    }
+                }
+            }
+            PairSelection::Explicit(list) => {
+                for (a, b) in list {
+                    let label = format!("{a}/{b}");
+                    let (la, lb) = (body(a, &label)?, body(b, &label)?);
+                    if la == lb {
+                        return Err(SetupError::SameBody(label));
+                    }
+                    selected.push(SelectedPair {
+                        a: la,
+                        b: lb,
+                        a_name: a.clone(),
+                        b_name: b.clone(),
+                    });
+                }
+            }
+        }
+        let solver = PositionSolver::new(&model);
+        let ws = Workspace::new(model.mechanism());
+        let coords = model.coords();
+        Ok(Engine {
+            solver,
+            ws,
+            base_link,
+            base_frame,
+            pairs: selected,
+            measured: Vec::with_capacity(coords),
+            slot: HashMap::with_capacity(coords),
+            had_velocity: false,
+            given: Vec::with_capacity(coords),
+            inputs: Vec::with_capacity(coords),
+            computed: None,
+            nominal_mobility: None,
+            body_link,
+            model,
+        })
+    }
+
+    /// The model.
+    pub fn model(&self) -> &KinematicModel {
+        &self.model
+    }
+
+    /// The base frame's name (a URDF link).
+    pub fn base_frame(&self) -> &str {
+        &self.base_frame
+    }
+
+    /// The selected pairs.
+    pub fn pairs(&self) -> &[SelectedPair] {
+        &self.pairs
+    }
+
+    /// The joints that drive the mechanism in the demo: the model's non-mimic
+    /// one-coordinate tree joints, in URDF order.
+    pub fn actuated_joints(&self) -> Vec<String> {
+        self.model
+            .joints()
+            .iter()
+            .filter(|j| !j.closure && j.mimic.is_none() && j.jtype.coords() == 1)
+            .map(|j| j.name.clone())
+            .collect()
+    }
+
+    /// Validates `js` and merges it into the measured state.
+    pub fn ingest(&mut self, js: &JointState) -> Result<Ingested, Rejected> {
+        let n = js.name.len();
+        if js.position.len() != n {
+            return Err(Rejected::PositionLength {
+                names: n,
+                positions: js.position.len(),
+            });
+        }
+        if !js.velocity.is_empty() && js.velocity.len() != n {
+            return Err(Rejected::VelocityLength {
+                names: n,
+                velocities: js.velocity.len(),
+            });
+        }
+        for (i, name) in js.name.iter().enumerate() {
+            if !js.position[i].is_finite() {
+                return Err(Rejected::NonFinite {
+                    what: "position",
+                    joint: name.clone(),
+                });
+            }
+            if js.velocity.get(i).is_some_and(|v| !v.is_finite()) {
+                return Err(Rejected::NonFinite {
+                    what: "velocity",
+                    joint: name.clone(),
+                });
+            }
+            if js.name[..i].contains(name) {
+                return Err(Rejected::Duplicate(name.clone()));
+            }
+        }
+        let mut out = Ingested::default();
+        for (i, name) in js.name.iter().enumerate() {
+            let Some(j) = self.model.joint_id(name) else {
+                out.unknown.push(name.clone());
+                continue;
+            };
+            let jt = &self.model.joints()[j];
+            if jt.jtype.coords() != 1 {
+                out.unknown.push(name.clone());
+                continue;
+            }
+            let rate = js.velocity.get(i).copied().unwrap_or(1.0);
+            match self.slot.get(&j) {
+                Some(&s) => {
+                    self.measured[s].value = js.position[i];
+                    self.measured[s].rate = rate;
+                }
+                None => {
+                    self.slot.insert(j, self.measured.len());
+                    self.measured.push(Measured {
+                        joint: j,
+                        coord: jt.first_coord,
+                        value: js.position[i],
+                        rate,
+                    });
+                }
+            }
+            out.used += 1;
+        }
+        if out.used > 0 {
+            self.had_velocity = !js.velocity.is_empty();
+        }
+        Ok(out)
+    }
+
+    /// Solves the instant from the measured state.
+    pub fn compute(&mut self) -> Result<Computed, ComputeError> {
+        if self.measured.is_empty() {
+            return Err(ComputeError::NoInput);
+        }
+        self.given.clear();
+        for m in &self.measured {
+            if self.model.joints()[m.joint].mimic.is_none() {
+                self.given.push((m.coord, m.value));
+            }
+        }
+        let report = self.solver.solve(&self.model, &self.given)?;
+        self.solver.write_screws(&self.model, &mut self.ws)?;
+        let mech = self.model.mechanism();
+        let analysis = velocity::analyse(mech, &mut self.ws, self.nominal_mobility)?;
+        if self.nominal_mobility.is_none() {
+            self.nominal_mobility = Some(analysis.mobility);
+        }
+        let mobility = analysis.mobility;
+        let mut unit_rate = !self.had_velocity;
+        self.inputs.clear();
+        for m in &self.measured {
+            if self.inputs.len() == mobility {
+                break;
+            }
+            let jt = &self.model.joints()[m.joint];
+            if jt.mimic.is_some() {
+                continue;
+            }
+            if let Some(mj) = jt.mech_joint {
+                self.inputs.push(Input {
+                    joint: mj,
+                    freedom: 0,
+                    rate: if unit_rate { 1.0 } else { m.rate },
+                });
+            }
+        }
+        let mut solved = velocity::solve_rates(mech, &mut self.ws, &self.inputs);
+        if solved.is_err() && !unit_rate {
+            // Measured rates that do not fit (or a locked input): fall back to unit rates.
+            unit_rate = true;
+            self.inputs.iter_mut().for_each(|i| i.rate = 1.0);
+            solved = velocity::solve_rates(mech, &mut self.ws, &self.inputs);
+        }
+        if solved.is_err() {
+            // A toggle position of the input, or no usable input: the null-space motion.
+            unit_rate = true;
+            velocity::solve_rates_normalized(mech, &mut self.ws)?;
+        }
+        compute_axis_table(mech, &mut self.ws);
+        let c = Computed {
+            mobility,
+            unit_rate,
+            residual: report.residual,
+        };
+        self.computed = Some(c);
+        Ok(c)
+    }
+
+    /// The last computed instant.
+    pub fn computed(&self) -> Option<Computed> {
+        self.computed
+    }
+
+    /// The axis table of the last computed instant (root frame of the URDF).
+    pub fn table(&self) -> Option<AxisTable<'_>> {
+        self.computed
+            .map(|_| axis_table(self.model.mechanism(), &self.ws))
+    }
+
+    /// Pose of the base frame in the URDF root frame at the current configuration.
+    fn t_root_base(&self) -> Iso3 {
+        self.solver.poses()[self.base_link]
+    }
+
+    /// The transform from the URDF root frame to the base frame.
+    pub fn t_base_root(&self) -> Iso3 {
+        self.t_root_base().inverse()
+    }
+
+    /// Origin of the (URDF link of) Mechanism link `l`, in the base frame.
+    pub fn link_origin(&self, l: LinkId) -> Vec3 {
+        let p = self.solver.poses()[self.body_link[l.0]].translation.vector;
+        self.t_base_root().transform_point(&p.into()).coords
+    }
+
+    /// The twist of `b` relative to `a` in the base frame, referred to its origin.
+    pub fn twist(&self, p: &SelectedPair) -> Option<Twist> {
+        let t = self.table()?.twist_between(p.a, p.b);
+        Some(t.transformed(&self.t_base_root()))
+    }
+
+    /// The axis of a selected pair in the base frame (`None` for a pair at rest with no
+    /// joint of its own, or before the first computation).
+    pub fn axis(&self, p: &SelectedPair) -> Option<Isa> {
+        let e = self.table()?.axis_between(p.a, p.b);
+        let isa = e.axis()?;
+        Some(transform_isa(&isa, &self.t_base_root()))
+    }
+
+    /// The axis array entry of a selected pair, in the base frame, ordered as selected.
+    pub fn screw_axis(&self, p: &SelectedPair) -> Option<ScrewAxis> {
+        let table = self.table()?;
+        let e = *table.axis_between(p.a, p.b);
+        let t = self.t_base_root();
+        let mut e2 = e;
+        // Order as selected (b relative to a) and express in the base frame.
+        e2.a = p.a;
+        e2.b = p.b;
+        e2.twist = table.twist_between(p.a, p.b).transformed(&t);
+        e2.isa = Isa::of(&e2.twist, &scale_in(self));
+        e2.primary = e.primary.map(|i| transform_isa(&i, &t));
+        let mut m = ScrewAxis::from_pair(self.model.mechanism(), &e2);
+        m.a = p.a_name.clone();
+        m.b = p.b_name.clone();
+        Some(m)
+    }
+}
+
+fn scale_in(e: &Engine) -> crate::isa::MotionScale {
+    // Zero is judged on the same scale as the table, moved to the base frame.
+    let mut s = *e.ws.motion_scale();
+    s.centre = e.t_base_root().transform_point(&s.centre.into()).coords;
+    s
+}
+
+/// An ISA carried by the rigid transform `t_a_b` (from frame b to frame a).
+pub fn transform_isa(isa: &Isa, t_a_b: &Iso3) -> Isa {
+    match *isa {
+        Isa::Screw {
+            direction,
+            point,
+            pitch,
+            rate,
+        } => {
+            let d = t_a_b.rotation * direction;
+            let p = t_a_b.transform_point(&point.into()).coords;
+            // Foot of the perpendicular from the new origin.
+            let foot = p - d * p.dot(&d);
+            Isa::Screw {
+                direction: d,
+                point: foot,
+                pitch,
+                rate,
+            }
+        }
+        Isa::Translation { direction, speed } => Isa::Translation {
+            direction: t_a_b.rotation * direction,
+            speed,
+        },
+        Isa::Rest => Isa::Rest,
+    }
+}
+
+/// Names seen in JointStates that are not joints of the model, reported at most once
+/// per `period` (a throttled warning).
+#[derive(Debug)]
+pub struct UnknownNames {
+    names: BTreeSet<String>,
+    last: Option<std::time::Instant>,
+    period: std::time::Duration,
+    /// Messages with unknown names since the last report.
+    pub count: u64,
+}
+
+impl UnknownNames {
+    /// Reports at most once per `period`.
+    pub fn new(period: std::time::Duration) -> Self {
+        UnknownNames {
+            names: BTreeSet::new(),
+            last: None,
+            period,
+            count: 0,
+        }
+    }
+
+    /// Notes the unknown names of one message; returns the warning text when one is due.
+    pub fn note(&mut self, unknown: &[String], now: std::time::Instant) -> Option<String> {
+        if unknown.is_empty() {
+            return None;
+        }
+        self.count += 1;
+        for u in unknown {
+            if self.names.len() < 64 {
+                self.names.insert(u.clone());
+            }
+        }
+        if self
+            .last
+            .is_some_and(|t| now.duration_since(t) < self.period)
+        {
+            return None;
+        }
+        self.last = Some(now);
+        let list: Vec<&str> = self.names.iter().map(String::as_str).collect();
+        let msg = format!(
+            "ignoring joint names that are not one-coordinate joints of the model: {} ({} message(s))",
+            list.join(", "),
+            self.count
+        );
+        self.names.clear();
+        self.count = 0;
+        Some(msg)
+    }
+}

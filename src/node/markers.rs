@@ -1,0 +1,310 @@
+//! The MarkerArray of an instant: per selected pair `a/b` one namespace `a/b` with
+//! - id 0: the axis, a finite segment (LINE_LIST) centred on the point of the axis
+//!   nearest the two links' origins; a pure translation (axis at infinity) is drawn as an
+//!   ARROW along the translation from the links' midpoint instead (a distinct style);
+//! - id 1: a sphere at the instant centre (planar mechanisms: every finite axis parallel);
+//! - id 2: a text label with the pair and the pitch.
+//!
+//! A marker that existed in the previous array and is not drawn now is deleted (DELETE of
+//! its id); a pair that goes away (at rest with no joint, a new selection or model)
+//! has its whole namespace cleared by DELETEALL. Deletions come first in the array; no
+//! (ns, id) appears twice; every number is finite (a pair whose geometry is not is left
+//! out and deleted).
+
+use super::engine::{Engine, SelectedPair};
+use super::params::MarkerStyle;
+use crate::isa::Isa;
+use crate::math::{Real, Vec3};
+use crate::msg::geometry::{Point, Pose, Quaternion, Vector3};
+use crate::msg::std::{ColorRGBA, Header};
+use crate::msg::visualization::{Marker, MarkerArray};
+use std::collections::BTreeMap;
+
+const ID_AXIS: i32 = 0;
+const ID_CENTRE: i32 = 1;
+const ID_LABEL: i32 = 2;
+/// Largest coordinate drawn (m): an instant centre further than this is not drawn.
+pub const MAX_COORD: Real = 1e5;
+
+/// Builds marker arrays, remembering what the previous one drew.
+#[derive(Debug, Default)]
+pub struct MarkerBuilder {
+    style: Option<MarkerStyle>,
+    /// Namespace -> ids drawn in the last array.
+    drawn: BTreeMap<String, Vec<i32>>,
+}
+
+fn finite(v: &Vec3) -> bool {
+    v.iter().all(|x| x.is_finite() && x.abs() <= MAX_COORD)
+}
+
+fn base_marker(header: &Header, ns: &str, id: i32, type_: i32) -> Marker {
+    Marker {
+        header: header.clone(),
+        ns: ns.to_string(),
+        id,
+        type_,
+        action: Marker::ADD,
+        pose: Pose {
+            position: Point::default(),
+            orientation: Quaternion::default(),
+        },
+        ..Default::default()
+    }
+}
+
+/// Colour of an axis of pitch `h` on the length scale `l`: blue for a rotation, towards
+/// red for positive and green for negative pitch (saturating at |h| = l).
+pub fn pitch_colour(h: Real, l: Real) -> ColorRGBA {
+    let t = (h / l.max(1e-12)).tanh().clamp(-1.0, 1.0) as f32;
+    if t >= 0.0 {
+        ColorRGBA::new(0.2 + 0.8 * t, 0.4 * (1.0 - t), 1.0 - 0.8 * t, 1.0)
+    } else {
+        let t = -t;
+        ColorRGBA::new(0.2 * (1.0 - t), 0.4 + 0.5 * t, 1.0 - 0.8 * t, 1.0)
+    }
+}
+
+const TRANSLATION: ColorRGBA = ColorRGBA::new(1.0, 0.6, 0.0, 1.0);
+const AT_REST: ColorRGBA = ColorRGBA::new(0.6, 0.6, 0.6, 0.6);
+const CENTRE: ColorRGBA = ColorRGBA::new(1.0, 1.0, 0.0, 1.0);
+const LABEL: ColorRGBA = ColorRGBA::new(1.0, 1.0, 1.0, 1.0);
+
+/// Is every finite axis of the table parallel (a planar mechanism at this instant)?
+fn planar(engine: &Engine) -> bool {
+    let Some(table) = engine.table() else {
+        return false;
+    };
+    let mut first: Option<Vec3> = None;
+    for p in table.pairs() {
+        if let Some(Isa::Screw {
+            direction, pitch, ..
+        }) = p.axis()
+        {
+            if pitch.abs() > 1e-9 * engine.model().length().max(1e-12) {
+                return false;
+            }
+            match first {
+                None => first = Some(direction),
+                Some(d) if d.cross(&direction).norm() > 1e-9 => return false,
+                _ => {}
+            }
+        }
+    }
+    first.is_some()
+}
+
+impl MarkerBuilder {
+    /// A builder with this style.
+    pub fn new(style: MarkerStyle) -> Self {
+        MarkerBuilder {
+            style: Some(style),
+            drawn: BTreeMap::new(),
+        }
+    }
+
+    /// The array of the engine's last computed instant, stamped `header`.
+    pub fn build(&mut self, engine: &Engine, header: &Header) -> MarkerArray {
+        let style = self.style.clone().unwrap_or(MarkerStyle {
+            axis_length: 0.0,
+            line_width: 0.0,
+            color_by_pitch: true,
+            labels: true,
+            instant_centres: true,
+        });
+        let l = engine.model().length().max(1e-6);
+        let len = if style.axis_length > 0.0 {
+            style.axis_length
+        } else {
+            2.0 * l
+        };
+        let width = if style.line_width > 0.0 {
+            style.line_width
+        } else {
+            0.01 * l
+        };
+        let planar = style.instant_centres && planar(engine);
+        let mut adds: Vec<Marker> = Vec::new();
+        let mut now: BTreeMap<String, Vec<i32>> = BTreeMap::new();
+        for p in engine.pairs() {
+            let ns = p.label();
+            let ms = self.pair_markers(engine, p, &ns, header, &style, len, width, planar);
+            if ms.is_empty() {
+                continue;
+            }
+            now.insert(ns, ms.iter().map(|m| m.id).collect());
+            adds.extend(ms);
+        }
+        let mut out = Vec::with_capacity(adds.len() + self.drawn.len());
+        for (ns, ids) in &self.drawn {
+            match now.get(ns) {
+                None => {
+                    let mut m = base_marker(header, ns, 0, Marker::ARROW);
+                    m.action = Marker::DELETEALL;
+                    out.push(m);
+                }
+                Some(cur) => {
+                    for id in ids.iter().filter(|id| !cur.contains(id)) {
+                        let mut m = base_marker(header, ns, *id, Marker::ARROW);
+                        m.action = Marker::DELETE;
+                        out.push(m);
+                    }
+                }
+            }
+        }
+        out.extend(adds);
+        self.drawn = now;
+        MarkerArray { markers: out }
+    }
+
+    /// DELETEALL for every namespace drawn so far (on shutdown or a model change).
+    pub fn clear(&mut self, header: &Header) -> MarkerArray {
+        let markers = self
+            .drawn
+            .keys()
+            .map(|ns| {
+                let mut m = base_marker(header, ns, 0, Marker::ARROW);
+                m.action = Marker::DELETEALL;
+                m
+            })
+            .collect();
+        self.drawn.clear();
+        MarkerArray { markers }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn pair_markers(
+        &self,
+        engine: &Engine,
+        p: &SelectedPair,
+        ns: &str,
+        header: &Header,
+        style: &MarkerStyle,
+        len: Real,
+        width: Real,
+        planar: bool,
+    ) -> Vec<Marker> {
+        let Some(axis) = engine.axis(p) else {
+            return Vec::new();
+        };
+        let moving = engine
+            .table()
+            .map(|t| t.axis_between(p.a, p.b).isa != Isa::Rest);
+        let mid = (engine.link_origin(p.a) + engine.link_origin(p.b)) * 0.5;
+        let mut out = Vec::with_capacity(3);
+        let label_at;
+        let text;
+        match axis {
+            Isa::Screw {
+                direction: d,
+                point,
+                pitch,
+                ..
+            } => {
+                let c = point + d * (mid - point).dot(&d);
+                let (p0, p1) = (c - d * (0.5 * len), c + d * (0.5 * len));
+                if !(finite(&p0) && finite(&p1) && pitch.is_finite()) {
+                    return Vec::new();
+                }
+                let mut m = base_marker(header, ns, ID_AXIS, Marker::LINE_LIST);
+                m.points = vec![p0.into(), p1.into()];
+                m.scale = Vector3 {
+                    x: width,
+                    y: 0.0,
+                    z: 0.0,
+                };
+                m.color = if moving != Some(true) {
+                    AT_REST
+                } else if style.color_by_pitch {
+                    pitch_colour(pitch, engine.model().length())
+                } else {
+                    ColorRGBA::new(0.2, 0.4, 1.0, 1.0)
+                };
+                out.push(m);
+                if planar {
+                    let mut s = base_marker(header, ns, ID_CENTRE, Marker::SPHERE);
+                    s.pose.position = c.into();
+                    s.scale = Vector3 {
+                        x: 4.0 * width,
+                        y: 4.0 * width,
+                        z: 4.0 * width,
+                    };
+                    s.color = CENTRE;
+                    out.push(s);
+                }
+                label_at = p1;
+                text = if moving == Some(true) {
+                    format!("{ns} h={pitch:.4}")
+                } else {
+                    format!("{ns} (joint axis, at rest)")
+                };
+            }
+            Isa::Translation { direction: d, .. } => {
+                let p1 = mid + d * (0.5 * len);
+                if !(finite(&mid) && finite(&p1)) {
+                    return Vec::new();
+                }
+                let mut m = base_marker(header, ns, ID_AXIS, Marker::ARROW);
+                m.points = vec![mid.into(), p1.into()];
+                m.scale = Vector3 {
+                    x: width,
+                    y: 3.0 * width,
+                    z: 6.0 * width,
+                };
+                m.color = TRANSLATION;
+                out.push(m);
+                label_at = p1;
+                text = format!("{ns} translation");
+            }
+            Isa::Rest => return Vec::new(),
+        }
+        if style.labels {
+            let mut t = base_marker(header, ns, ID_LABEL, Marker::TEXT_VIEW_FACING);
+            t.pose.position = (label_at + Vec3::new(0.0, 0.0, 2.0 * width)).into();
+            t.scale = Vector3 {
+                x: 0.0,
+                y: 0.0,
+                z: (0.05 * len).max(3.0 * width),
+            };
+            t.color = LABEL;
+            t.text = text;
+            out.push(t);
+        }
+        out
+    }
+}
+
+/// Checks what rviz checks: every number finite, no (ns, id) twice. Returns the first
+/// problem.
+pub fn validate(arr: &MarkerArray) -> Result<(), String> {
+    let mut seen = std::collections::BTreeSet::new();
+    for m in &arr.markers {
+        if m.action != Marker::DELETEALL && !seen.insert((m.ns.clone(), m.id)) {
+            return Err(format!("duplicate marker ({}, {})", m.ns, m.id));
+        }
+        let p = &m.pose;
+        let mut nums = vec![
+            p.position.x,
+            p.position.y,
+            p.position.z,
+            p.orientation.x,
+            p.orientation.y,
+            p.orientation.z,
+            p.orientation.w,
+            m.scale.x,
+            m.scale.y,
+            m.scale.z,
+        ];
+        for q in &m.points {
+            nums.extend([q.x, q.y, q.z]);
+        }
+        if !nums.iter().all(|x| x.is_finite()) {
+            return Err(format!("non-finite number in marker ({}, {})", m.ns, m.id));
+        }
+        let c = &m.color;
+        if ![c.r, c.g, c.b, c.a].iter().all(|x| x.is_finite()) {
+            return Err(format!("non-finite colour in marker ({}, {})", m.ns, m.id));
+        }
+    }
+    Ok(())
+}

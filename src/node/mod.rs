@@ -1,0 +1,402 @@
+//! The ROS 2 node `axode_node` (cargo feature `ros`, on by default), on ros2-client /
+//! RustDDS: no ROS installation needed.
+//!
+//! ```text
+//! /joint_states (sensor_msgs/JointState) ─┐            ┌─> ~/markers (visualization_msgs/MarkerArray)
+//! /robot_description (std_msgs/String) ───┼─> Engine ──┼─> ~/axes (axode_msgs/ScrewAxisArray)
+//! params: robot_description, urdf_path ───┘            └─> ~/twist/<a>/<b> (geometry_msgs/TwistStamped)
+//! ```
+//!
+//! One thread runs everything: a mio poll on the subscriptions with a timeout (at most
+//! 50 ms, so a signal is seen promptly). Each wake drains every queued JointState into
+//! the [`engine::Engine`] (cheap), then computes at most once, and not sooner than
+//! `1/max_rate` after the previous computation: a burst is coalesced and the newest
+//! state is always the one computed. SIGINT/SIGTERM end the loop; the markers are
+//! cleared (DELETEALL) and every DDS entity is dropped (disposed) before exit.
+//!
+//! Modules: [`args`] (command line, `--ros-args`), [`params`] (parameters, params
+//! files), [`names`] (name resolution, remaps), [`qos`], [`engine`] (the computation),
+//! [`markers`] (MarkerArray), [`publish`] (the DDS side), [`demo`] (`--demo`).
+
+pub mod args;
+pub mod demo;
+pub mod engine;
+pub mod markers;
+pub mod names;
+pub mod params;
+pub mod publish;
+pub mod qos;
+
+use crate::msg::sensor::JointState;
+use crate::msg::std::{Header, Time};
+use engine::{ComputeError, Engine, UnknownNames};
+use params::NodeParams;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+/// A warning on stderr, in the style of rclcpp's console output.
+#[macro_export]
+#[doc(hidden)]
+macro_rules! node_warn {
+    ($($t:tt)*) => { eprintln!("[WARN] [axode]: {}", format!($($t)*)) };
+}
+/// An info line on stderr.
+#[macro_export]
+#[doc(hidden)]
+macro_rules! node_info {
+    ($($t:tt)*) => { eprintln!("[INFO] [axode]: {}", format!($($t)*)) };
+}
+
+/// A warning printed at most once per period per key.
+#[derive(Debug, Default)]
+pub struct Throttle {
+    last: std::collections::HashMap<&'static str, (Instant, u64)>,
+}
+
+impl Throttle {
+    /// Prints `msg` under `key` unless it was printed less than `period` ago (then it
+    /// is counted and the count is shown with the next one).
+    pub fn warn(&mut self, key: &'static str, period: Duration, msg: impl FnOnce() -> String) {
+        let now = Instant::now();
+        match self.last.get_mut(key) {
+            Some((t, n)) if now.duration_since(*t) < period => *n += 1,
+            other => {
+                let suppressed = other.map_or(0, |(_, n)| *n);
+                let extra = if suppressed > 0 {
+                    format!(" ({suppressed} similar suppressed)")
+                } else {
+                    String::new()
+                };
+                node_warn!("{}{extra}", msg());
+                self.last.insert(key, (now, 0));
+            }
+        }
+    }
+}
+
+/// Latency and rate statistics over a window.
+#[derive(Debug, Default)]
+pub struct Stats {
+    /// Messages received in the window.
+    pub received: u64,
+    /// Updates published in the window.
+    pub published: u64,
+    /// Messages rejected in total.
+    pub rejected: u64,
+    /// Receive-to-publish latencies in the window (s).
+    pub latencies: Vec<f64>,
+    /// Window start.
+    pub since: Option<Instant>,
+}
+
+impl Stats {
+    /// `rate in, rate out, median and p99 latency`, then resets the window.
+    pub fn line(&mut self, pairs: usize, mobility: Option<usize>) -> String {
+        let dt = self
+            .since
+            .map_or(1.0, |t| t.elapsed().as_secs_f64().max(1e-3));
+        self.latencies.sort_by(|a, b| a.total_cmp(b));
+        let q = |f: f64| {
+            if self.latencies.is_empty() {
+                f64::NAN
+            } else {
+                self.latencies[((self.latencies.len() - 1) as f64 * f).round() as usize] * 1e3
+            }
+        };
+        let s = format!(
+            "in {:.1} Hz, out {:.1} Hz, latency median {:.3} ms p99 {:.3} ms, {} pairs, mobility {}, rejected {}",
+            self.received as f64 / dt,
+            self.published as f64 / dt,
+            q(0.5),
+            q(0.99),
+            pairs,
+            mobility.map_or("-".to_string(), |m| m.to_string()),
+            self.rejected
+        );
+        self.received = 0;
+        self.published = 0;
+        self.latencies.clear();
+        self.since = Some(Instant::now());
+        s
+    }
+}
+
+/// Where the URDF comes from at start.
+fn initial_urdf(p: &NodeParams, demo: bool) -> Result<Option<(String, String)>, String> {
+    if !p.robot_description.is_empty() {
+        return Ok(Some((
+            p.robot_description.clone(),
+            "robot_description".into(),
+        )));
+    }
+    if !p.urdf_path.is_empty() {
+        let text = std::fs::read_to_string(&p.urdf_path)
+            .map_err(|e| format!("cannot read urdf_path {}: {e}", p.urdf_path))?;
+        return Ok(Some((text, p.urdf_path.clone())));
+    }
+    if demo {
+        return Ok(Some((
+            demo::BUILTIN_URDF.to_string(),
+            "built-in four-bar".into(),
+        )));
+    }
+    Ok(None)
+}
+
+/// Builds an engine from URDF text.
+pub fn load_engine(text: &str, origin: &str, p: &NodeParams) -> Result<Engine, String> {
+    let model = crate::urdf::load_str(text, origin, None).map_err(|e| e.to_string())?;
+    Engine::new(model, &p.base_frame, &p.pairs).map_err(|e| format!("{origin}: {e}"))
+}
+
+/// `main` of `axode_node`; returns the exit code.
+pub fn main_with_args(argv: Vec<String>) -> i32 {
+    let args = match args::parse(argv.get(1..).unwrap_or(&[])) {
+        Ok(a) => a,
+        Err(e) => {
+            eprintln!("axode_node: {e}");
+            return 2;
+        }
+    };
+    if args.help {
+        println!("{}", args::USAGE);
+        return 0;
+    }
+    if args.version {
+        println!("axode_node {}", env!("CARGO_PKG_VERSION"));
+        return 0;
+    }
+    match run(args) {
+        Ok(()) => 0,
+        Err(e) => {
+            eprintln!("[ERROR] [axode]: {e}");
+            1
+        }
+    }
+}
+
+fn run(args: args::NodeArgs) -> Result<(), String> {
+    let names = names::Names::new(
+        args.node_name.as_deref().unwrap_or("axode"),
+        args.namespace.as_deref().unwrap_or("/"),
+        args.remaps.clone(),
+    )?;
+    let params = args.resolve_params(params::defaults(), &names.fully_qualified())?;
+    let p = NodeParams::from_params(&params)?;
+
+    let stop = Arc::new(AtomicBool::new(false));
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register(sig, Arc::clone(&stop)).map_err(|e| e.to_string())?;
+    }
+
+    let mut engine = match initial_urdf(&p, args.demo)? {
+        Some((text, origin)) if !args.relay => {
+            let e = load_engine(&text, &origin, &p)?;
+            node_info!(
+                "loaded `{}` from {origin}: {} links, {} pairs selected, base frame `{}`",
+                e.model().name(),
+                e.model().mechanism().links().len(),
+                e.pairs().len(),
+                e.base_frame()
+            );
+            Some(e)
+        }
+        _ => None,
+    };
+
+    let mut dds = publish::Dds::new(&names, &p, args.demo)?;
+    node_info!(
+        "node {} on ROS_DOMAIN_ID {}{}; subscribed to {}",
+        names.fully_qualified(),
+        dds.domain_id,
+        if dds.localhost_only {
+            " (localhost only)"
+        } else {
+            ""
+        },
+        dds.joint_states_topic
+    );
+    if let Some(e) = &engine {
+        dds.set_pairs(&names, e)?;
+    }
+    let mut builder = markers::MarkerBuilder::new(p.marker.clone());
+    let mut demo = if args.demo {
+        let e = engine.as_ref().ok_or("--demo needs a model")?;
+        Some(demo::Demo::new(e, &p)?)
+    } else {
+        None
+    };
+
+    let min_period = if p.max_rate > 0.0 {
+        Duration::from_secs_f64(1.0 / p.max_rate)
+    } else {
+        Duration::ZERO
+    };
+    let started = Instant::now();
+    let deadline = args
+        .exit_after
+        .map(|s| started + Duration::from_secs_f64(s));
+    let mut throttle = Throttle::default();
+    let mut unknown = UnknownNames::new(Duration::from_secs(5));
+    let mut stats = Stats {
+        since: Some(started),
+        ..Default::default()
+    };
+    let show_status = args.demo || std::env::var_os("AXODE_STATUS").is_some();
+    let mut next_status = started + Duration::from_secs(1);
+    let mut dirty = false;
+    let mut last_compute: Option<Instant> = None;
+    let mut stamp = Time::default();
+    let mut received_at = started;
+    let mut js_buf: Vec<JointState> = Vec::with_capacity(64);
+
+    while !stop.load(Ordering::Relaxed) && deadline.map_or(true, |d| Instant::now() < d) {
+        let now = Instant::now();
+        let mut timeout = Duration::from_millis(50);
+        if dirty {
+            let due = last_compute.map_or(now, |t| t + min_period);
+            timeout = timeout.min(due.saturating_duration_since(now));
+        }
+        if let Some(d) = &demo {
+            timeout = timeout.min(d.next.saturating_duration_since(now));
+        }
+        dds.wait(timeout);
+
+        // A new robot description reloads the model.
+        if let Some(text) = dds.take_description() {
+            if args.relay {
+                // The relay computes nothing.
+            } else {
+                match load_engine(&text, &p.robot_description_topic, &p) {
+                    Ok(e) => {
+                        node_info!(
+                            "loaded `{}` from {}: {} links, {} pairs selected",
+                            e.model().name(),
+                            p.robot_description_topic,
+                            e.model().mechanism().links().len(),
+                            e.pairs().len()
+                        );
+                        let header = Header {
+                            stamp: Time::now(),
+                            frame_id: e.base_frame().to_string(),
+                        };
+                        let cleared = builder.clear(&header);
+                        if !cleared.markers.is_empty() {
+                            dds.publish_markers(cleared);
+                        }
+                        dds.set_pairs(&names, &e)?;
+                        if args.demo {
+                            demo = Some(demo::Demo::new(&e, &p)?);
+                        }
+                        engine = Some(e);
+                        dirty = false;
+                    }
+                    Err(e) => node_warn!("ignoring the new robot description: {e}"),
+                }
+            }
+        }
+
+        // Drain every queued JointState (bounded per wake so that the loop stays live).
+        js_buf.clear();
+        dds.take_joint_states(&mut js_buf, 100_000);
+        if let Some(d) = demo.as_mut() {
+            if Instant::now() >= d.next {
+                let js = d.tick();
+                dds.publish_joint_state(&js);
+                if !dds.self_delivery {
+                    js_buf.push(js);
+                }
+            }
+        }
+        for js in js_buf.drain(..) {
+            stats.received += 1;
+            if args.relay {
+                dds.relay(&js);
+                stats.published += 1;
+                continue;
+            }
+            let Some(e) = engine.as_mut() else {
+                throttle.warn("nomodel", Duration::from_secs(5), || {
+                    "no robot description yet: joint states are ignored".into()
+                });
+                continue;
+            };
+            match e.ingest(&js) {
+                Ok(ing) => {
+                    if let Some(w) = unknown.note(&ing.unknown, Instant::now()) {
+                        node_warn!("{w}");
+                    }
+                    if ing.used > 0 {
+                        dirty = true;
+                        stamp = js.header.stamp;
+                        received_at = Instant::now();
+                    }
+                }
+                Err(r) => {
+                    stats.rejected += 1;
+                    throttle.warn("rejected", Duration::from_secs(2), || {
+                        format!("rejected a JointState: {r}")
+                    });
+                }
+            }
+        }
+
+        let now = Instant::now();
+        if dirty && last_compute.map_or(true, |t| now >= t + min_period) {
+            dirty = false;
+            last_compute = Some(now);
+            if let Some(e) = engine.as_mut() {
+                match e.compute() {
+                    Ok(c) => {
+                        let header = Header {
+                            stamp,
+                            frame_id: e.base_frame().to_string(),
+                        };
+                        let arr = builder.build(e, &header);
+                        dds.publish_markers(arr);
+                        dds.publish_axes(e, &header, c);
+                        dds.publish_twists(e, &header);
+                        stats.published += 1;
+                        stats.latencies.push(received_at.elapsed().as_secs_f64());
+                    }
+                    Err(ComputeError::NoInput) => {}
+                    Err(err) => {
+                        throttle.warn("compute", Duration::from_secs(2), || {
+                            format!(
+                                "cannot compute this instant (keeping the last good state): {err}"
+                            )
+                        });
+                    }
+                }
+            }
+        }
+
+        if show_status && now >= next_status {
+            next_status = now + Duration::from_secs(1);
+            let pairs = engine.as_ref().map_or(0, |e| e.pairs().len());
+            let mobility = engine
+                .as_ref()
+                .and_then(|e| e.computed())
+                .map(|c| c.mobility);
+            let line = stats.line(pairs, mobility);
+            demo::status(&line);
+        }
+    }
+    if show_status {
+        eprintln!();
+    }
+    node_info!("shutting down");
+    if let Some(e) = &engine {
+        let header = Header {
+            stamp: Time::now(),
+            frame_id: e.base_frame().to_string(),
+        };
+        let cleared = builder.clear(&header);
+        if !cleared.markers.is_empty() {
+            dds.publish_markers(cleared);
+        }
+    }
+    drop(dds);
+    Ok(())
+}

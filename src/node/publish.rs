@@ -1,0 +1,308 @@
+//! The DDS side of the node: the ros2-client context (domain from `ROS_DOMAIN_ID`,
+//! loopback only when `ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST` or `ROS_LOCALHOST_ONLY=1`),
+//! the subscriptions, the publishers, and the `impl Message` of the message structs.
+
+use super::engine::{Computed, Engine};
+use super::names::{token, Names};
+use super::params::NodeParams;
+use super::qos;
+use crate::msg::axode::ScrewAxisArray;
+use crate::msg::geometry::TwistStamped;
+use crate::msg::sensor::JointState;
+use crate::msg::std::{Header, RosString};
+use crate::msg::visualization::{Marker, MarkerArray};
+use crate::msg::RosMessage;
+use ros2_client::dds::rustdds::mio1::{Events, Interest, Poll, Token};
+use ros2_client::dds::rustdds::DomainParticipantBuilder;
+use ros2_client::{
+    Context, Gid, MessageTypeName, Name, Node, NodeName, NodeOptions, Publisher, QosProfile,
+    Subscription,
+};
+use std::net::{IpAddr, Ipv4Addr};
+use std::time::Duration;
+
+impl ros2_client::Message for JointState {}
+impl ros2_client::Message for MarkerArray {}
+impl ros2_client::Message for TwistStamped {}
+impl ros2_client::Message for ScrewAxisArray {}
+impl ros2_client::Message for RosString {}
+
+fn type_name<M: RosMessage>() -> MessageTypeName {
+    MessageTypeName::new(M::PACKAGE, M::NAME)
+}
+
+/// ROS_DOMAIN_ID (0 when unset; an error when not a number in 0..=232).
+pub fn domain_id() -> Result<u16, String> {
+    match std::env::var("ROS_DOMAIN_ID") {
+        Err(_) => Ok(0),
+        Ok(s) if s.trim().is_empty() => Ok(0),
+        Ok(s) => s
+            .trim()
+            .parse::<u16>()
+            .ok()
+            .filter(|d| *d <= 232)
+            .ok_or_else(|| format!("ROS_DOMAIN_ID `{s}` is not a domain id (0..232)")),
+    }
+}
+
+/// Should discovery stay on this host? `ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST` (Iron and
+/// later) or `ROS_LOCALHOST_ONLY=1` (Humble); `default` when neither is set.
+pub fn localhost_only(default: bool) -> bool {
+    match std::env::var("ROS_AUTOMATIC_DISCOVERY_RANGE")
+        .ok()
+        .as_deref()
+    {
+        Some("LOCALHOST") => return true,
+        Some("SUBNET") | Some("SYSTEM_DEFAULT") | Some("OFF") => return false,
+        _ => {}
+    }
+    match std::env::var("ROS_LOCALHOST_ONLY").ok().as_deref() {
+        Some("1") => true,
+        Some("0") => false,
+        _ => default,
+    }
+}
+
+/// A ros2-client context honouring ROS_DOMAIN_ID and the localhost variables.
+pub fn context(localhost_default: bool) -> Result<(Context, u16, bool), String> {
+    let domain = domain_id()?;
+    let local = localhost_only(localhost_default);
+    let mut b = DomainParticipantBuilder::new(domain);
+    if local {
+        b = b.with_only_networks([IpAddr::V4(Ipv4Addr::LOCALHOST)]);
+    }
+    let dp = b
+        .build()
+        .map_err(|e| format!("cannot create the DDS participant: {e:?}"))?;
+    let ctx = Context::from_domain_participant(dp)
+        .map_err(|e| format!("cannot create the ROS 2 context: {e:?}"))?;
+    Ok((ctx, domain, local))
+}
+
+const JS: Token = Token(1);
+const DESC: Token = Token(2);
+
+/// Every DDS entity of the node.
+pub struct Dds {
+    /// Domain in use.
+    pub domain_id: u16,
+    /// Bound to 127.0.0.1.
+    pub localhost_only: bool,
+    /// Resolved joint_states topic.
+    pub joint_states_topic: String,
+    /// The node receives its own demo joint states over DDS.
+    pub self_delivery: bool,
+    poll: Poll,
+    events: Events,
+    js_sub: Subscription<JointState>,
+    desc_sub: Option<Subscription<RosString>>,
+    markers: Publisher<MarkerArray>,
+    axes: Publisher<ScrewAxisArray>,
+    twists: Vec<Publisher<TwistStamped>>,
+    demo_pub: Option<Publisher<JointState>>,
+    demo_gid: Option<Gid>,
+    node: Node,
+    // Dropped last.
+    _ctx: Context,
+}
+
+fn err<E: std::fmt::Debug>(what: &str) -> impl FnOnce(E) -> String + '_ {
+    move |e| format!("{what}: {e:?}")
+}
+
+impl Dds {
+    /// Creates the node, the subscriptions and the fixed publishers.
+    pub fn new(names: &Names, p: &NodeParams, demo: bool) -> Result<Dds, String> {
+        let (ctx, domain_id, localhost_only) = context(demo)?;
+        let node_name = NodeName::new(&names.namespace, &names.node).map_err(err("node name"))?;
+        let mut node = ctx
+            .new_node(node_name, NodeOptions::new().enable_rosout(false))
+            .map_err(err("cannot create the node"))?;
+        let topic = |node: &mut Node, name: &str, ty: MessageTypeName, q: &QosProfile| {
+            let full = names.resolve(name)?;
+            let n = Name::parse(&full).map_err(err("topic name"))?;
+            node.create_topic(&n, ty, q)
+                .map_err(err("cannot create a topic"))
+                .map(|t| (t, full))
+        };
+        let js_qos = qos::joint_states(p.joint_states_qos);
+        let (js_topic, joint_states_topic) = topic(
+            &mut node,
+            "joint_states",
+            type_name::<JointState>(),
+            &js_qos,
+        )?;
+        let mut js_sub = node
+            .create_subscription::<JointState>(&js_topic, Some(js_qos))
+            .map_err(err("cannot subscribe to joint_states"))?;
+        let poll = Poll::new().map_err(|e| e.to_string())?;
+        poll.registry()
+            .register(&mut js_sub, JS, Interest::READABLE)
+            .map_err(|e| e.to_string())?;
+        let desc_sub = if p.robot_description_topic.is_empty() {
+            None
+        } else {
+            let q = qos::robot_description();
+            let (t, _) = topic(
+                &mut node,
+                &p.robot_description_topic,
+                type_name::<RosString>(),
+                &q,
+            )?;
+            let mut s = node
+                .create_subscription::<RosString>(&t, Some(q))
+                .map_err(err("cannot subscribe to robot_description"))?;
+            poll.registry()
+                .register(&mut s, DESC, Interest::READABLE)
+                .map_err(|e| e.to_string())?;
+            Some(s)
+        };
+        let out = qos::output();
+        let (mt, _) = topic(&mut node, "~/markers", type_name::<MarkerArray>(), &out)?;
+        let markers = node
+            .create_publisher(&mt, Some(out.clone()))
+            .map_err(err("cannot publish markers"))?;
+        let (at, _) = topic(&mut node, "~/axes", type_name::<ScrewAxisArray>(), &out)?;
+        let axes = node
+            .create_publisher(&at, Some(out.clone()))
+            .map_err(err("cannot publish axes"))?;
+        let demo_pub = if demo {
+            let (t, _) = topic(&mut node, "joint_states", type_name::<JointState>(), &out)?;
+            Some(
+                node.create_publisher::<JointState>(&t, Some(out.clone()))
+                    .map_err(err("cannot publish joint_states"))?,
+            )
+        } else {
+            None
+        };
+        let demo_gid = demo_pub.as_ref().map(|p| p.gid());
+        Ok(Dds {
+            domain_id,
+            localhost_only,
+            joint_states_topic,
+            self_delivery: false,
+            poll,
+            events: Events::with_capacity(16),
+            js_sub,
+            desc_sub,
+            markers,
+            axes,
+            twists: Vec::new(),
+            demo_pub,
+            demo_gid,
+            node,
+            _ctx: ctx,
+        })
+    }
+
+    /// Creates one TwistStamped publisher per selected pair, `~/twist/<a>/<b>`.
+    pub fn set_pairs(&mut self, names: &Names, e: &Engine) -> Result<(), String> {
+        self.twists.clear();
+        let out = qos::output();
+        for p in e.pairs() {
+            let name = format!("~/twist/{}/{}", token(&p.a_name), token(&p.b_name));
+            let full = names.resolve(&name)?;
+            let n = Name::parse(&full).map_err(err("topic name"))?;
+            let t = self
+                .node
+                .create_topic(&n, type_name::<TwistStamped>(), &out)
+                .map_err(err("cannot create a twist topic"))?;
+            self.twists.push(
+                self.node
+                    .create_publisher(&t, Some(out.clone()))
+                    .map_err(err("cannot publish a twist"))?,
+            );
+        }
+        Ok(())
+    }
+
+    /// Waits for data or the timeout.
+    pub fn wait(&mut self, timeout: Duration) {
+        // An interrupted wait (a signal) is fine: the caller checks its flag.
+        let _ = self.poll.poll(&mut self.events, Some(timeout));
+    }
+
+    /// The newest robot description received, if any.
+    pub fn take_description(&mut self) -> Option<String> {
+        let sub = self.desc_sub.as_ref()?;
+        let mut last = None;
+        for _ in 0..1000 {
+            match sub.take() {
+                Ok(Some((s, _))) => last = Some(s.data),
+                Ok(None) => break,
+                Err(e) => {
+                    crate::node_warn!("bad robot_description sample: {e:?}");
+                    break;
+                }
+            }
+        }
+        last
+    }
+
+    /// Appends up to `max` queued JointStates to `out`; the node's own demo messages are
+    /// noted (self-delivery) and left out.
+    pub fn take_joint_states(&mut self, out: &mut Vec<JointState>, max: usize) {
+        for _ in 0..max {
+            match self.js_sub.take() {
+                Ok(Some((js, info))) => {
+                    if self.demo_gid.is_some_and(|g| info.publisher_gid() == g) {
+                        self.self_delivery = true;
+                        out.push(js);
+                    } else {
+                        out.push(js);
+                    }
+                }
+                Ok(None) => break,
+                Err(e) => {
+                    crate::node_warn!("undecodable JointState: {e:?}");
+                }
+            }
+        }
+    }
+
+    /// Publishes a demo JointState.
+    pub fn publish_joint_state(&self, js: &JointState) {
+        if let Some(p) = &self.demo_pub {
+            let _ = p.publish(js.clone());
+        }
+    }
+
+    /// Publishes a marker array (a full send window drops it).
+    pub fn publish_markers(&self, arr: MarkerArray) {
+        let _ = self.markers.publish(arr);
+    }
+
+    /// Publishes the axis array of the selected pairs.
+    pub fn publish_axes(&self, e: &Engine, header: &Header, c: Computed) {
+        let msg = ScrewAxisArray {
+            header: header.clone(),
+            mechanism: e.model().name().to_string(),
+            mobility: c.mobility as u32,
+            unit_rate: c.unit_rate,
+            axes: e.pairs().iter().filter_map(|p| e.screw_axis(p)).collect(),
+        };
+        let _ = self.axes.publish(msg);
+    }
+
+    /// Publishes the twist of every selected pair.
+    pub fn publish_twists(&self, e: &Engine, header: &Header) {
+        for (p, publ) in e.pairs().iter().zip(&self.twists) {
+            if let Some(t) = e.twist(p) {
+                let _ = publ.publish(TwistStamped {
+                    header: header.clone(),
+                    twist: t.into(),
+                });
+            }
+        }
+    }
+
+    /// The relay (benchmark baseline): one marker carrying the input's header.
+    pub fn relay(&self, js: &JointState) {
+        let m = Marker {
+            header: js.header.clone(),
+            ns: "relay".into(),
+            ..Default::default()
+        };
+        let _ = self.markers.publish(MarkerArray { markers: vec![m] });
+    }
+}
