@@ -52,6 +52,7 @@ pub mod cli;
 pub mod fixture;
 pub mod isa;
 pub mod joint;
+pub mod kennedy;
 pub mod kinematics;
 mod linalg;
 pub mod math;

@@ -1,6 +1,7 @@
 //! The `axode` command line: one file per subcommand, sharing [`load_instant`].
 
 pub mod axes;
+pub mod kennedy;
 
 use crate::fixture::{Fixture, FixtureError, FrozenInstant};
 use clap::{Parser, Subcommand, ValueEnum};
@@ -24,6 +25,9 @@ pub struct Cli {
 pub enum Command {
     /// The ISA of every link pair at the mechanism's instant, for a unit input rate.
     Axes(axes::AxesArgs),
+    /// Every pair's axis by the thesis's geometric method (theorem of three axes), with
+    /// its class and certificate.
+    Kennedy(kennedy::KennedyArgs),
 }
 
 /// Output formats of the reports.
@@ -90,5 +94,6 @@ pub fn load_instant_or_demo(path: Option<&PathBuf>) -> Result<FrozenInstant, Cli
 pub fn run(cli: Cli) -> Result<(), CliError> {
     match cli.command {
         Command::Axes(args) => axes::run(args),
+        Command::Kennedy(args) => kennedy::run(args),
     }
 }

@@ -1,0 +1,221 @@
+//! Subspaces of se(3) and their Klein annihilators (thesis sec. 2.5, eqs. 2.22-2.25 and
+//! 7.1-7.4).
+//!
+//! Every relative twist the engine knows about is held as a *container*: a subspace of
+//! se(3) that is certain to hold the twist. A joint gives its screw system `J_ij`; the
+//! theorem of three axes `^iV^k = ^iV^j + ^jV^k` gives, for every intermediate link j,
+//! the container `U_j = K(i,j) + K(j,k)`.
+//!
+//! A subspace U is described by its **Klein annihilator**
+//! `U^Kl = {A : Kl(A, X) = A^T Q X = 0 for all X in U}`, `Q = [[0, I], [I, 0]]`, of
+//! dimension `6 - dim U` (the Klein form is non-degenerate on se(3)). A twist lies in U
+//! exactly when it satisfies the linear equations `A_s^T Q X = 0` of a basis `A_s` of
+//! `U^Kl`, so intersecting containers is stacking their equations and taking the null
+//! space. The Killing form adds nothing here: its conditions `a.w = 0` are the Klein
+//! conditions of the annihilators `[0; a]` (see METHOD_spatial.md), which is also why
+//! the spherical planes `n_j . u = 0` of ch. 4 come out of the same equations.
+//!
+//! Because `Q^2 = I`, `U^Kl = Q U^perp` and the equation rows `A^T Q` are the
+//! Euclidean complement `U^perp` itself: the code keeps, for every subspace, one
+//! orthonormal basis of se(3) whose first `dim` columns span U and whose others span
+//! `U^perp`. All vectors are in the dimensionless [`super::frame::Frame`].
+
+use super::frame::Vec6;
+use crate::math::Real;
+use nalgebra::{SMatrix, Vector3};
+
+type Mat6 = SMatrix<Real, 6, 6>;
+type Mat6x12 = SMatrix<Real, 6, 12>;
+
+/// Singular values at most this (on unit vectors) count as zero: a rank decision.
+pub const RANK_TOL: Real = 1e-8;
+/// A unit vector this close to a subspace lies in it (consistency checks).
+pub const CONTAIN_TOL: Real = 1e-7;
+
+/// The Klein form's matrix `Q = [[0, I], [I, 0]]` applied to a 6-vector.
+#[inline]
+pub fn q_times(x: &Vec6) -> Vec6 {
+    Vec6::new(x[3], x[4], x[5], x[0], x[1], x[2])
+}
+
+/// `Kl(A, B) = A^T Q B = wA.vB + wB.vA`.
+#[inline]
+pub fn klein(a: &Vec6, b: &Vec6) -> Real {
+    a.dot(&q_times(b))
+}
+
+/// A linear subspace of se(3) (dimensionless coordinates).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Subspace {
+    /// Orthonormal basis of R^6: columns `0..dim` span the subspace, the rest its
+    /// Euclidean complement (whose image under Q is the Klein annihilator).
+    basis: Mat6,
+    dim: usize,
+}
+
+impl Subspace {
+    /// All of se(3): nothing is known.
+    pub fn full() -> Self {
+        Subspace {
+            basis: Mat6::identity(),
+            dim: 6,
+        }
+    }
+
+    /// The dimension.
+    pub fn dim(&self) -> usize {
+        self.dim
+    }
+
+    /// The i-th unit basis vector of the subspace (`i < dim`).
+    pub fn vector(&self, i: usize) -> Vec6 {
+        debug_assert!(i < self.dim);
+        self.basis.column(i).into_owned()
+    }
+
+    /// The span of up to 12 vectors (zero vectors ignored).
+    pub fn span(vectors: &[Vec6]) -> Self {
+        let mut m = Mat6x12::zeros();
+        for (c, v) in vectors.iter().take(12).enumerate() {
+            let n = v.norm();
+            if n > 0.0 && n.is_finite() {
+                m.set_column(c, &(v / n));
+            }
+        }
+        Self::from_columns(&m, false)
+    }
+
+    /// Column span (`complement == false`) or orthogonal complement of the columns of `m`
+    /// (`complement == true`, the null space of `m^T`), from one SVD of the 6x12 matrix.
+    fn from_columns(m: &Mat6x12, complement: bool) -> Self {
+        let svd = m.svd(true, false);
+        let u = svd.u.expect("u was requested");
+        let mut basis = Mat6::zeros();
+        let mut dim = 0;
+        let keep = |s: Real| (s > RANK_TOL) != complement;
+        for (i, &s) in svd.singular_values.iter().enumerate() {
+            if keep(s) {
+                basis.set_column(dim, &u.column(i));
+                dim += 1;
+            }
+        }
+        let mut k = dim;
+        for (i, &s) in svd.singular_values.iter().enumerate() {
+            if !keep(s) {
+                basis.set_column(k, &u.column(i));
+                k += 1;
+            }
+        }
+        Subspace { basis, dim }
+    }
+
+    /// A basis of the Klein annihilator `U^Kl` (dimension `6 - dim`).
+    pub fn klein_annihilator(&self) -> impl Iterator<Item = Vec6> + '_ {
+        (self.dim..6).map(move |i| q_times(&self.basis.column(i).into_owned()))
+    }
+
+    /// `U + V`.
+    pub fn sum(&self, other: &Subspace) -> Subspace {
+        let mut m = Mat6x12::zeros();
+        for i in 0..self.dim {
+            m.set_column(i, &self.basis.column(i));
+        }
+        for i in 0..other.dim {
+            m.set_column(6 + i, &other.basis.column(i));
+        }
+        Self::from_columns(&m, false)
+    }
+
+    /// `U ∩ V`: the null space of the stacked Klein equations `A_s^T Q X = 0` of both.
+    pub fn intersect(&self, other: &Subspace) -> Subspace {
+        let mut m = Mat6x12::zeros();
+        for (c, a) in self
+            .klein_annihilator()
+            .chain(other.klein_annihilator())
+            .enumerate()
+        {
+            // Column c of m is the equation row (A^T Q)^T = Q A.
+            m.set_column(c, &q_times(&a));
+        }
+        Self::from_columns(&m, true)
+    }
+
+    /// Distance of the unit vector `x/|x|` from the subspace (0 when it lies in it).
+    pub fn distance(&self, x: &Vec6) -> Real {
+        let n = x.norm();
+        if n == 0.0 {
+            return 0.0;
+        }
+        let x = x / n;
+        (self.dim..6)
+            .map(|i| self.basis.column(i).dot(&x).powi(2))
+            .sum::<Real>()
+            .sqrt()
+    }
+
+    /// True when `x` lies in the subspace (on the rank tolerance).
+    pub fn contains(&self, x: &Vec6) -> bool {
+        self.distance(x) <= CONTAIN_TOL
+    }
+
+    /// For a 2-dimensional subspace made of the rotations about one line and the
+    /// translation along it (the screw system of a cylindrical pair): the element with
+    /// the larger angular part, whose line is the common axis (its pitch is arbitrary).
+    /// `None` when the subspace is not of that form.
+    pub fn common_axis(&self) -> Option<Vec6> {
+        if self.dim != 2 {
+            return None;
+        }
+        let (a, b) = (self.vector(0), self.vector(1));
+        let wa = Vector3::new(a[0], a[1], a[2]);
+        let wb = Vector3::new(b[0], b[1], b[2]);
+        // The combination with zero angular part: c = alpha a + beta b.
+        let (alpha, beta) = if wa.norm() >= wb.norm() {
+            let k = wb.dot(&wa) / wa.norm_squared().max(Real::MIN_POSITIVE);
+            (-k, 1.0)
+        } else {
+            let k = wa.dot(&wb) / wb.norm_squared().max(Real::MIN_POSITIVE);
+            (1.0, -k)
+        };
+        let c = a * alpha + b * beta;
+        let wc = Vector3::new(c[0], c[1], c[2]);
+        let t = Vector3::new(c[3], c[4], c[5]);
+        if c.norm() == 0.0 || wc.norm() > 1e-9 * c.norm() {
+            return None;
+        }
+        // The element with the larger angular part.
+        let r = if wa.norm() >= wb.norm() { a } else { b };
+        let wr = Vector3::new(r[0], r[1], r[2]);
+        if wr.norm() < 1e-9 || wr.normalize().cross(&t.normalize()).norm() > 1e-7 {
+            return None;
+        }
+        Some(r)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn planar(x: Real, y: Real) -> Vec6 {
+        Vec6::new(0.0, 0.0, 1.0, y, -x, 0.0)
+    }
+
+    #[test]
+    fn kennedy_in_the_plane_by_annihilators() {
+        // Centres 12 = (0,0), 23 = (0,1): line x = 0; 14 = (2,0), 43 = (2,1.5) ... use
+        // lines x = 0 and y = x: they meet at the origin.
+        let via2 = Subspace::span(&[planar(0.0, 0.0), planar(0.0, 1.0)]);
+        let via4 = Subspace::span(&[planar(1.0, 1.0), planar(2.0, 2.0)]);
+        assert_eq!(via2.dim(), 2);
+        assert_eq!(via2.klein_annihilator().count(), 4);
+        for a in via2.klein_annihilator() {
+            assert!(klein(&a, &planar(0.0, 5.0)).abs() < 1e-12);
+        }
+        let x = via2.intersect(&via4);
+        assert_eq!(x.dim(), 1);
+        let v = x.vector(0);
+        // Rotation about (0, 0): v = [0,0,1, 0,0,0] up to scale.
+        assert!((v / v[2] - planar(0.0, 0.0)).norm() < 1e-12);
+    }
+}

@@ -1,0 +1,326 @@
+//! The geometric engine (`axode::kennedy`) on every thesis fixture: its axes must agree
+//! with the velocity analysis (`report::axes_report`) and with the fixture within 1e-9
+//! relative, its classes with the fixture's ("secondary" = direct), and every fixture
+//! must resolve completely without the velocity analysis.
+
+mod common;
+
+use axode::fixture::{link_name, Fixture, FixturePitch};
+use axode::kennedy::{locate_axes, report::KennedyReport, AxisClass, KennedyAxis, KennedyTable};
+use axode::report::{axes_report, AxesReport};
+use axode::{Isa, Mechanism, MotionKind};
+use nalgebra::Vector3;
+
+const REL: f64 = 1e-9;
+
+struct Case {
+    name: String,
+    fx: Fixture,
+    mech: Mechanism,
+    table: KennedyTable,
+    axes: AxesReport,
+}
+
+fn load(path: &std::path::Path) -> Case {
+    let fx = Fixture::load(path).unwrap();
+    let inst = fx.instantiate().unwrap();
+    // The engine sees only the joint screws: run it on a workspace no analysis touched.
+    let table = locate_axes(&inst.mechanism, &inst.workspace).unwrap();
+    let mut ws = inst.workspace.clone();
+    let axes = axes_report(
+        &inst.mechanism,
+        &mut ws,
+        inst.driver.map(|d| d.0),
+        inst.nominal_mobility,
+    )
+    .unwrap();
+    Case {
+        name: fx.name.clone(),
+        fx,
+        mech: inst.mechanism,
+        table,
+        axes,
+    }
+}
+
+/// Compares an engine axis with a line (point, unit direction, pitch); returns a
+/// description of the mismatch.
+fn compare(
+    got: &KennedyAxis,
+    want_dir: Vector3<f64>,
+    want_point: Option<Vector3<f64>>,
+    want_pitch: Option<f64>,
+    length: f64,
+) -> Option<String> {
+    let d = got.direction();
+    let err = d.cross(&want_dir.normalize()).norm();
+    if err > REL || (d.norm() - 1.0).abs() > REL {
+        return Some(format!("direction {d:?} vs {want_dir:?} (err {err:.2e})"));
+    }
+    match (got, want_point) {
+        (KennedyAxis::Screw { point, pitch, .. }, Some(wp)) => {
+            let r = wp - point;
+            let dist = (r - d * r.dot(&d)).norm();
+            let scale = length.max(wp.norm());
+            if dist > REL * scale {
+                return Some(format!("axis {dist:.3e} away (rel {:.2e})", dist / scale));
+            }
+            if point.dot(&d).abs() > REL * scale {
+                return Some("point is not the foot of the perpendicular".into());
+            }
+            if let (Some(h), Some(wh)) = (pitch, want_pitch) {
+                if (h - wh).abs() > REL * length.max(wh.abs()) {
+                    return Some(format!("pitch {h} vs {wh}"));
+                }
+            }
+            None
+        }
+        (KennedyAxis::Translation { .. }, None) => None,
+        (g, w) => Some(format!("kind differs: {g:?} vs point {w:?}")),
+    }
+}
+
+fn check_against_velocity(c: &Case) -> Vec<String> {
+    let mut fails = Vec::new();
+    let length = c.axes.analysis.length;
+    for p in &c.table.pairs {
+        let (a, b) = (&c.mech.link(p.a).name, &c.mech.link(p.b).name);
+        let v = c
+            .axes
+            .pairs
+            .iter()
+            .find(|q| &q.a == a && &q.b == b)
+            .expect("the velocity report has every pair");
+        let tag = format!("{} {a}-{b}", c.name);
+        if p.at_rest != (v.motion == MotionKind::Rest) {
+            fails.push(format!(
+                "{tag}: engine at rest {} vs {:?}",
+                p.at_rest, v.motion
+            ));
+        }
+        let Some(axis) = &p.axis else {
+            if !p.at_rest {
+                fails.push(format!("{tag}: no axis ({:?})", p.class));
+            }
+            continue;
+        };
+        if v.motion == MotionKind::Rest && p.joint.is_none() {
+            continue;
+        }
+        let want_point = v.point.map(Vector3::from);
+        if let Some(e) = compare(
+            axis,
+            Vector3::from(v.direction),
+            want_point,
+            v.pitch,
+            length,
+        ) {
+            fails.push(format!("{tag}: {e}"));
+        }
+    }
+    fails
+}
+
+fn check_against_fixture(c: &Case) -> Vec<String> {
+    let mut fails = Vec::new();
+    let length = c.axes.analysis.length;
+    for e in &c.fx.expected {
+        let i = link_name(&e.pair[0], "pair").unwrap();
+        let k = link_name(&e.pair[1], "pair").unwrap();
+        let (li, lk) = (c.mech.link_id(&i).unwrap(), c.mech.link_id(&k).unwrap());
+        let p = c.table.pair(li, lk);
+        let tag = format!("{} {i}-{k}", c.name);
+        let want_class = match e.class.as_str() {
+            "primary" => AxisClass::Primary,
+            "secondary" => AxisClass::Direct,
+            "indeterminate" => AxisClass::Indeterminate,
+            other => panic!("{tag}: unknown class {other}"),
+        };
+        if p.class != want_class {
+            fails.push(format!("{tag}: class {:?}, fixture {:?}", p.class, e.class));
+        }
+        if e.at_rest != p.at_rest {
+            fails.push(format!(
+                "{tag}: at rest {} vs fixture {}",
+                p.at_rest, e.at_rest
+            ));
+        }
+        let Some(axis) = &p.axis else {
+            fails.push(format!("{tag}: no axis"));
+            continue;
+        };
+        let (point, pitch) = match e.pitch {
+            FixturePitch::Infinite => (None, None),
+            FixturePitch::Finite(h) => (e.point.map(Vector3::from), Some(h)),
+            FixturePitch::Unknown => (e.point.map(Vector3::from), None),
+        };
+        if let Some(m) = compare(axis, Vector3::from(e.direction), point, pitch, length) {
+            fails.push(format!("{tag}: {m}"));
+        }
+    }
+    fails
+}
+
+#[test]
+fn every_fixture_agrees_with_the_velocity_analysis_and_the_thesis() {
+    let mut fails = Vec::new();
+    for f in common::fixture_files() {
+        let c = load(&f);
+        fails.extend(check_against_velocity(&c));
+        fails.extend(check_against_fixture(&c));
+    }
+    assert!(
+        fails.is_empty(),
+        "{} problems:\n{}",
+        fails.len(),
+        fails.join("\n")
+    );
+}
+
+#[test]
+fn every_fixture_resolves_completely_from_the_joints_alone() {
+    for f in common::fixture_files() {
+        let c = load(&f);
+        assert!(
+            c.table.is_complete(),
+            "{}: unresolved {:?}",
+            c.name,
+            c.table.unresolved()
+        );
+        // Every contradicting triangle belongs to a pair the analysis finds at rest.
+        let rest = c.table.pairs.iter().filter(|p| p.at_rest).count();
+        assert_eq!(c.table.violations > 0, rest > 0, "{}", c.name);
+    }
+}
+
+/// The indeterminate linkages (single flyer, spherical eight-bar) go through a
+/// parameter process whose certificate is self-consistent: the kept root is a root of
+/// the printed polynomial, every other root is rejected with a reason, and the seed is
+/// marked 0.
+#[test]
+fn parameter_processes_carry_a_consistent_certificate() {
+    let mut seen = 0;
+    for f in common::fixture_files() {
+        let c = load(&f);
+        let indeterminate = c.fx.expected.iter().any(|e| e.class == "indeterminate");
+        if c.table.subalgebra_dim != 3 {
+            assert!(c.table.processes.is_empty(), "{}", c.name);
+            continue;
+        }
+        assert_eq!(indeterminate, !c.table.processes.is_empty(), "{}", c.name);
+        for pr in &c.table.processes {
+            seen += 1;
+            let eval = |l: f64| {
+                pr.coefficients
+                    .iter()
+                    .rev()
+                    .fold(0.0, |acc, &x| acc * l + x)
+            };
+            assert!(
+                pr.coefficients.len() >= 2,
+                "{}: {:?}",
+                c.name,
+                pr.coefficients
+            );
+            assert!(
+                eval(pr.kept).abs() < 1e-12,
+                "{}: P(kept) = {}",
+                c.name,
+                eval(pr.kept)
+            );
+            assert!(pr.roots.contains(&pr.kept));
+            assert_eq!(pr.rejected.len() + 1, pr.roots.len(), "{}", c.name);
+            for r in &pr.rejected {
+                assert!(eval(r.lambda).abs() < 1e-10);
+                assert_ne!(r.lambda, pr.kept);
+            }
+            let seed = c.table.pair(pr.seed.0, pr.seed.1);
+            assert_eq!(seed.mark, Some(0));
+            assert_eq!(seed.class, AxisClass::Indeterminate);
+            let over = c.table.pair(pr.overdetermined.0, pr.overdetermined.1);
+            assert_eq!(over.class, AxisClass::Indeterminate);
+            assert!(pr
+                .lines
+                .iter()
+                .all(|l| *l != pr.overdetermined.0 && *l != pr.overdetermined.1));
+        }
+    }
+    assert!(
+        seen >= 2,
+        "the single flyer and the spherical eight-bar need a process"
+    );
+}
+
+#[test]
+fn direct_pairs_name_two_intermediates_and_primaries_their_joint() {
+    for f in common::fixture_files() {
+        let c = load(&f);
+        for p in &c.table.pairs {
+            match p.class {
+                AxisClass::Primary => assert!(p.joint.is_some() && p.mark == Some(-1)),
+                AxisClass::Direct => {
+                    assert_eq!(p.mark, Some(-2));
+                    assert!(p.via.len() >= 2, "{}: {:?}", c.name, p);
+                    assert!(p.via.iter().all(|&l| l != p.a && l != p.b));
+                }
+                AxisClass::Indeterminate => assert!(p.mark.is_some_and(|m| m >= 0)),
+                AxisClass::Unresolved => assert!(p.mark.is_none() && p.axis.is_none()),
+            }
+        }
+    }
+}
+
+#[test]
+fn json_report_extends_the_axes_report() {
+    let c = load(&common::fixtures_dir().join("planar_sixbar.json"));
+    let report = KennedyReport::new(&c.mech, &c.table, Some(&c.axes));
+    let v: serde_json::Value = serde_json::from_str(&report.to_json()).unwrap();
+    assert_eq!(v["mechanism"], "planar_sixbar");
+    assert_eq!(v["mobility"], 1);
+    let pairs = v["pairs"].as_array().unwrap();
+    assert_eq!(pairs.len(), 15);
+    for (p, q) in pairs.iter().zip(&c.axes.pairs) {
+        assert_eq!(p["a"], q.a.as_str());
+        assert_eq!(p["b"], q.b.as_str());
+        for key in [
+            "motion",
+            "direction",
+            "point",
+            "pitch",
+            "twist",
+            "class",
+            "via",
+        ] {
+            assert!(p.get(key).is_some(), "missing {key}");
+        }
+        let tw: Vec<f64> = serde_json::from_value(p["twist"].clone()).unwrap();
+        for (x, y) in tw.iter().zip(&q.twist) {
+            assert!(
+                (x - y).abs() <= 1e-12 * y.abs().max(1.0),
+                "{tw:?} vs {:?}",
+                q.twist
+            );
+        }
+    }
+    let p16 = pairs
+        .iter()
+        .find(|p| p["a"] == "1" && p["b"] == "6")
+        .unwrap();
+    assert_eq!(p16["class"], "direct");
+    assert_eq!(p16["via"].as_array().unwrap().len(), 2);
+    let table = report.to_table(&c.mech);
+    assert!(table.lines().nth(3).unwrap().contains("-1"), "{table}");
+}
+
+#[test]
+fn the_engine_never_reads_the_velocity_analysis() {
+    // Same table whether or not the workspace has been analysed.
+    let f = common::fixtures_dir().join("spherical_eightbar_a.json");
+    let inst = Fixture::load(&f).unwrap().instantiate().unwrap();
+    let before = locate_axes(&inst.mechanism, &inst.workspace).unwrap();
+    let mut ws = inst.workspace.clone();
+    axes_report(&inst.mechanism, &mut ws, None, Some(1)).unwrap();
+    let after = locate_axes(&inst.mechanism, &ws).unwrap();
+    assert_eq!(before, after);
+    let _ = Isa::Rest;
+}
