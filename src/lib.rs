@@ -50,11 +50,16 @@
 pub mod axis_table;
 pub mod cli;
 pub mod fixture;
+pub mod frame;
+#[cfg(feature = "ipc")]
+pub mod ipc;
 pub mod isa;
 pub mod joint;
 pub mod kennedy;
 pub mod kinematics;
 mod linalg;
+#[cfg(feature = "ipc")]
+pub mod logger;
 pub mod math;
 pub mod mechanism;
 pub mod msg;

@@ -1,0 +1,28 @@
+# axode frame fan-out (iceoryx2) and logger (axode_logger, and the node's built-in
+# logger thread). The `ipc:` section must be identical in every process that opens the
+# service: a mismatch is an error naming the setting.
+ipc:
+  service_name: axode/frames     # iceoryx2 service name
+  root_path: null                # iceoryx2 node/service files; null = /tmp/iceoryx2
+  prefix: axode_                 # prefix of every /dev/shm object and file
+  subscriber_buffer: 1024        # frames queued per subscriber (1 s at 1 kHz)
+  history: 256                   # frames kept for a late or restarted subscriber (<= buffer)
+  max_subscribers: 4             # the built-in logger counts as one
+  max_publishers: 2
+  max_nodes: 16
+  safe_overflow: false           # false: a full queue drops the new frame and the node counts it
+  poll_interval_us: 500          # subscriber poll period
+logger:
+  output_dir: bags               # sessions are written here
+  name: axode                    # session = <name>_<unix ms>
+  formats: [rosbag2]             # any of: rosbag2, mcap, csv
+  topic_prefix: /axode           # /axode/axes, /axode/markers, /axode/twist/<a>/<b>
+  markers: true
+  marker_axis_length: 0.5        # m
+  twists: ground                 # none | ground | all
+  chunk_bytes: 1048576           # MCAP chunk size
+  flush_interval_ms: 200         # a kill -9 loses at most this much
+  rotation:
+    max_bytes: 536870912         # new file after 512 MiB (0 = off)
+    max_seconds: 0               # new file after this many seconds (0 = off)
+  max_frames_per_poll: 4096

@@ -1,0 +1,174 @@
+"""The logger's bags, read back by Python `rosbags` (and the `mcap` reader): exactly the
+frames `axode_logger publish` sent, in order, with the same values; a logger killed with
+-9 leaves a file readable up to its last flushed chunk; a restarted logger resumes.
+
+Run by tests/run (pytest in the venv). Needs the debug build of `axode_logger`
+(AXODE_LOGGER_BIN overrides) and the thesis fixtures (AXODE_FIXTURES).
+"""
+
+import json
+import os
+import signal
+import subprocess
+import time
+import uuid
+from pathlib import Path
+
+import pytest
+from rosbags.highlevel import AnyReader
+
+ROOT = Path(__file__).resolve().parents[2]
+BIN = Path(os.environ.get("AXODE_LOGGER_BIN", ROOT / "target" / "debug" / "axode_logger"))
+FIXTURES = Path(os.environ.get("AXODE_FIXTURES", ROOT.parent / "shared" / "fixtures"))
+FLYER = FIXTURES / "planar_single_flyer.json"
+TIMEOUT = 60
+
+
+def ipc_args(tmp: Path) -> list[str]:
+    """A private iceoryx2 root, prefix and service per test: no collisions."""
+    tag = uuid.uuid4().hex[:10]
+    return ["--root", str(tmp / "iox"), "--prefix", f"t{tag}_", "--service", f"axode/test/{tag}"]
+
+
+def start_logger(tmp: Path, ipc: list[str], out: Path, *extra: str) -> subprocess.Popen:
+    p = subprocess.Popen(
+        [str(BIN), "record", "--config", str(ROOT / "config" / "logger.yaml"), *ipc,
+         "--output-dir", str(out), *extra],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # Wait for "recording ..." so that no frame is published before it subscribed.
+    line = p.stdout.readline()
+    assert "recording" in line, (line, p.stderr.read() if p.poll() is not None else "")
+    return p
+
+
+def publish(ipc: list[str], count: int, rate: float, expect: Path | None = None) -> str:
+    cmd = [str(BIN), "publish", "--config", str(ROOT / "config" / "logger.yaml"), *ipc,
+           "--fixture", str(FLYER), "--count", str(count), "--rate", str(rate)]
+    if expect:
+        cmd += ["--expect", str(expect)]
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=TIMEOUT, check=True)
+    return r.stdout
+
+
+def stop(p: subprocess.Popen, sig=signal.SIGINT) -> str:
+    p.send_signal(sig)
+    out, err = p.communicate(timeout=TIMEOUT)
+    assert p.returncode == 0, (out, err)
+    return out
+
+
+def read_axes(bag: Path):
+    with AnyReader([bag]) as reader:
+        conns = [c for c in reader.connections if c.topic == "/axode/axes"]
+        assert conns, [c.topic for c in reader.connections]
+        topics = {c.topic: c.msgtype for c in reader.connections}
+        msgs = [reader.deserialize(raw, c.msgtype) for c, _, raw in reader.messages(connections=conns)]
+    return topics, msgs
+
+
+def expected(path: Path) -> list[dict]:
+    return [json.loads(l) for l in path.read_text().splitlines()]
+
+
+pytestmark = pytest.mark.skipif(not BIN.exists() or not FLYER.exists(),
+                                reason="axode_logger not built or fixtures missing")
+
+
+def test_rosbag2_holds_exactly_the_published_frames(tmp_path):
+    ipc = ipc_args(tmp_path)
+    out = tmp_path / "out"
+    logger = start_logger(tmp_path, ipc, out, "--format", "rosbag2", "--format", "mcap")
+    pub = publish(ipc, 400, 400.0, tmp_path / "expect.jsonl")
+    assert "undelivered 0 failed 0" in pub, pub
+    time.sleep(0.3)
+    summary = stop(logger)
+    assert "400 frames" in summary and "0 missing" in summary, summary
+    exp = expected(tmp_path / "expect.jsonl")
+    assert len(exp) == 400
+    bags = [d for d in out.iterdir() if d.is_dir()]
+    assert len(bags) == 1
+    plain = sorted(out.glob("*_0.mcap"))
+    assert len(plain) == 1
+    for source in (bags[0], plain[0]):
+        topics, msgs = read_axes(source)
+        assert topics["/axode/axes"] == "axode_msgs/msg/ScrewAxisArray"
+        assert topics["/axode/markers"] == "visualization_msgs/msg/MarkerArray"
+        twist_topics = sorted(t for t in topics if t.startswith("/axode/twist/"))
+        assert len(twist_topics) == 7  # every link relative to the ground of the eight-bar
+        assert all(topics[t] == "geometry_msgs/msg/TwistStamped" for t in twist_topics)
+        assert len(msgs) == len(exp)
+        for m, e in zip(msgs, exp):
+            assert (m.header.stamp.sec, m.header.stamp.nanosec) == (e["sec"], e["nanosec"])
+            assert m.header.frame_id == "world"
+            assert m.mechanism == e["mechanism"]
+            assert len(m.axes) == len(e["axes"]) == 28
+            for ax, (a, b, motion, cls, d, p, pitch, rate) in zip(m.axes, e["axes"]):
+                assert (ax.motion, ax.axis_class) == (motion, cls)
+                # Bit-exact: CDR carries the doubles unchanged, JSON prints them round-trip.
+                assert [ax.direction.x, ax.direction.y, ax.direction.z] == d
+                assert [ax.point.x, ax.point.y, ax.point.z] == p
+                assert (ax.pitch, ax.rate) == (pitch, rate)
+    # rosbag2 metadata agrees with the content
+    with AnyReader([bags[0]]) as reader:
+        counts = {c.topic: c.msgcount for c in reader.connections}
+    assert counts["/axode/axes"] == 400 and counts["/axode/markers"] == 400
+
+
+def test_sigterm_finalizes_and_csv_rows(tmp_path):
+    ipc = ipc_args(tmp_path)
+    out = tmp_path / "out"
+    logger = start_logger(tmp_path, ipc, out, "--format", "csv")
+    publish(ipc, 50, 200.0)
+    time.sleep(0.3)
+    stop(logger, signal.SIGTERM)
+    csvs = sorted(out.glob("*.csv"))
+    assert len(csvs) == 1
+    lines = csvs[0].read_text().splitlines()
+    assert lines[0].startswith("sequence,stamp_sec")
+    assert len(lines) == 1 + 50 * 28
+    assert [int(l.split(",")[0]) for l in lines[1::28]] == list(range(50))
+
+
+def test_kill9_leaves_flushed_chunks_readable_and_restart_resumes(tmp_path):
+    from mcap.reader import make_reader
+    from mcap.exceptions import McapError
+
+    ipc = ipc_args(tmp_path)
+    out1, out2 = tmp_path / "out1", tmp_path / "out2"
+    logger = start_logger(tmp_path, ipc, out1, "--format", "mcap", "--flush-ms", "50",
+                          "--history", "1000", "--buffer", "1024")
+    # Publish 1.5 s at 500 Hz in the background; kill the logger half way; restart it.
+    pub = subprocess.Popen(
+        [str(BIN), "publish", "--config", str(ROOT / "config" / "logger.yaml"), *ipc,
+         "--history", "1000", "--buffer", "1024",
+         "--fixture", str(FLYER), "--count", "750", "--rate", "500"],
+        stdout=subprocess.PIPE, text=True)
+    time.sleep(0.7)
+    logger.send_signal(signal.SIGKILL)
+    logger.wait(timeout=TIMEOUT)
+    logger2 = start_logger(tmp_path, ipc, out2, "--format", "mcap",
+                           "--history", "1000", "--buffer", "1024")
+    pub_out, _ = pub.communicate(timeout=TIMEOUT)
+    time.sleep(0.3)
+    summary2 = stop(logger2)
+    # The killed file: no footer, but every message of the flushed chunks is readable.
+    killed = sorted(out1.glob("*.mcap"))
+    assert len(killed) == 1
+    seq1 = []
+    with open(killed[0], "rb") as f:
+        try:
+            for _schema, channel, message in make_reader(f).iter_messages():
+                if channel.topic == "/axode/axes":
+                    seq1.append(message.sequence)
+        except McapError:
+            pass  # the unfinished tail
+    assert len(seq1) > 100, len(seq1)
+    assert seq1 == list(range(seq1[0], seq1[0] + len(seq1)))
+    # The restarted logger got the publisher's history, then everything after it.
+    topics, msgs = read_axes(sorted(out2.glob("*.mcap"))[0])
+    with open(sorted(out2.glob("*.mcap"))[0], "rb") as f:
+        seq2 = [m.sequence for _s, c, m in make_reader(f).iter_messages() if c.topic == "/axode/axes"]
+    assert seq2 == list(range(seq2[0], 750)), (seq2[:3], seq2[-3:])
+    # Nothing lost across the crash: the two files together hold every frame.
+    assert set(seq1) | set(seq2) == set(range(750)), sorted(set(range(750)) - set(seq1) - set(seq2))[:10]
+    assert "0 missing" in summary2, summary2
