@@ -131,7 +131,8 @@ def test_sigterm_finalizes_and_csv_rows(tmp_path):
 
 def test_kill9_leaves_flushed_chunks_readable_and_restart_resumes(tmp_path):
     from mcap.reader import make_reader
-    from mcap.exceptions import McapError
+    from mcap.records import Channel, Message
+    from mcap.stream_reader import StreamReader
 
     ipc = ipc_args(tmp_path)
     out1, out2 = tmp_path / "out1", tmp_path / "out2"
@@ -154,14 +155,16 @@ def test_kill9_leaves_flushed_chunks_readable_and_restart_resumes(tmp_path):
     # The killed file: no footer, but every message of the flushed chunks is readable.
     killed = sorted(out1.glob("*.mcap"))
     assert len(killed) == 1
-    seq1 = []
+    seq1, axes_channel = [], None
     with open(killed[0], "rb") as f:
         try:
-            for _schema, channel, message in make_reader(f).iter_messages():
-                if channel.topic == "/axode/axes":
-                    seq1.append(message.sequence)
-        except McapError:
-            pass  # the unfinished tail
+            for record in StreamReader(f, skip_magic=False).records:
+                if isinstance(record, Channel) and record.topic == "/axode/axes":
+                    axes_channel = record.id
+                elif isinstance(record, Message) and record.channel_id == axes_channel:
+                    seq1.append(record.sequence)
+        except Exception as exc:  # the unfinished tail: a truncated record
+            print("killed file ends with", type(exc).__name__, exc)
     assert len(seq1) > 100, len(seq1)
     assert seq1 == list(range(seq1[0], seq1[0] + len(seq1)))
     # The restarted logger got the publisher's history, then everything after it.

@@ -1,0 +1,245 @@
+//! The frame service on real shared memory: a never-blocking publisher that counts what
+//! it could not deliver, gap detection, the in-process logger thread, a separate-process
+//! subscriber (`axode_logger record`) that receives every frame, limits and mismatched
+//! settings. Every test uses its own iceoryx2 root, prefix and service name.
+#![cfg(feature = "ipc")]
+
+use axode::frame::{AxisFrame, FrameStamp};
+use axode::ipc::{FramePublisher, FrameSubscriber, IpcConfig, IpcError, SequenceCheck};
+use axode::logger::source::FixtureSource;
+use axode::logger::{Config, Format, LoggerConfig, LoggerThread};
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::{Duration, Instant};
+
+static COUNTER: AtomicU64 = AtomicU64::new(0);
+
+/// A private iceoryx2 root, prefix and service for one test.
+fn private_ipc(tag: &str) -> (IpcConfig, PathBuf) {
+    let k = COUNTER.fetch_add(1, Ordering::Relaxed);
+    let dir = std::env::temp_dir().join(format!("axode_ipc_{}_{}_{k}", tag, std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let cfg = IpcConfig {
+        service_name: format!("axode/test/{tag}/{k}"),
+        root_path: Some(dir.join("iox").display().to_string()),
+        prefix: format!("t{}_{k}_", std::process::id()),
+        subscriber_buffer: 256,
+        history: 0,
+        poll_interval_us: 200,
+        ..IpcConfig::default()
+    };
+    (cfg, dir)
+}
+
+fn fixtures() -> PathBuf {
+    std::env::var_os("AXODE_FIXTURES")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/fixtures"))
+}
+
+fn flyer() -> FixtureSource {
+    FixtureSource::load(&fixtures().join("planar_single_flyer.json"), "world").unwrap()
+}
+
+#[test]
+fn full_queue_never_blocks_publisher_counts_and_subscriber_sees_the_gap() {
+    let (mut cfg, _dir) = private_ipc("full");
+    cfg.subscriber_buffer = 8;
+    let mut publisher = FramePublisher::new(&cfg, "pub").unwrap();
+    let mut sub = FrameSubscriber::new(&cfg, "sub", false).unwrap();
+    let t0 = Instant::now();
+    for i in 0..100u64 {
+        publisher
+            .publish_with(|f| f.stamp = FrameStamp::from_nanos(i))
+            .unwrap();
+    }
+    assert!(t0.elapsed() < Duration::from_secs(2), "{:?}", t0.elapsed());
+    let s = publisher.stats();
+    assert_eq!(s.published, 100);
+    assert_eq!(s.deliveries, 8);
+    assert_eq!(s.undelivered, 92);
+    let mut seqs = Vec::new();
+    sub.receive(1000, |f, _| seqs.push(f.sequence)).unwrap();
+    assert_eq!(seqs, (0..8).collect::<Vec<_>>());
+    publisher.publish(&AxisFrame::zeroed()).unwrap();
+    let mut checks = Vec::new();
+    sub.receive(1000, |f, c| checks.push((f.sequence, c))).unwrap();
+    assert_eq!(
+        checks,
+        vec![(100, SequenceCheck::Gap { first: 8, last: 99 })]
+    );
+    assert_eq!(sub.tracker().missing, 92);
+    assert_eq!(sub.tracker().received, 9);
+}
+
+#[test]
+fn subscriber_receives_frames_zero_copy_with_content() {
+    let (cfg, _dir) = private_ipc("content");
+    let mut src = flyer();
+    let mut publisher = FramePublisher::new(&cfg, "pub").unwrap();
+    let mut sub = FrameSubscriber::new(&cfg, "sub", false).unwrap();
+    let mut sent = Vec::new();
+    for i in 0..50u64 {
+        let mut f = AxisFrame::zeroed();
+        src.fill(i, FrameStamp { sec: 10, nanosec: i as u32 }, &mut f).unwrap();
+        publisher.publish(&f).unwrap();
+        sent.push(f);
+    }
+    let mut got = Vec::new();
+    sub.receive(1000, |f, c| {
+        assert!(matches!(c, SequenceCheck::First { sequence: 0 } | SequenceCheck::InOrder));
+        got.push(*f)
+    })
+    .unwrap();
+    assert_eq!(got.len(), 50);
+    for (i, (g, s)) in got.iter().zip(&sent).enumerate() {
+        assert_eq!(g.sequence, i as u64);
+        assert_eq!(g.stamp, s.stamp);
+        assert_eq!(g.pairs(), s.pairs());
+        assert_eq!(g.rates(), s.rates());
+        assert_eq!(g.mechanism_hash, s.mechanism_hash);
+        assert_eq!(g.link_name(7), Some("8"));
+        assert!(g.publish_time_ns > 0);
+    }
+    // Different driver rates give different frames.
+    assert_ne!(got[0].pairs()[5].rate, got[1].pairs()[5].rate);
+}
+
+#[test]
+fn mismatched_settings_are_clear_errors() {
+    let (cfg, _dir) = private_ipc("mismatch");
+    let _publisher = FramePublisher::new(&cfg, "pub").unwrap();
+    let bigger = IpcConfig {
+        subscriber_buffer: cfg.subscriber_buffer * 4,
+        ..cfg.clone()
+    };
+    let e = FrameSubscriber::new(&bigger, "sub", false).err().expect("mismatch");
+    let msg = e.to_string();
+    assert!(matches!(e, IpcError::Mismatch { .. }), "{msg}");
+    assert!(msg.contains("subscriber_buffer") && msg.contains(&cfg.service_name), "{msg}");
+    let overflow = IpcConfig {
+        safe_overflow: !cfg.safe_overflow,
+        ..cfg.clone()
+    };
+    let msg = FrameSubscriber::new(&overflow, "sub", false)
+        .err()
+        .expect("mismatch")
+        .to_string();
+    assert!(msg.contains("safe_overflow"), "{msg}");
+    let bad = IpcConfig {
+        history: cfg.subscriber_buffer + 1,
+        ..cfg.clone()
+    };
+    let msg = FrameSubscriber::new(&bad, "sub", false)
+        .err()
+        .expect("invalid")
+        .to_string();
+    assert!(msg.contains("history"), "{msg}");
+}
+
+#[test]
+fn subscriber_limit_is_enforced() {
+    let (mut cfg, _dir) = private_ipc("limit");
+    cfg.max_subscribers = 1;
+    let _a = FrameSubscriber::new(&cfg, "a", false).unwrap();
+    let e = FrameSubscriber::new(&cfg, "b", false).err().expect("limit");
+    assert!(matches!(e, IpcError::Limit { what: "subscribers", limit: 1, .. }), "{e}");
+}
+
+#[test]
+fn built_in_logger_thread_records_every_frame() {
+    let (cfg, dir) = private_ipc("thread");
+    let config = Config {
+        ipc: cfg.clone(),
+        logger: LoggerConfig {
+            output_dir: dir.join("out"),
+            formats: vec![Format::Rosbag2],
+            ..LoggerConfig::default()
+        },
+    };
+    let logger = LoggerThread::spawn(config, "logger").unwrap();
+    let mut publisher = FramePublisher::new(&cfg, "pub").unwrap();
+    let mut src = flyer();
+    let mut frame = AxisFrame::zeroed();
+    for i in 0..300u64 {
+        src.fill(i, FrameStamp::from_nanos(1_000_000 * i), &mut frame)
+            .unwrap();
+        publisher.publish(&frame).unwrap();
+        std::thread::sleep(Duration::from_micros(500));
+    }
+    assert_eq!(publisher.stats().undelivered, 0);
+    let bag = logger.bag_dir().to_path_buf();
+    let summary = logger.stop().unwrap();
+    assert_eq!(summary.frames, 300);
+    assert_eq!(summary.missing, 0);
+    assert_eq!((summary.first_sequence, summary.last_sequence), (Some(0), Some(299)));
+    // axes + markers + 7 ground twists per frame
+    assert_eq!(summary.messages, 300 * 9);
+    let meta = std::fs::read_to_string(bag.join("metadata.yaml")).unwrap();
+    assert!(meta.contains("message_count: 2700"), "{meta}");
+    assert!(meta.contains("type: axode_msgs/msg/ScrewAxisArray"), "{meta}");
+    // The MCAP file is complete: the Rust reader sees every message.
+    let file = std::fs::read(&summary.files[0]).unwrap();
+    let n = mcap::MessageStream::new(&file).unwrap().count();
+    assert_eq!(n, 2700);
+}
+
+#[test]
+fn separate_process_subscriber_receives_every_frame() {
+    let (cfg, dir) = private_ipc("proc");
+    let out = dir.join("out");
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_axode_logger"))
+        .args(["record", "--format", "csv", "--max-frames", "500"])
+        .args(["--service", &cfg.service_name])
+        .args(["--root", cfg.root_path.as_deref().unwrap()])
+        .args(["--prefix", &cfg.prefix])
+        .args(["--buffer", &cfg.subscriber_buffer.to_string()])
+        .args(["--history", "0"])
+        .arg("--output-dir")
+        .arg(&out)
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut publisher = FramePublisher::new(&cfg, "pub").unwrap();
+    let deadline = Instant::now() + Duration::from_secs(20);
+    while publisher.subscriber_count() == 0 {
+        assert!(Instant::now() < deadline, "the logger never subscribed");
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let mut src = flyer();
+    let mut frame = AxisFrame::zeroed();
+    for i in 0..500u64 {
+        src.fill(i, FrameStamp::from_nanos(i), &mut frame).unwrap();
+        publisher.publish(&frame).unwrap();
+        std::thread::sleep(Duration::from_micros(300));
+    }
+    assert_eq!(publisher.stats().undelivered, 0);
+    let deadline = Instant::now() + Duration::from_secs(20);
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        if Instant::now() > deadline {
+            let _ = child.kill();
+            panic!("the logger did not stop after 500 frames");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    assert!(status.success());
+    let csv: Vec<PathBuf> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "csv"))
+        .collect();
+    assert_eq!(csv.len(), 1);
+    let text = std::fs::read_to_string(&csv[0]).unwrap();
+    let seqs: Vec<u64> = text
+        .lines()
+        .skip(1)
+        .step_by(28)
+        .map(|l| l.split(',').next().unwrap().parse().unwrap())
+        .collect();
+    assert_eq!(seqs, (0..500).collect::<Vec<_>>());
+    assert_eq!(text.lines().count(), 1 + 500 * 28);
+}
