@@ -860,32 +860,55 @@ impl KinematicModel {
 /// The logarithm of a rigid motion as a twist `[w; v_O]` (the motion is `exp` of it for
 /// unit time): `w` is the rotation vector of `R`, and `v = V(w)^-1 p` with
 /// `V = I + (1 - cos t)/t^2 [w] + (t - sin t)/t^3 [w]^2`, `t = |w|`, whose inverse is
-/// `V^-1 = I - [w]/2 + (1 - t sin t / (2 (1 - cos t)))/t^2 [w]^2`.
+/// `V^-1 = I - [w]/2 + (1 - t sin t / (2 (1 - cos t)))/t^2 [w]^2` (evaluated as
+/// `(1 - (t/2) cot(t/2))/t^2`, and by its series below 0.01 rad).
 pub fn log_se3(t: &Iso3) -> Twist {
-    let w = t.rotation.scaled_axis();
+    let w = rotation_vector(&t.rotation);
     let p = t.translation.vector;
     let th = w.norm();
     let wp = w.cross(&p);
     let wwp = w.cross(&wp);
-    let c = if th < 1e-6 {
-        1.0 / 12.0 + th * th / 720.0
+    // Below 0.01 rad the closed form loses digits to cancellation: use the series.
+    let t2 = th * th;
+    let c = if th < 1e-2 {
+        1.0 / 12.0 + t2 / 720.0 + t2 * t2 / 30240.0
     } else {
-        (1.0 - th * th.sin() / (2.0 * (1.0 - th.cos()))) / (th * th)
+        // 1 - t sin t / (2 (1 - cos t)) = 1 - (t/2) cot(t/2): no double cancellation.
+        let h = 0.5 * th;
+        (1.0 - h / h.tan()) / t2
     };
     Twist::new(w, p - wp * 0.5 + wwp * c)
+}
+
+/// The rotation vector of a unit quaternion `(w, u)`: `2 atan2(|u|, w) u/|u|` (with
+/// `w >= 0`), precise for small angles (unlike `2 acos(w)`).
+pub fn rotation_vector(r: &Rot3) -> Vec3 {
+    let q = r.quaternion();
+    let (w, u) = if q.w < 0.0 {
+        (-q.w, -q.imag())
+    } else {
+        (q.w, q.imag())
+    };
+    let n = u.norm();
+    if n == 0.0 {
+        return Vec3::zeros();
+    }
+    u * (2.0 * n.atan2(w) / n)
 }
 
 /// The rigid motion `exp(xi)` of a twist `[w; v_O]` (inverse of [`log_se3`]).
 pub fn exp_se3(xi: &Twist) -> Iso3 {
     let w = xi.w;
     let th = w.norm();
-    let (a, b) = if th < 1e-6 {
-        (0.5 - th * th / 24.0, 1.0 / 6.0 - th * th / 120.0)
-    } else {
+    let t2 = th * th;
+    let (a, b) = if th < 1e-2 {
         (
-            (1.0 - th.cos()) / (th * th),
-            (th - th.sin()) / (th * th * th),
+            0.5 - t2 / 24.0 + t2 * t2 / 720.0,
+            1.0 / 6.0 - t2 / 120.0 + t2 * t2 / 5040.0,
         )
+    } else {
+        let s = (0.5 * th).sin();
+        (2.0 * s * s / t2, (th - th.sin()) / (t2 * th))
     };
     let wv = w.cross(&xi.v);
     let p = xi.v + wv * a + w.cross(&wv) * b;
@@ -902,9 +925,12 @@ mod tests {
             Twist::from_array([0.3, -0.2, 0.9, 0.1, 0.5, -0.7]),
             Twist::from_array([0.0, 0.0, 1e-9, 0.1, 0.0, 0.0]),
             Twist::from_array([0.0, 0.0, 3.0, 1.0, 2.0, 0.5]),
+            Twist::from_array([3e-6, 0.0, 1e-6, 0.5, 0.2, -0.1]),
+            Twist::from_array([0.0, 0.009, 0.002, 0.5, 0.2, -0.1]),
+            Twist::from_array([0.0, 0.011, 0.0, 0.5, 0.2, -0.1]),
         ] {
             let back = log_se3(&exp_se3(&xi));
-            assert!((back - xi).magnitude(1.0) < 1e-12, "{back:?} vs {xi:?}");
+            assert!((back - xi).magnitude(1.0) < 1e-15, "{back:?} vs {xi:?}");
         }
         // A rotation of 1 rad about z through (1, 0, 0): v_O = r x w = (0, -1, 0).
         let t = Iso3::translation(1.0, 0.0, 0.0)

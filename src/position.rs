@@ -244,9 +244,11 @@ impl PositionSolver {
         let mut ids = std::mem::take(&mut self.ids);
         ids.clear();
         for (name, &v) in names.iter().zip(positions) {
-            let j = model.joint_id(name).ok_or_else(|| PositionError::UnknownJoint {
-                name: name.to_string(),
-            })?;
+            let j = model
+                .joint_id(name)
+                .ok_or_else(|| PositionError::UnknownJoint {
+                    name: name.to_string(),
+                })?;
             let jt = &model.joints()[j];
             if jt.jtype.coords() != 1 {
                 return Err(PositionError::NotOneCoordinate {
@@ -435,7 +437,9 @@ impl PositionSolver {
                     self.chol[a] = self.jtj[a];
                 }
                 for a in 0..nf {
-                    let d = self.jtj[a * nf + a].max(1e-12 * dmax).max(Real::MIN_POSITIVE);
+                    let d = self.jtj[a * nf + a]
+                        .max(1e-12 * dmax)
+                        .max(Real::MIN_POSITIVE);
                     self.chol[a * nf + a] += lambda * d + 1e-14 * dmax;
                 }
                 if !cholesky(&mut self.chol, nf) {
@@ -533,13 +537,7 @@ fn apply_mimic(model: &KinematicModel, q: &mut [Real]) {
 }
 
 /// Stacked dimensionless closure errors `[w; v/L]` of every loop.
-fn residual_into(
-    model: &KinematicModel,
-    q: &[Real],
-    sph: &[Rot3],
-    poses: &[Iso3],
-    r: &mut [Real],
-) {
+fn residual_into(model: &KinematicModel, q: &[Real], sph: &[Rot3], poses: &[Iso3], r: &mut [Real]) {
     let inv_l = 1.0 / model.length();
     for l in 0..model.closures().len() {
         let xi = model.closure_error(l, q, sph, poses);

@@ -148,3 +148,60 @@ pub fn load_file(path: &Path) -> Result<KinematicModel, UrdfError> {
     }
     load_str(&text, &origin, None)
 }
+
+/// A URDF model posed by the position solver, frozen at that instant for the velocity
+/// analysis and the axis table (what `axode axes FILE.urdf` reports).
+#[derive(Clone, Debug)]
+pub struct PosedModel {
+    /// The kinematic model.
+    pub model: KinematicModel,
+    /// The solver, holding the configuration (the warm start of the next solve).
+    pub solver: crate::position::PositionSolver,
+}
+
+impl PosedModel {
+    /// The model at its reference configuration (all joint values zero).
+    pub fn new(model: KinematicModel) -> Self {
+        let solver = crate::position::PositionSolver::new(&model);
+        PosedModel { model, solver }
+    }
+
+    /// The default input: the first one-coordinate, non-mimic tree joint (a crank).
+    pub fn default_driver(&self) -> Option<crate::mechanism::JointId> {
+        self.model
+            .joints()
+            .iter()
+            .find(|j| !j.closure && j.mimic.is_none() && j.jtype.freedoms() == 1)
+            .and_then(|j| j.mech_joint)
+    }
+
+    /// The Mechanism link names for a list of URDF link names (a link fixed to another
+    /// one is a frame of that body); `None` when a name is not a link.
+    pub fn body_name(&self, link: &str) -> Option<&str> {
+        let l = self.model.link_id(link)?;
+        Some(
+            &self
+                .model
+                .mechanism()
+                .link(crate::mechanism::LinkId(self.model.body_of(l)))
+                .name,
+        )
+    }
+
+    /// Freezes the current configuration: the Mechanism and a workspace holding every
+    /// joint's screws, with `driver` as the input.
+    pub fn freeze(
+        &self,
+        driver: Option<crate::mechanism::JointId>,
+    ) -> Result<crate::fixture::FrozenInstant, crate::velocity::VelocityError> {
+        let mechanism = self.model.mechanism().clone();
+        let mut workspace = crate::workspace::Workspace::new(&mechanism);
+        self.solver.write_screws(&self.model, &mut workspace)?;
+        Ok(crate::fixture::FrozenInstant {
+            mechanism,
+            workspace,
+            driver: driver.map(|d| (d, 1.0)),
+            nominal_mobility: None,
+        })
+    }
+}
