@@ -1,0 +1,69 @@
+"""ROS 2 launch file: robot_state_publisher (the URDF on /robot_description and the link
+TFs from /joint_states), axode_node (screw axes as markers, twists and an axis array) and
+rviz2 with launch_scripts/axode.rviz.
+
+    ros2 launch launch_scripts/axode.launch.py urdf:=urdf/fourbar.urdf demo:=true
+
+`demo:=true` makes axode_node publish /joint_states itself (driving the first actuated
+joint). axode_node is the cargo-built binary (target/release/axode_node unless
+`node_bin:=PATH`); robot_state_publisher and rviz2 come from the ROS 2 installation.
+"""
+
+import os
+
+from launch import LaunchDescription
+from launch.actions import DeclareLaunchArgument, OpaqueFunction
+from launch.conditions import IfCondition
+from launch.substitutions import LaunchConfiguration
+from launch_ros.actions import Node
+from launch.actions import ExecuteProcess
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+REPO = os.path.dirname(HERE)
+
+
+def _setup(context):
+    urdf_path = LaunchConfiguration("urdf").perform(context)
+    if not os.path.isabs(urdf_path):
+        urdf_path = os.path.join(REPO, urdf_path)
+    with open(urdf_path) as f:
+        description = f.read()
+    node_bin = LaunchConfiguration("node_bin").perform(context)
+    demo = LaunchConfiguration("demo").perform(context).lower() in ("1", "true", "yes")
+    params = LaunchConfiguration("params").perform(context)
+    cmd = [node_bin]
+    if demo:
+        cmd.append("--demo")
+    # axode_node reads the URDF from robot_state_publisher's latched /robot_description.
+    cmd += ["--ros-args", "--params-file", params, "-p", "urdf_path:=" + urdf_path]
+    return [
+        Node(
+            package="robot_state_publisher",
+            executable="robot_state_publisher",
+            parameters=[{"robot_description": description}],
+            output="screen",
+        ),
+        ExecuteProcess(cmd=cmd, output="screen", name="axode"),
+        Node(
+            package="rviz2",
+            executable="rviz2",
+            arguments=["-d", os.path.join(HERE, "axode.rviz")],
+            condition=IfCondition(LaunchConfiguration("rviz")),
+            output="screen",
+        ),
+    ]
+
+
+def generate_launch_description():
+    return LaunchDescription(
+        [
+            DeclareLaunchArgument("urdf", default_value=os.path.join(REPO, "urdf", "fourbar.urdf")),
+            DeclareLaunchArgument("demo", default_value="true"),
+            DeclareLaunchArgument("rviz", default_value="true"),
+            DeclareLaunchArgument("params", default_value=os.path.join(REPO, "config", "axode.yaml")),
+            DeclareLaunchArgument(
+                "node_bin", default_value=os.path.join(REPO, "target", "release", "axode_node")
+            ),
+            OpaqueFunction(function=_setup),
+        ]
+    )

@@ -1,0 +1,292 @@
+#!/usr/bin/env python3
+"""A foreign ROS 2 peer for axode_node on Cyclone DDS (no ROS installation): it publishes
+sensor_msgs/JointState exactly as an rclpy node does (topic rt/joint_states, ROS 2 type
+names, reliable/volatile/keep-last-10 like rclpy's default publisher) and records what the
+node publishes (markers, axes, twists). Loopback only.
+
+    axode_peer.py script < SPEC.json        run steps, print a JSON report
+    axode_peer.py bench --rate HZ --count N [--markers-topic T]   latency, JSON report
+
+SPEC: {"node": "/axode", "twists": ["ground/crank"], "steps": [...]} with steps
+  {"publish": JS, "until_reply": true}   publish JS (repeated every 0.2 s until the
+                                         node answers with its stamp, if until_reply)
+  {"publish": JS}                        publish once
+  {"expect": [sec, nanosec], "timeout": S}  wait for markers, axes and every twist
+                                         stamped so; they go into the report
+  {"description": URDF_TEXT}             publish /robot_description (reliable, transient local)
+  {"burst": {"count": N, "name": [...], "start": x0, "step": dx, "sec": s0}}
+                                         N JointStates back to back, stamps (s0, i)
+  {"sleep": S}
+  {"wait_silence": S}                    until nothing arrived for S seconds
+JS: {"stamp": [sec, nanosec], "name": [...], "position": [...], "velocity": [...]}
+"""
+
+import json
+import os
+import sys
+import time
+
+
+def _cyclone_config():
+    # Loopback only: no multicast, unicast discovery to 127.0.0.1.
+    os.environ["CYCLONEDDS_URI"] = (
+        "<CycloneDDS><Domain id='any'><General><Interfaces>"
+        "<NetworkInterface name='lo'/></Interfaces>"
+        "<AllowMulticast>false</AllowMulticast></General>"
+        "<Discovery><ParticipantIndex>auto</ParticipantIndex>"
+        "<MaxAutoParticipantIndex>40</MaxAutoParticipantIndex>"
+        "<Peers><Peer address='127.0.0.1'/></Peers></Discovery>"
+        "</Domain></CycloneDDS>"
+    )
+
+
+_cyclone_config()
+
+from cyclonedds.core import Policy, Qos, ReadCondition, SampleState, ViewState, InstanceState, WaitSet  # noqa: E402
+from cyclonedds.domain import DomainParticipant  # noqa: E402
+from cyclonedds.pub import DataWriter  # noqa: E402
+from cyclonedds.sub import DataReader  # noqa: E402
+from cyclonedds.topic import Topic  # noqa: E402
+from cyclonedds.util import duration  # noqa: E402
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import ros_types as R  # noqa: E402
+
+
+def to_dict(obj):
+    if hasattr(obj, "__dataclass_fields__"):
+        return {k: to_dict(getattr(obj, k)) for k in obj.__dataclass_fields__}
+    if isinstance(obj, (list, tuple)):
+        return [to_dict(x) for x in obj]
+    if isinstance(obj, float) and obj != obj:
+        return "NaN"
+    return obj
+
+
+RELIABLE = Qos(
+    Policy.Reliability.Reliable(duration(seconds=1)),
+    Policy.Durability.Volatile,
+    Policy.History.KeepLast(10),
+)
+READER = Qos(
+    Policy.Reliability.Reliable(duration(seconds=1)),
+    Policy.Durability.Volatile,
+    Policy.History.KeepLast(1000),
+)
+LATCHED = Qos(
+    Policy.Reliability.Reliable(duration(seconds=1)),
+    Policy.Durability.TransientLocal,
+    Policy.History.KeepLast(1),
+)
+
+
+def stamp_of(st):
+    return (st.sec, st.nanosec)
+
+
+class Peer:
+    def __init__(self, node="/axode", twists=(), js_topic="/joint_states"):
+        domain = int(os.environ.get("ROS_DOMAIN_ID", "0"))
+        self.dp = DomainParticipant(domain)
+        node = node.rstrip("/")
+        self.js_topic = Topic(self.dp, "rt" + js_topic, R.JointState)
+        self.js_writer = DataWriter(self.dp, self.js_topic, qos=RELIABLE)
+        self.desc_writer = None
+        self.ws = WaitSet(self.dp)
+        self.readers = {}
+        self.types = {}
+        self._add("markers", f"rt{node}/markers", R.MarkerArray)
+        self._add("axes", f"rt{node}/axes", R.ScrewAxisArray)
+        for pair in twists:
+            self._add("twist:" + pair, f"rt{node}/twist/{pair}", R.TwistStamped)
+        self.seen = {k: {} for k in self.readers}  # key -> stamp -> message (latest)
+        self.counts = {k: 0 for k in self.readers}
+        self.arrival = {k: {} for k in self.readers}  # key -> stamp -> monotonic time
+
+    def _add(self, key, topic, ty):
+        r = DataReader(self.dp, Topic(self.dp, topic, ty), qos=READER)
+        cond = ReadCondition(r, SampleState.Any | ViewState.Any | InstanceState.Any)
+        self.ws.attach(cond)
+        self.readers[key] = r
+        self.types[key] = ty
+
+    @staticmethod
+    def msg_stamp(key, msg):
+        if key == "markers":
+            return stamp_of(msg.markers[0].header.stamp) if msg.markers else None
+        return stamp_of(msg.header.stamp)
+
+    def pump(self, timeout):
+        """Waits up to timeout seconds for data and takes everything."""
+        self.ws.wait(duration(microseconds=max(1, int(timeout * 1e6))))
+        got = 0
+        now = time.monotonic()
+        for key, r in self.readers.items():
+            while True:
+                batch = r.take(N=256)
+                if not batch:
+                    break
+                for m in batch:
+                    if not isinstance(m, self.types[key]):
+                        continue  # an invalid sample (disposal notice)
+                    got += 1
+                    self.counts[key] += 1
+                    st = self.msg_stamp(key, m)
+                    if st is not None:
+                        self.arrival[key].setdefault(st, now)
+                        if len(self.seen[key]) < 200 or st in self.seen[key]:
+                            self.seen[key][st] = m
+        return got
+
+    def answered(self, st):
+        return all(st in self.arrival[k] for k in self.readers)
+
+    def publish(self, js):
+        sec, nsec = js.get("stamp", [0, 0])
+        self.js_writer.write(
+            R.JointState(
+                header=R.Header(stamp=R.Time(sec=sec, nanosec=nsec), frame_id=""),
+                name=list(js.get("name", [])),
+                position=[float(x) for x in js.get("position", [])],
+                velocity=[float(x) for x in js.get("velocity", [])],
+                effort=[float(x) for x in js.get("effort", [])],
+            )
+        )
+
+
+def run_script(spec):
+    peer = Peer(spec.get("node", "/axode"), spec.get("twists", []), spec.get("js_topic", "/joint_states"))
+    report = {"expect": [], "ok": True, "errors": []}
+    t0 = time.monotonic()
+    for step in spec["steps"]:
+        if "publish" in step:
+            js = step["publish"]
+            st = tuple(js.get("stamp", [0, 0]))
+            if step.get("until_reply"):
+                deadline = time.monotonic() + step.get("timeout", 30)
+                while not peer.answered(st) and time.monotonic() < deadline:
+                    peer.publish(js)
+                    end = time.monotonic() + 0.2
+                    while time.monotonic() < end and not peer.answered(st):
+                        peer.pump(0.02)
+                if not peer.answered(st):
+                    report["ok"] = False
+                    report["errors"].append(f"no reply to stamp {list(st)}")
+            else:
+                peer.publish(js)
+                peer.pump(0.0)
+        elif "expect" in step:
+            st = tuple(step["expect"])
+            deadline = time.monotonic() + step.get("timeout", 10)
+            start = time.monotonic()
+            while not peer.answered(st) and time.monotonic() < deadline:
+                peer.pump(0.02)
+            entry = {"stamp": list(st), "ok": peer.answered(st), "waited": time.monotonic() - start}
+            for k in peer.readers:
+                if st in peer.seen[k]:
+                    entry[k] = to_dict(peer.seen[k][st])
+            report["expect"].append(entry)
+            if not entry["ok"]:
+                report["ok"] = False
+                report["errors"].append(f"stamp {list(st)} not answered on every topic")
+        elif "description" in step:
+            if peer.desc_writer is None:
+                t = Topic(peer.dp, "rt/robot_description", R.String)
+                peer.desc_writer = DataWriter(peer.dp, t, qos=LATCHED)
+            peer.desc_writer.write(R.String(data=step["description"]))
+        elif "burst" in step:
+            b = step["burst"]
+            start = time.monotonic()
+            for i in range(b["count"]):
+                peer.publish({"stamp": [b["sec"], i], "name": b["name"],
+                              "position": [b["start"] + i * b["step"]] * len(b["name"])})
+                if i % 64 == 0:
+                    peer.pump(0.0)
+            report["burst_publish_s"] = time.monotonic() - start
+        elif "sleep" in step:
+            end = time.monotonic() + step["sleep"]
+            while time.monotonic() < end:
+                peer.pump(min(0.05, max(0.0, end - time.monotonic())))
+        elif "wait_silence" in step:
+            quiet = step["wait_silence"]
+            deadline = time.monotonic() + step.get("timeout", 20)
+            last = time.monotonic()
+            while time.monotonic() - last < quiet and time.monotonic() < deadline:
+                if peer.pump(0.05):
+                    last = time.monotonic()
+    report["counts"] = peer.counts
+    report["stamps"] = {k: sorted([list(s) for s in v]) for k, v in peer.arrival.items()}
+    report["elapsed"] = time.monotonic() - t0
+    return report
+
+
+def run_bench(args):
+    """Publishes `count` JointStates at `rate` Hz after a warm-up and reports the
+    latency from publication to the arrival of the marker array carrying its stamp."""
+    import argparse
+
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--rate", type=float, required=True)
+    ap.add_argument("--count", type=int, required=True)
+    ap.add_argument("--node", default="/axode")
+    ap.add_argument("--joint", default="crank_joint")
+    ap.add_argument("--warmup", type=int, default=50)
+    a = ap.parse_args(args)
+    peer = Peer(a.node)
+    # Discovery: repeat until the first reply.
+    st0 = (1, 0)
+    deadline = time.monotonic() + 30
+    while not peer.arrival["markers"] and time.monotonic() < deadline:
+        peer.publish({"stamp": list(st0), "name": [a.joint], "position": [0.3]})
+        peer.pump(0.2)
+    if not peer.arrival["markers"]:
+        return {"ok": False, "errors": ["no reply from the node"]}
+    sent = {}
+    period = 1.0 / a.rate
+    t_next = time.monotonic()
+    total = a.warmup + a.count
+    for i in range(total):
+        st = (2, i)
+        while True:
+            now = time.monotonic()
+            if now >= t_next:
+                break
+            peer.pump(min(t_next - now, 0.001))
+        sent[st] = time.monotonic()
+        peer.publish({"stamp": list(st), "name": [a.joint], "position": [0.3 + 1e-4 * i]})
+        t_next += period
+        peer.pump(0.0)
+    end = time.monotonic() + 2.0
+    while time.monotonic() < end:
+        if peer.pump(0.05) == 0 and all(s in peer.arrival["markers"] for s in sent):
+            break
+    lat = []
+    for i in range(a.warmup, total):
+        st = (2, i)
+        if st in peer.arrival["markers"]:
+            lat.append((peer.arrival["markers"][st] - sent[st]) * 1e3)
+    lat.sort()
+
+    def q(f):
+        return lat[min(len(lat) - 1, int(round((len(lat) - 1) * f)))] if lat else None
+
+    return {"ok": True, "rate": a.rate, "sent": a.count, "received": len(lat),
+            "median_ms": q(0.5), "p99_ms": q(0.99), "max_ms": lat[-1] if lat else None}
+
+
+def main():
+    if len(sys.argv) < 2 or sys.argv[1] not in ("script", "bench"):
+        print(__doc__, file=sys.stderr)
+        return 2
+    if sys.argv[1] == "script":
+        report = run_script(json.load(sys.stdin))
+    else:
+        report = run_bench(sys.argv[2:])
+    json.dump(report, sys.stdout)
+    sys.stdout.write("\n")
+    sys.stdout.flush()
+    return 0 if report.get("ok") else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

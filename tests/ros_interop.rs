@@ -1,0 +1,712 @@
+//! axode_node against a real foreign DDS peer: a Python client on Cyclone DDS
+//! (tests/python/axode_peer.py, PyPI `cyclonedds` in the venv that tests/run creates)
+//! publishing JointState as an rclpy node does and recording the node's outputs, which
+//! are checked against the library's AxisTable for the same positions.
+//!
+//! Loopback only (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST for the node, a Cyclone config
+//! on `lo` without multicast for the peer); each test on its own ROS_DOMAIN_ID; every
+//! process is bounded in time (`--exit-after` for the node, a timeout for the peer).
+//! The Python interpreter is `$AXODE_PYTHON`, else `.venv/bin/python`.
+#![cfg(feature = "ros")]
+
+use axode::axis_table::compute_axis_table;
+use axode::isa::line_distance;
+use axode::math::{vec3, Vec3};
+use axode::position::PositionSolver;
+use axode::velocity::{self, Input};
+use axode::{Isa, Workspace};
+use serde_json::{json, Value};
+use std::io::{Read, Write};
+use std::path::PathBuf;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn python() -> PathBuf {
+    if let Some(p) = std::env::var_os("AXODE_PYTHON") {
+        return p.into();
+    }
+    let p = root().join(".venv/bin/python");
+    assert!(
+        p.exists(),
+        "no Python with cyclonedds: run tests/run (it creates .venv) or set AXODE_PYTHON"
+    );
+    p
+}
+
+/// A running node; killed (SIGTERM) and reaped on drop if still running.
+struct Node {
+    child: Option<Child>,
+    stderr: std::sync::Arc<std::sync::Mutex<String>>,
+}
+
+impl Node {
+    fn start(domain: u16, args: &[&str]) -> Node {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_axode_node"))
+            .args(["--exit-after", "90"])
+            .args(args)
+            .env("ROS_DOMAIN_ID", domain.to_string())
+            .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+            .env_remove("ROS_LOCALHOST_ONLY")
+            .current_dir(root())
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("axode_node starts");
+        let mut err = child.stderr.take().unwrap();
+        let buf = std::sync::Arc::new(std::sync::Mutex::new(String::new()));
+        let b2 = buf.clone();
+        std::thread::spawn(move || {
+            let mut chunk = [0u8; 4096];
+            while let Ok(n) = err.read(&mut chunk) {
+                if n == 0 {
+                    break;
+                }
+                b2.lock()
+                    .unwrap()
+                    .push_str(&String::from_utf8_lossy(&chunk[..n]));
+            }
+        });
+        Node {
+            child: Some(child),
+            stderr: buf,
+        }
+    }
+
+    fn pid(&self) -> u32 {
+        self.child.as_ref().unwrap().id()
+    }
+
+    fn stderr(&self) -> String {
+        self.stderr.lock().unwrap().clone()
+    }
+
+    /// Resident memory in kB.
+    fn rss_kb(&self) -> u64 {
+        let s = std::fs::read_to_string(format!("/proc/{}/status", self.pid())).unwrap();
+        s.lines()
+            .find_map(|l| l.strip_prefix("VmRSS:"))
+            .and_then(|v| v.split_whitespace().next())
+            .and_then(|v| v.parse().ok())
+            .unwrap()
+    }
+
+    /// Sends `sig` and waits (bounded) for the exit; returns the exit status success.
+    fn stop(&mut self, sig: &str) -> bool {
+        let mut child = self.child.take().unwrap();
+        let _ = Command::new("kill")
+            .args([&format!("-{sig}"), &child.id().to_string()])
+            .status();
+        let t0 = Instant::now();
+        loop {
+            if let Some(st) = child.try_wait().unwrap() {
+                return st.success();
+            }
+            if t0.elapsed() > Duration::from_secs(10) {
+                let _ = child.kill();
+                let _ = child.wait();
+                return false;
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    }
+}
+
+impl Drop for Node {
+    fn drop(&mut self) {
+        if let Some(mut c) = self.child.take() {
+            let _ = c.kill();
+            let _ = c.wait();
+        }
+    }
+}
+
+/// Runs the peer with `spec`, bounded by `timeout`; returns its JSON report.
+fn peer(domain: u16, spec: &Value, timeout: Duration) -> Value {
+    let mut child = Command::new(python())
+        .arg(root().join("tests/python/axode_peer.py"))
+        .arg("script")
+        .env("ROS_DOMAIN_ID", domain.to_string())
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::inherit())
+        .spawn()
+        .expect("python starts");
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(spec.to_string().as_bytes())
+        .unwrap();
+    let mut out = child.stdout.take().unwrap();
+    let reader = std::thread::spawn(move || {
+        let mut s = String::new();
+        out.read_to_string(&mut s).unwrap();
+        s
+    });
+    let t0 = Instant::now();
+    loop {
+        if child.try_wait().unwrap().is_some() {
+            break;
+        }
+        if t0.elapsed() > timeout {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("the peer did not finish within {timeout:?}");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let s = reader.join().unwrap();
+    serde_json::from_str(s.trim()).unwrap_or_else(|e| panic!("peer output {s:?}: {e}"))
+}
+
+fn js(stamp: [u32; 2], names: &[&str], pos: &[f64], vel: &[f64]) -> Value {
+    json!({"stamp": stamp, "name": names, "position": pos, "velocity": vel})
+}
+
+fn v3(v: &Value) -> Vec3 {
+    vec3(
+        v["x"].as_f64().unwrap(),
+        v["y"].as_f64().unwrap(),
+        v["z"].as_f64().unwrap(),
+    )
+}
+
+/// The library's answer for a sequence of (partial) joint states, the last one being the
+/// instant: every pair's (a, b) -> (Isa of b rel. a, twist [w; v]).
+struct Expected {
+    pairs: Vec<(String, String, Option<Isa>, axode::Twist, bool)>,
+    mobility: usize,
+}
+
+fn expected(urdf: &str, states: &[(&[&str], &[f64])], rates: Option<&[f64]>) -> Expected {
+    let model = axode::urdf::load_file(&root().join(urdf)).unwrap();
+    let mut solver = PositionSolver::new(&model);
+    let mut order: Vec<String> = Vec::new();
+    let mut known: std::collections::BTreeMap<String, f64> = Default::default();
+    for (names, pos) in states {
+        for (n, p) in names.iter().zip(pos.iter()) {
+            if !known.contains_key(*n) {
+                order.push(n.to_string());
+            }
+            known.insert(n.to_string(), *p);
+        }
+        let ns: Vec<&str> = order.iter().map(String::as_str).collect();
+        let ps: Vec<f64> = order.iter().map(|n| known[n]).collect();
+        solver.solve_named(&model, &ns, &ps).unwrap();
+    }
+    let mech = model.mechanism();
+    let mut ws = Workspace::new(mech);
+    solver.write_screws(&model, &mut ws).unwrap();
+    let an = velocity::analyse(mech, &mut ws, None).unwrap();
+    let inputs: Vec<Input> = order
+        .iter()
+        .take(an.mobility)
+        .enumerate()
+        .map(|(k, n)| Input {
+            joint: model.joints()[model.joint_id(n).unwrap()]
+                .mech_joint
+                .unwrap(),
+            freedom: 0,
+            rate: rates.map_or(1.0, |r| r[k]),
+        })
+        .collect();
+    velocity::solve_rates(mech, &mut ws, &inputs).unwrap();
+    let table = compute_axis_table(mech, &mut ws);
+    let pairs = table
+        .pairs()
+        .iter()
+        .map(|p| {
+            (
+                mech.link(p.a).name.clone(),
+                mech.link(p.b).name.clone(),
+                p.axis(),
+                p.twist,
+                p.primary.is_some(),
+            )
+        })
+        .collect();
+    Expected {
+        pairs,
+        mobility: an.mobility,
+    }
+}
+
+/// Checks the node's ScrewAxisArray against the library, entry by entry.
+fn check_axes(axes: &Value, exp: &Expected, stamp: [u32; 2], frame: &str, unit_rate: bool) {
+    assert_eq!(axes["header"]["stamp"]["sec"], stamp[0]);
+    assert_eq!(axes["header"]["stamp"]["nanosec"], stamp[1]);
+    assert_eq!(axes["header"]["frame_id"], frame);
+    assert_eq!(axes["mobility"].as_u64().unwrap() as usize, exp.mobility);
+    assert_eq!(axes["unit_rate"].as_bool().unwrap(), unit_rate);
+    let list = axes["axes"].as_array().unwrap();
+    assert_eq!(list.len(), exp.pairs.len(), "one entry per pair");
+    for (a, b, isa, twist, primary) in &exp.pairs {
+        let m = list
+            .iter()
+            .find(|m| m["a"] == a.as_str() && m["b"] == b.as_str())
+            .unwrap_or_else(|| panic!("pair {a}/{b} missing"));
+        let tw = &m["twist"];
+        let got_w = v3(&tw["angular"]);
+        let got_v = v3(&tw["linear"]);
+        let scale = 1.0 + twist.w.norm() + twist.v.norm();
+        assert!(
+            (got_w - twist.w).norm() <= 1e-9 * scale && (got_v - twist.v).norm() <= 1e-9 * scale,
+            "{a}/{b}: twist {got_w:?} {got_v:?} vs {twist:?}"
+        );
+        assert_eq!(
+            m["axis_class"].as_u64().unwrap() == 1,
+            *primary,
+            "{a}/{b} class"
+        );
+        match isa {
+            Some(Isa::Screw {
+                direction,
+                point,
+                pitch,
+                ..
+            }) => {
+                let d = v3(&m["direction"]);
+                let p = v3(&m["point"]);
+                assert!(d.cross(direction).norm() < 1e-9, "{a}/{b} direction");
+                let dist = line_distance(p, d, *point, *direction);
+                assert!(
+                    dist < 1e-9 * (1.0 + point.norm()),
+                    "{a}/{b}: axes {dist} apart"
+                );
+                assert!((m["pitch"].as_f64().unwrap() - pitch).abs() < 1e-9);
+                assert!(m["has_axis"].as_bool().unwrap());
+            }
+            Some(Isa::Translation { direction, .. }) => {
+                assert!(v3(&m["direction"]).cross(direction).norm() < 1e-9);
+                assert!(m["has_axis"].as_bool().unwrap());
+            }
+            Some(Isa::Rest) | None => assert!(!m["has_axis"].as_bool().unwrap()),
+        }
+    }
+}
+
+/// Every marker finite, no (ns, id) twice, each pair's axis segment on the axis.
+fn check_markers(markers: &Value, axes: &Value) {
+    let list = markers["markers"].as_array().unwrap();
+    let mut seen = std::collections::BTreeSet::new();
+    for m in list {
+        let key = (
+            m["ns"].as_str().unwrap().to_string(),
+            m["id"].as_i64().unwrap(),
+        );
+        if m["action"] != 3 {
+            assert!(seen.insert(key.clone()), "duplicate marker {key:?}");
+        }
+        let s = m.to_string();
+        assert!(
+            !s.contains("NaN") && !s.contains("inf"),
+            "non-finite marker {s}"
+        );
+        assert_eq!(m["header"]["stamp"], axes["header"]["stamp"]);
+        assert_eq!(m["header"]["frame_id"], axes["header"]["frame_id"]);
+    }
+    for ax in axes["axes"].as_array().unwrap() {
+        let ns = format!(
+            "{}/{}",
+            ax["a"].as_str().unwrap(),
+            ax["b"].as_str().unwrap()
+        );
+        let seg = list
+            .iter()
+            .find(|m| m["ns"] == ns.as_str() && m["id"] == 0 && m["action"] == 0);
+        if !ax["has_axis"].as_bool().unwrap() {
+            assert!(seg.is_none(), "{ns}: no axis, no marker");
+            continue;
+        }
+        let seg = seg.unwrap_or_else(|| panic!("{ns}: no axis marker"));
+        let pts = seg["points"].as_array().unwrap();
+        assert_eq!(pts.len(), 2);
+        let (p0, p1) = (v3(&pts[0]), v3(&pts[1]));
+        let d = v3(&ax["direction"]);
+        match ax["motion"].as_u64().unwrap() {
+            1 => {
+                // Translation: an ARROW along the direction.
+                assert_eq!(seg["type"], 0, "{ns}: translation drawn as an arrow");
+                assert!((p1 - p0).normalize().cross(&d).norm() < 1e-9);
+            }
+            _ => {
+                assert_eq!(seg["type"], 5, "{ns}: finite axis drawn as a line");
+                let pt = v3(&ax["point"]);
+                for q in [p0, p1] {
+                    let off = (q - pt) - d * (q - pt).dot(&d);
+                    assert!(
+                        off.norm() < 1e-9,
+                        "{ns}: segment off the axis by {}",
+                        off.norm()
+                    );
+                }
+            }
+        }
+        let label = list
+            .iter()
+            .find(|m| m["ns"] == ns.as_str() && m["id"] == 2)
+            .unwrap_or_else(|| panic!("{ns}: no label"));
+        assert_eq!(label["type"], 9);
+        assert!(label["text"].as_str().unwrap().starts_with(&ns));
+    }
+}
+
+fn stamps(report: &Value, key: &str) -> Vec<[u64; 2]> {
+    report["stamps"][key]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| [s[0].as_u64().unwrap(), s[1].as_u64().unwrap()])
+        .collect()
+}
+
+fn assert_ok(report: &Value, node: &Node) {
+    assert!(
+        report["ok"].as_bool().unwrap(),
+        "peer: {}\nnode stderr:\n{}",
+        report["errors"],
+        node.stderr()
+    );
+}
+
+const T: Duration = Duration::from_secs(60);
+
+#[test]
+fn fourbar_axes_markers_and_twists_match_the_library() {
+    let domain = 171;
+    let mut node = Node::start(
+        domain,
+        &["--ros-args", "-p", "urdf_path:=urdf/fourbar.urdf"],
+    );
+    let spec = json!({
+        "twists": ["ground/crank", "ground/coupler", "crank/rocker"],
+        "steps": [
+            {"publish": js([10, 1], &["crank_joint"], &[0.3], &[2.0]), "until_reply": true},
+            {"expect": [10, 1]},
+            // No velocities: unit input rate.
+            {"publish": js([10, 2], &["crank_joint"], &[0.9], &[]), "until_reply": true},
+            {"expect": [10, 2]},
+        ]
+    });
+    let r = peer(domain, &spec, T);
+    assert_ok(&r, &node);
+    let e1 = &r["expect"][0];
+    let exp1 = expected(
+        "urdf/fourbar.urdf",
+        &[(&["crank_joint"], &[0.3])],
+        Some(&[2.0]),
+    );
+    check_axes(&e1["axes"], &exp1, [10, 1], "ground", false);
+    check_markers(&e1["markers"], &e1["axes"]);
+    // Planar: a sphere at every instant centre, on the axis.
+    for ax in e1["axes"]["axes"].as_array().unwrap() {
+        let ns = format!(
+            "{}/{}",
+            ax["a"].as_str().unwrap(),
+            ax["b"].as_str().unwrap()
+        );
+        let s = e1["markers"]["markers"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|m| m["ns"] == ns.as_str() && m["id"] == 1)
+            .unwrap_or_else(|| panic!("{ns}: no instant centre"));
+        assert_eq!(s["type"], 2);
+        let c = v3(&s["pose"]["position"]);
+        let off = (c - v3(&ax["point"])).cross(&v3(&ax["direction"]));
+        assert!(off.norm() < 1e-9);
+    }
+    // Twists: b relative to a in the base frame, at the measured rate.
+    for (pair, (a, b)) in [
+        ("ground/crank", ("ground", "crank")),
+        ("ground/coupler", ("ground", "coupler")),
+        ("crank/rocker", ("crank", "rocker")),
+    ] {
+        let t = &e1[format!("twist:{pair}")];
+        let want = exp1
+            .pairs
+            .iter()
+            .find_map(|(pa, pb, _, tw, _)| {
+                if pa == a && pb == b {
+                    Some(*tw)
+                } else if pa == b && pb == a {
+                    Some(-*tw)
+                } else {
+                    None
+                }
+            })
+            .unwrap();
+        let w = v3(&t["twist"]["angular"]);
+        let v = v3(&t["twist"]["linear"]);
+        assert!(
+            (w - want.w).norm() < 1e-9 && (v - want.v).norm() < 1e-9,
+            "{pair}"
+        );
+        assert_eq!(t["header"]["frame_id"], "ground");
+    }
+    // The crank turns at the measured 2 rad/s.
+    let gc = &e1["twist:ground/crank"]["twist"]["angular"]["z"];
+    assert!((gc.as_f64().unwrap() - 2.0).abs() < 1e-12);
+    let e2 = &r["expect"][1];
+    let exp2 = expected("urdf/fourbar.urdf", &[(&["crank_joint"], &[0.9])], None);
+    check_axes(&e2["axes"], &exp2, [10, 2], "ground", true);
+    check_markers(&e2["markers"], &e2["axes"]);
+    assert!(node.stop("INT"), "SIGINT: clean exit\n{}", node.stderr());
+}
+
+#[test]
+fn partial_unknown_and_malformed_joint_states() {
+    let domain = 172;
+    let mut node = Node::start(
+        domain,
+        &[
+            "--ros-args",
+            "-p",
+            "urdf_path:=urdf/planar_3rrr.urdf",
+            "-p",
+            "max_rate:=0",
+        ],
+    );
+    let names = ["base1", "base2", "base3"];
+    let spec = json!({
+        "steps": [
+            {"publish": js([1, 0], &names, &[0.0, 0.0, 0.0], &[]), "until_reply": true},
+            // Malformed: length mismatch, NaN position, infinite velocity, duplicate name,
+            // velocity length mismatch.
+            {"publish": js([2, 0], &["base1"], &[0.1, 0.2], &[])},
+            {"sleep": 0.05},
+            {"publish": {"stamp": [3, 0], "name": ["base1"], "position": ["nan"], "velocity": []}},
+            {"sleep": 0.05},
+            {"publish": {"stamp": [4, 0], "name": ["base1"], "position": [0.1], "velocity": ["inf"]}},
+            {"sleep": 0.05},
+            {"publish": js([5, 0], &["base1", "base1"], &[0.1, 0.1], &[])},
+            {"sleep": 0.05},
+            {"publish": js([6, 0], &["base1"], &[0.1], &[1.0, 2.0])},
+            {"sleep": 0.05},
+            // Partial, with a name the model does not have: base1, base3 keep their values.
+            {"publish": js([7, 0], &["base2", "no_such_joint"], &[0.05, 3.0], &[]), "until_reply": true},
+            {"expect": [7, 0]},
+            {"sleep": 0.3},
+        ]
+    });
+    // Python's float() reads "nan" and "inf".
+    let r = peer(domain, &spec, T);
+    assert_ok(&r, &node);
+    let got = stamps(&r, "axes");
+    for bad in 2..=6 {
+        assert!(
+            !got.iter().any(|s| s[0] == bad),
+            "malformed message {bad} was answered: {got:?}"
+        );
+    }
+    let exp = expected(
+        "urdf/planar_3rrr.urdf",
+        &[(&names, &[0.0, 0.0, 0.0]), (&["base2"], &[0.05])],
+        None,
+    );
+    let e = &r["expect"][0];
+    let frame = e["axes"]["header"]["frame_id"]
+        .as_str()
+        .unwrap()
+        .to_string();
+    check_axes(&e["axes"], &exp, [7, 0], &frame, true);
+    check_markers(&e["markers"], &e["axes"]);
+    let err = node.stderr();
+    assert!(err.contains("rejected a JointState"), "{err}");
+    assert!(err.contains("no_such_joint"), "{err}");
+    assert!(node.stop("TERM"), "SIGTERM: clean exit\n{}", node.stderr());
+}
+
+#[test]
+fn robot_description_topic_loads_and_reloads_the_model() {
+    let domain = 173;
+    let mut node = Node::start(domain, &[]);
+    let fourbar = std::fs::read_to_string(root().join("urdf/fourbar.urdf")).unwrap();
+    let slider = std::fs::read_to_string(root().join("urdf/slider_crank.urdf")).unwrap();
+    let spec = json!({
+        "steps": [
+            {"description": fourbar},
+            {"publish": js([1, 0], &["crank_joint"], &[0.4], &[]), "until_reply": true},
+            {"expect": [1, 0]},
+            {"description": slider},
+            {"sleep": 1.0},
+            {"publish": js([2, 0], &["crank_joint"], &[0.4], &[]), "until_reply": true},
+            {"expect": [2, 0]},
+        ]
+    });
+    let r = peer(domain, &spec, T);
+    assert_ok(&r, &node);
+    let e1 = &r["expect"][0];
+    assert_eq!(e1["axes"]["mechanism"], "fourbar");
+    let exp1 = expected("urdf/fourbar.urdf", &[(&["crank_joint"], &[0.4])], None);
+    check_axes(&e1["axes"], &exp1, [1, 0], "ground", true);
+    let e2 = &r["expect"][1];
+    assert_eq!(e2["axes"]["mechanism"], "slider_crank");
+    let exp2 = expected(
+        "urdf/slider_crank.urdf",
+        &[(&["crank_joint"], &[0.4])],
+        None,
+    );
+    check_axes(&e2["axes"], &exp2, [1 + 1, 0], "ground", true);
+    check_markers(&e2["markers"], &e2["axes"]);
+    // The slider translates relative to the ground: drawn as an arrow (checked above);
+    // the four-bar's namespaces that are gone were cleared when the model changed.
+    let err = node.stderr();
+    assert!(err.contains("loaded `slider_crank`"), "{err}");
+    assert!(node.stop("TERM"));
+}
+
+#[test]
+fn burst_of_10000_is_coalesced_and_memory_stays_bounded() {
+    let domain = 174;
+    let mut node = Node::start(
+        domain,
+        &[
+            "--ros-args",
+            "-p",
+            "urdf_path:=urdf/fourbar.urdf",
+            "-p",
+            "max_rate:=50.0",
+        ],
+    );
+    // Warm up (discovery and first solve), then measure memory around the burst.
+    let warm = json!({"steps": [
+        {"publish": js([1, 0], &["crank_joint"], &[0.3], &[]), "until_reply": true}
+    ]});
+    assert_ok(&peer(domain, &warm, T), &node);
+    let rss0 = node.rss_kb();
+    let n = 10_000;
+    let spec = json!({"steps": [
+        {"publish": js([2, 0], &["crank_joint"], &[0.3], &[]), "until_reply": true},
+        {"burst": {"count": n, "name": ["crank_joint"], "start": 0.3, "step": 1e-5, "sec": 3}},
+        {"expect": [3, n - 1], "timeout": 20},
+        // Still responsive after the burst.
+        {"publish": js([4, 0], &["crank_joint"], &[0.5], &[]), "until_reply": true, "timeout": 10},
+        {"expect": [4, 0]},
+    ]});
+    let t0 = Instant::now();
+    let r = peer(domain, &spec, T);
+    assert_ok(&r, &node);
+    let rss1 = node.rss_kb();
+    let answered = stamps(&r, "markers").iter().filter(|s| s[0] == 3).count();
+    let burst_s = r["burst_publish_s"].as_f64().unwrap();
+    eprintln!(
+        "burst of {n} in {burst_s:.2} s: {answered} marker arrays, RSS {rss0} -> {rss1} kB, {:.1} s total",
+        t0.elapsed().as_secs_f64()
+    );
+    // Coalesced: at most max_rate updates per second of burst (+ slack for the tail).
+    assert!(
+        (answered as f64) <= 50.0 * (burst_s + 1.0) + 5.0,
+        "{answered} updates for a {burst_s:.2} s burst at max_rate 50"
+    );
+    // The newest state was computed: the last message's position.
+    let last = &r["expect"][0]["axes"];
+    let exp = expected(
+        "urdf/fourbar.urdf",
+        &[(&["crank_joint"], &[0.3 + (n - 1) as f64 * 1e-5])],
+        None,
+    );
+    check_axes(last, &exp, [3, n as u32 - 1], "ground", true);
+    assert!(rss1 < rss0 + 30_000, "memory grew from {rss0} to {rss1} kB");
+    assert!(node.stop("TERM"));
+}
+
+#[test]
+fn node_restart_while_the_peer_keeps_running() {
+    let domain = 175;
+    let urdf = ["--ros-args", "-p", "urdf_path:=urdf/fourbar.urdf"];
+    let mut first = Node::start(domain, &urdf);
+    let spec = json!({"twists": ["ground/rocker"], "steps": [
+        {"publish": js([1, 0], &["crank_joint"], &[0.3], &[]), "until_reply": true},
+        {"sleep": 6.0},
+        {"publish": js([2, 0], &["crank_joint"], &[0.6], &[]), "until_reply": true, "timeout": 40},
+        {"expect": [2, 0]},
+    ]});
+    let handle = std::thread::spawn(move || peer(domain, &spec, Duration::from_secs(80)));
+    // Let the first node answer, then replace it while the peer runs.
+    std::thread::sleep(Duration::from_secs(4));
+    assert!(
+        first.stop("TERM"),
+        "first node: clean exit\n{}",
+        first.stderr()
+    );
+    let mut second = Node::start(domain, &urdf);
+    let r = handle.join().unwrap();
+    assert_ok(&r, &second);
+    let exp = expected("urdf/fourbar.urdf", &[(&["crank_joint"], &[0.6])], None);
+    check_axes(&r["expect"][0]["axes"], &exp, [2, 0], "ground", true);
+    assert!(r["expect"][0]["twist:ground/rocker"].is_object());
+    assert!(second.stop("INT"));
+}
+
+#[test]
+fn namespace_remaps_and_params_file() {
+    let domain = 176;
+    let dir = std::env::temp_dir().join(format!("axode_ros_params_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("p.yaml");
+    std::fs::write(
+        &file,
+        "/robot1/isa:\n  ros__parameters:\n    urdf_path: urdf/slider_crank.urdf\n    pairs: [ground/slider, crank/slider]\n    marker:\n      labels: false\n",
+    )
+    .unwrap();
+    let mut node = Node::start(
+        domain,
+        &[
+            "--ros-args",
+            "-r",
+            "__ns:=/robot1",
+            "-r",
+            "__node:=isa",
+            "-r",
+            "joint_states:=/arm/joint_states",
+            "--params-file",
+            file.to_str().unwrap(),
+        ],
+    );
+    let spec = json!({"node": "/robot1/isa", "js_topic": "/arm/joint_states",
+        "twists": ["ground/slider", "crank/slider"], "steps": [
+        {"publish": js([1, 0], &["crank_joint"], &[0.7], &[]), "until_reply": true},
+        {"expect": [1, 0]},
+    ]});
+    let r = peer(domain, &spec, T);
+    assert_ok(&r, &node);
+    let e = &r["expect"][0];
+    let axes = e["axes"]["axes"].as_array().unwrap();
+    let pairs: Vec<String> = axes
+        .iter()
+        .map(|a| format!("{}/{}", a["a"].as_str().unwrap(), a["b"].as_str().unwrap()))
+        .collect();
+    assert_eq!(pairs, ["ground/slider", "crank/slider"]);
+    // ground/slider is the prismatic joint: a translation along the guide.
+    assert_eq!(axes[0]["motion"], 1);
+    assert!(
+        e["markers"]["markers"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|m| m["type"] != 9),
+        "labels off"
+    );
+    let exp = expected(
+        "urdf/slider_crank.urdf",
+        &[(&["crank_joint"], &[0.7])],
+        None,
+    );
+    // The twist of crank/slider: slider relative to crank = -(crank rel. slider)...
+    let (_, _, _, tw, _) = exp
+        .pairs
+        .iter()
+        .find(|(a, b, ..)| a == "crank" && b == "slider")
+        .unwrap();
+    let got = &e["twist:crank/slider"]["twist"];
+    assert!((v3(&got["angular"]) - tw.w).norm() < 1e-9);
+    assert!((v3(&got["linear"]) - tw.v).norm() < 1e-9);
+    assert!(node.stop("TERM"));
+    let _ = std::fs::remove_dir_all(dir);
+}
