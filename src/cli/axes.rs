@@ -1,6 +1,6 @@
-//! `axode axes [FILE] [--format table|json]`.
+//! `axode axes [FILE] [--set JOINT=VALUE ...] [--links a,b] [--format table|json]`.
 
-use super::{load_instant_or_demo, CliError, Format};
+use super::{CliError, Format};
 use crate::report::axes_report;
 use std::path::PathBuf;
 
@@ -13,22 +13,33 @@ pub struct AxesArgs {
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Table)]
     pub format: Format,
+    /// A URDF joint position (rad, m), solved by the position analysis; repeatable.
+    #[arg(long = "set", value_name = "JOINT=VALUE", value_parser = super::sweep::parse_set, allow_negative_numbers = true)]
+    pub set: Vec<(String, f64)>,
+    /// Report only pairs of these links (comma-separated); for a URDF, links without
+    /// inertial, visual or collision elements (dummy frames) are left out by default.
+    #[arg(long, value_delimiter = ',')]
+    pub links: Option<Vec<String>>,
 }
 
 /// Runs `axode axes`.
 pub fn run(args: AxesArgs) -> Result<(), CliError> {
-    let mut inst = load_instant_or_demo(args.file.as_ref())?;
+    let (mut inst, selection) =
+        super::sweep::axes_instant(args.file.as_ref(), &args.set, args.links.as_deref())?;
     let file = args
         .file
         .as_ref()
         .map_or("built-in demo".to_string(), |f| f.display().to_string());
-    let report = axes_report(
+    let mut report = axes_report(
         &inst.mechanism,
         &mut inst.workspace,
         inst.driver.map(|d| d.0),
         inst.nominal_mobility,
     )
     .map_err(|source| CliError::Velocity { file, source })?;
+    if let Some(links) = &selection {
+        super::sweep::retain_links(&mut report, links);
+    }
     for n in &report.notes {
         eprintln!("axode: warning: {n}");
     }

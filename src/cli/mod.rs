@@ -2,6 +2,7 @@
 
 pub mod axes;
 pub mod kennedy;
+pub mod sweep;
 
 use crate::fixture::{Fixture, FixtureError, FrozenInstant};
 use clap::{Parser, Subcommand, ValueEnum};
@@ -28,6 +29,8 @@ pub enum Command {
     /// Every pair's axis by the thesis's geometric method (theorem of three axes), with
     /// its class and certificate.
     Kennedy(kennedy::KennedyArgs),
+    /// Drive one joint of a URDF mechanism and print every pair's ISA along the way.
+    Sweep(sweep::SweepArgs),
 }
 
 /// Output formats of the reports.
@@ -53,8 +56,27 @@ pub enum CliError {
         /// The cause.
         source: crate::VelocityError,
     },
+    /// A URDF (or its sidecar) could not be loaded.
+    #[error(transparent)]
+    Urdf(#[from] crate::urdf::UrdfError),
+    /// The position analysis failed.
+    #[error("{file}: {source}")]
+    Position {
+        /// The input file.
+        file: String,
+        /// The cause.
+        source: crate::position::PositionError,
+    },
+    /// A command-line argument is invalid.
+    #[error("{message}")]
+    BadArgument {
+        /// What is wrong.
+        message: String,
+    },
     /// The file type is not supported.
-    #[error("{file}: unsupported input (expected a .json fixture)")]
+    #[error(
+        "{file}: unsupported input (expected a .json fixture, a .urdf or a .yaml closure sidecar)"
+    )]
     UnsupportedInput {
         /// The input file.
         file: String,
@@ -69,10 +91,14 @@ pub enum CliError {
     },
 }
 
-/// Loads a mechanism frozen at an instant from a fixture (`.json`).
+/// Loads a mechanism frozen at an instant from a fixture (`.json`), or a URDF (`.urdf`,
+/// or a `.yaml` closure sidecar naming one) at its reference pose (all joints zero).
 pub fn load_instant(path: &Path) -> Result<FrozenInstant, CliError> {
     match path.extension().and_then(|e| e.to_str()) {
         Some("json") => Ok(Fixture::load(path)?.instantiate()?),
+        Some("urdf" | "yaml" | "yml") => {
+            sweep::axes_instant(Some(&path.to_path_buf()), &[], None).map(|(inst, _)| inst)
+        }
         _ => Err(CliError::UnsupportedInput {
             file: path.display().to_string(),
         }),
@@ -95,5 +121,6 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
     match cli.command {
         Command::Axes(args) => axes::run(args),
         Command::Kennedy(args) => kennedy::run(args),
+        Command::Sweep(args) => sweep::run(args),
     }
 }
