@@ -84,6 +84,7 @@ fn latency(rate_hz: f64, count: u64, poll_us: u64) {
         percentile(&lat, 1.0),
         publisher.stats().undelivered
     );
+    drop(publisher);
     let _ = std::fs::remove_dir_all(&dir);
 }
 

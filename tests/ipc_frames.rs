@@ -64,7 +64,8 @@ fn full_queue_never_blocks_publisher_counts_and_subscriber_sees_the_gap() {
     assert_eq!(seqs, (0..8).collect::<Vec<_>>());
     publisher.publish(&AxisFrame::zeroed()).unwrap();
     let mut checks = Vec::new();
-    sub.receive(1000, |f, c| checks.push((f.sequence, c))).unwrap();
+    sub.receive(1000, |f, c| checks.push((f.sequence, c)))
+        .unwrap();
     assert_eq!(
         checks,
         vec![(100, SequenceCheck::Gap { first: 8, last: 99 })]
@@ -82,13 +83,24 @@ fn subscriber_receives_frames_zero_copy_with_content() {
     let mut sent = Vec::new();
     for i in 0..50u64 {
         let mut f = AxisFrame::zeroed();
-        src.fill(i, FrameStamp { sec: 10, nanosec: i as u32 }, &mut f).unwrap();
+        src.fill(
+            i,
+            FrameStamp {
+                sec: 10,
+                nanosec: i as u32,
+            },
+            &mut f,
+        )
+        .unwrap();
         publisher.publish(&f).unwrap();
         sent.push(f);
     }
     let mut got = Vec::new();
     sub.receive(1000, |f, c| {
-        assert!(matches!(c, SequenceCheck::First { sequence: 0 } | SequenceCheck::InOrder));
+        assert!(matches!(
+            c,
+            SequenceCheck::First { sequence: 0 } | SequenceCheck::InOrder
+        ));
         got.push(*f)
     })
     .unwrap();
@@ -114,10 +126,15 @@ fn mismatched_settings_are_clear_errors() {
         subscriber_buffer: cfg.subscriber_buffer * 4,
         ..cfg.clone()
     };
-    let e = FrameSubscriber::new(&bigger, "sub", false).err().expect("mismatch");
+    let e = FrameSubscriber::new(&bigger, "sub", false)
+        .err()
+        .expect("mismatch");
     let msg = e.to_string();
     assert!(matches!(e, IpcError::Mismatch { .. }), "{msg}");
-    assert!(msg.contains("subscriber_buffer") && msg.contains(&cfg.service_name), "{msg}");
+    assert!(
+        msg.contains("subscriber_buffer") && msg.contains(&cfg.service_name),
+        "{msg}"
+    );
     let overflow = IpcConfig {
         safe_overflow: !cfg.safe_overflow,
         ..cfg.clone()
@@ -144,7 +161,17 @@ fn subscriber_limit_is_enforced() {
     cfg.max_subscribers = 1;
     let _a = FrameSubscriber::new(&cfg, "a", false).unwrap();
     let e = FrameSubscriber::new(&cfg, "b", false).err().expect("limit");
-    assert!(matches!(e, IpcError::Limit { what: "subscribers", limit: 1, .. }), "{e}");
+    assert!(
+        matches!(
+            e,
+            IpcError::Limit {
+                what: "subscribers",
+                limit: 1,
+                ..
+            }
+        ),
+        "{e}"
+    );
 }
 
 #[test]
@@ -173,12 +200,18 @@ fn built_in_logger_thread_records_every_frame() {
     let summary = logger.stop().unwrap();
     assert_eq!(summary.frames, 300);
     assert_eq!(summary.missing, 0);
-    assert_eq!((summary.first_sequence, summary.last_sequence), (Some(0), Some(299)));
+    assert_eq!(
+        (summary.first_sequence, summary.last_sequence),
+        (Some(0), Some(299))
+    );
     // axes + markers + 7 ground twists per frame
     assert_eq!(summary.messages, 300 * 9);
     let meta = std::fs::read_to_string(bag.join("metadata.yaml")).unwrap();
     assert!(meta.contains("message_count: 2700"), "{meta}");
-    assert!(meta.contains("type: axode_msgs/msg/ScrewAxisArray"), "{meta}");
+    assert!(
+        meta.contains("type: axode_msgs/msg/ScrewAxisArray"),
+        "{meta}"
+    );
     // The MCAP file is complete: the Rust reader sees every message.
     let file = std::fs::read(&summary.files[0]).unwrap();
     let n = mcap::MessageStream::new(&file).unwrap().count();

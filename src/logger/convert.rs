@@ -23,8 +23,9 @@ pub enum TwistPairs {
     All,
 }
 
-/// The ROS name token of a link: characters other than `[A-Za-z0-9_]` become `_`, and a
-/// leading digit gets the prefix `link_` (ROS name tokens cannot start with a digit).
+/// The ROS name token of a link, the node's rule (`node::names::token`, issue 5):
+/// characters other than `[A-Za-z0-9_]` become `_`, a leading digit gets a `_` in front,
+/// so the logger's twist topics are the node's.
 pub fn name_token(link: &str) -> String {
     let mut s: String = link
         .chars()
@@ -37,7 +38,7 @@ pub fn name_token(link: &str) -> String {
         })
         .collect();
     if s.is_empty() || s.starts_with(|c: char| c.is_ascii_digit()) {
-        s.insert_str(0, "link_");
+        s.insert(0, '_');
     }
     s
 }
