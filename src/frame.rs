@@ -614,7 +614,8 @@ mod tests {
         assert_eq!(std::mem::size_of::<PairRecord>(), 72);
         assert_eq!(std::mem::align_of::<AxisFrame>(), 8);
         assert_eq!(AxisFrame::SIZE % 8, 0);
-        assert!(AxisFrame::SIZE < 16 * 1024, "{}", AxisFrame::SIZE);
+        // 56 B header + 2 x 48 x 8 joint values + 1024 + 64 + 64 name bytes + 120 x 72 pairs.
+        assert_eq!(AxisFrame::SIZE, 10616);
     }
 
     #[test]

@@ -214,7 +214,7 @@ pub fn markers(frame: &AxisFrame, length: f64) -> MarkerArray {
             type_: Marker::ARROW,
             action: Marker::ADD,
             pose: Pose {
-                orientation: identity.clone(),
+                orientation: identity,
                 ..Default::default()
             },
             scale: Vector3 {
@@ -234,7 +234,7 @@ pub fn markers(frame: &AxisFrame, length: f64) -> MarkerArray {
             action: Marker::ADD,
             pose: Pose {
                 position: p3(end),
-                orientation: identity.clone(),
+                orientation: identity,
             },
             scale: Vector3 {
                 x: 0.0,
