@@ -49,6 +49,7 @@
 
 pub mod axis_table;
 pub mod cli;
+pub mod draw;
 pub mod fixture;
 pub mod frame;
 #[cfg(feature = "ipc")]

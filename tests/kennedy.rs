@@ -324,3 +324,50 @@ fn the_engine_never_reads_the_velocity_analysis() {
     assert_eq!(before, after);
     let _ = Isa::Rest;
 }
+
+#[test]
+fn pictures_of_planar_and_spherical_fixtures_label_every_centre() {
+    for f in common::fixture_files() {
+        let fx = Fixture::load(&f).unwrap();
+        let inst = fx.instantiate().unwrap();
+        let table = locate_axes(&inst.mechanism, &inst.workspace).unwrap();
+        let svg = axode::draw::svg(&inst.mechanism, &inst.workspace, &table);
+        match fx.subalgebra.as_str() {
+            // y_u and Schönflies linkages have parallel axes too: drawn as their projection.
+            "planar" | "spherical" | "y_u" | "schoenflies" => {
+                let svg = svg.unwrap();
+                assert!(svg.starts_with("<svg ") && svg.trim_end().ends_with("</svg>"));
+                assert!(!svg.contains("NaN") && !svg.contains("\"inf") && !svg.contains("\"-inf"), "{}", fx.name);
+                assert_eq!(svg.matches("<text").count(), svg.matches("</text>").count());
+                for p in &table.pairs {
+                    let (a, b) = (
+                        &inst.mechanism.link(p.a).name,
+                        &inst.mechanism.link(p.b).name,
+                    );
+                    assert!(
+                        svg.contains(&format!(">{a}{b}<"))
+                            || svg.contains(&format!(">{a}{b} (at rest)<"))
+                            || svg.contains(&format!("O{a}{b} ")),
+                        "{}: centre {a}{b} is not labelled",
+                        fx.name
+                    );
+                }
+                // One Kennedy line (or plane arc) per triangle used, at least.
+                let secondary = table
+                    .pairs
+                    .iter()
+                    .filter(|p| p.class != AxisClass::Primary)
+                    .count();
+                assert!(
+                    svg.matches("stroke-dasharray").count() + svg.matches("<line").count()
+                        >= secondary
+                );
+            }
+            _ => assert!(
+                svg.is_err(),
+                "{}: axes neither parallel nor concurrent",
+                fx.name
+            ),
+        }
+    }
+}

@@ -1,6 +1,7 @@
 //! The `axode` command line: one file per subcommand, sharing [`load_instant`].
 
 pub mod axes;
+pub mod draw;
 pub mod kennedy;
 pub mod sweep;
 
@@ -29,6 +30,9 @@ pub enum Command {
     /// Every pair's axis by the thesis's geometric method (theorem of three axes), with
     /// its class and certificate.
     Kennedy(kennedy::KennedyArgs),
+    /// An SVG picture of the instant centres (planar) or axes (spherical) and the
+    /// Kennedy lines used.
+    Draw(draw::DrawArgs),
     /// Drive one joint of a URDF mechanism and print every pair's ISA along the way.
     Sweep(sweep::SweepArgs),
 }
@@ -81,6 +85,9 @@ pub enum CliError {
         /// The input file.
         file: String,
     },
+    /// The mechanism cannot be drawn.
+    #[error(transparent)]
+    Draw(#[from] crate::draw::DrawError),
     /// Writing the output failed.
     #[error("cannot write `{file}`: {source}")]
     Write {
@@ -122,5 +129,6 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Axes(args) => axes::run(args),
         Command::Kennedy(args) => kennedy::run(args),
         Command::Sweep(args) => sweep::run(args),
+        Command::Draw(args) => draw::run(args),
     }
 }

@@ -213,7 +213,7 @@ fn attempt(
                         if d.size() > ZERO_REL * scale {
                             let better = best
                                 .as_ref()
-                                .is_none_or(|(_, _, _, c)| d.degree() < c.degree());
+                                .map_or(true, |(_, _, _, c)| d.degree() < c.degree());
                             if better {
                                 best = Some((
                                     q,
@@ -275,7 +275,7 @@ fn attempt(
             continue;
         }
         let x = a6 * l + b6 * (1.0 - l);
-        if !(x.norm() > 0.0) {
+        if x.norm() == 0.0 || !x.norm().is_finite() {
             continue;
         }
         let mut st = state.clone();

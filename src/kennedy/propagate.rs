@@ -200,10 +200,9 @@ impl State {
         first_level: i32,
         process: Option<usize>,
     ) -> i32 {
-        let mut level = first_level;
         let mut sweeps = 0;
         // Every pair a bounded number of times: each update lowers a dimension.
-        for _ in 0..6 * self.pairs.len() + 1 {
+        for level in (first_level..).take(6 * self.pairs.len() + 1) {
             let updates = self.sweep(inputs);
             self.dirty.iter_mut().for_each(|d| *d = false);
             if updates.is_empty() {
@@ -221,7 +220,6 @@ impl State {
                 }
                 self.dirty[p] = true;
             }
-            level += 1;
             sweeps += 1;
         }
         // Leave everything dirty so that a later run with other inputs revisits all.

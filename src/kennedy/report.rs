@@ -223,8 +223,8 @@ impl KennedyReport {
         }
         let _ = writeln!(out);
         let mut k = 0;
-        for i in 0..n.saturating_sub(1) {
-            let _ = write!(out, "{:>w$}", names[i]);
+        for (i, name) in names.iter().enumerate().take(n.saturating_sub(1)) {
+            let _ = write!(out, "{name:>w$}");
             for _ in 1..=i {
                 let _ = write!(out, " {:>w$}", "");
             }
