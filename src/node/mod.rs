@@ -400,3 +400,6 @@ fn run(args: args::NodeArgs) -> Result<(), String> {
     drop(dds);
     Ok(())
 }
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,199 @@
+//! Unit tests of the DDS-free parts of the node: the engine and the markers.
+
+use super::engine::{Engine, Rejected};
+use super::markers::{validate, MarkerBuilder};
+use super::params::{defaults, NodeParams, PairSelection};
+use crate::msg::sensor::JointState;
+use crate::msg::std::{Header, Time};
+use crate::msg::visualization::Marker;
+
+fn engine(urdf: &str, pairs: PairSelection) -> Engine {
+    let path = format!("{}/urdf/{urdf}", env!("CARGO_MANIFEST_DIR"));
+    let model = crate::urdf::load_file(std::path::Path::new(&path)).unwrap();
+    Engine::new(model, "", &pairs).unwrap()
+}
+
+fn js(names: &[&str], pos: &[f64], vel: &[f64]) -> JointState {
+    JointState {
+        name: names.iter().map(|s| s.to_string()).collect(),
+        position: pos.to_vec(),
+        velocity: vel.to_vec(),
+        ..Default::default()
+    }
+}
+
+fn header() -> Header {
+    Header {
+        stamp: Time { sec: 3, nanosec: 4 },
+        frame_id: "ground".into(),
+    }
+}
+
+#[test]
+fn malformed_joint_states_are_rejected_whole() {
+    let mut e = engine("fourbar.urdf", PairSelection::All);
+    assert!(matches!(
+        e.ingest(&js(&["crank_joint"], &[0.1, 0.2], &[])),
+        Err(Rejected::PositionLength {
+            names: 1,
+            positions: 2
+        })
+    ));
+    assert!(matches!(
+        e.ingest(&js(&["crank_joint"], &[0.1], &[1.0, 2.0])),
+        Err(Rejected::VelocityLength { .. })
+    ));
+    assert!(matches!(
+        e.ingest(&js(&["crank_joint"], &[f64::NAN], &[])),
+        Err(Rejected::NonFinite {
+            what: "position",
+            ..
+        })
+    ));
+    assert!(matches!(
+        e.ingest(&js(&["crank_joint"], &[0.1], &[f64::INFINITY])),
+        Err(Rejected::NonFinite {
+            what: "velocity",
+            ..
+        })
+    ));
+    assert!(matches!(
+        e.ingest(&js(&["crank_joint", "crank_joint"], &[0.1, 0.1], &[])),
+        Err(Rejected::Duplicate(_))
+    ));
+    // Nothing was taken in.
+    assert!(e.compute().is_err());
+    let ing = e
+        .ingest(&js(&["crank_joint", "wheel"], &[0.3, 1.0], &[]))
+        .unwrap();
+    assert_eq!(ing.used, 1);
+    assert_eq!(ing.unknown, vec!["wheel".to_string()]);
+    let c = e.compute().unwrap();
+    assert_eq!(c.mobility, 1);
+    assert!(c.unit_rate);
+}
+
+#[test]
+fn measured_rates_scale_the_twists() {
+    let mut a = engine("fourbar.urdf", PairSelection::Ground);
+    let mut b = engine("fourbar.urdf", PairSelection::Ground);
+    a.ingest(&js(&["crank_joint"], &[0.7], &[])).unwrap();
+    b.ingest(&js(&["crank_joint"], &[0.7], &[-2.5])).unwrap();
+    assert!(a.compute().unwrap().unit_rate);
+    assert!(!b.compute().unwrap().unit_rate);
+    for (pa, pb) in a.pairs().iter().zip(b.pairs()) {
+        let (ta, tb) = (a.twist(pa).unwrap(), b.twist(pb).unwrap());
+        assert!((ta * -2.5 - tb).w.norm() < 1e-12 && (ta * -2.5 - tb).v.norm() < 1e-12);
+        let (sa, sb) = (a.screw_axis(pa).unwrap(), b.screw_axis(pb).unwrap());
+        assert_eq!((sa.a.as_str(), sa.motion), (sb.a.as_str(), sb.motion));
+        assert!((sa.pitch - sb.pitch).abs() < 1e-12);
+    }
+}
+
+#[test]
+fn partial_messages_keep_the_other_joints() {
+    let names = ["base1", "base2", "base3"];
+    let mut e = engine("planar_3rrr.urdf", PairSelection::All);
+    e.ingest(&js(&names, &[0.0, 0.0, 0.0], &[])).unwrap();
+    e.compute().unwrap();
+    e.ingest(&js(&["base2"], &[0.05], &[])).unwrap();
+    let c = e.compute().unwrap();
+    assert_eq!(c.mobility, 3);
+    // The same as giving all three at once (from the same warm start).
+    let mut f = engine("planar_3rrr.urdf", PairSelection::All);
+    f.ingest(&js(&names, &[0.0, 0.0, 0.0], &[])).unwrap();
+    f.compute().unwrap();
+    f.ingest(&js(&names, &[0.0, 0.05, 0.0], &[])).unwrap();
+    f.compute().unwrap();
+    for (p, q) in e.pairs().iter().zip(f.pairs()) {
+        let (t1, t2) = (e.twist(p).unwrap(), f.twist(q).unwrap());
+        assert!(
+            (t1 - t2).w.norm() < 1e-9 && (t1 - t2).v.norm() < 1e-9,
+            "{}",
+            p.label()
+        );
+    }
+}
+
+#[test]
+fn markers_are_valid_and_translations_are_arrows() {
+    let mut e = engine("slider_crank.urdf", PairSelection::All);
+    e.ingest(&js(&["crank_joint"], &[0.4], &[])).unwrap();
+    e.compute().unwrap();
+    let style = NodeParams::from_params(&defaults()).unwrap().marker;
+    let mut b = MarkerBuilder::new(style);
+    let arr = b.build(&e, &header());
+    validate(&arr).unwrap();
+    let gs = arr
+        .markers
+        .iter()
+        .find(|m| m.ns == "ground/slider" && m.id == 0)
+        .unwrap();
+    assert_eq!(gs.type_, Marker::ARROW);
+    assert!(arr.markers.iter().all(|m| m.header == header()));
+    // Every pair: an axis and a label; planar: a centre for each finite axis.
+    let pairs = e.pairs().len();
+    assert_eq!(arr.markers.iter().filter(|m| m.id == 0).count(), pairs);
+    assert_eq!(arr.markers.iter().filter(|m| m.id == 2).count(), pairs);
+    // Same pairs again: no deletions.
+    let again = b.build(&e, &header());
+    assert!(again.markers.iter().all(|m| m.action == Marker::ADD));
+    // A model with other pairs: the old namespaces are cleared first, once each.
+    let mut e2 = engine(
+        "slider_crank.urdf",
+        PairSelection::Explicit(vec![("ground".into(), "crank".into())]),
+    );
+    e2.ingest(&js(&["crank_joint"], &[0.4], &[])).unwrap();
+    e2.compute().unwrap();
+    let arr2 = b.build(&e2, &header());
+    validate(&arr2).unwrap();
+    let deleted: Vec<&str> = arr2
+        .markers
+        .iter()
+        .filter(|m| m.action == Marker::DELETEALL)
+        .map(|m| m.ns.as_str())
+        .collect();
+    assert_eq!(deleted.len(), pairs - 1);
+    assert!(!deleted.contains(&"ground/crank"));
+    let first_add = arr2
+        .markers
+        .iter()
+        .position(|m| m.action == Marker::ADD)
+        .unwrap();
+    assert!(arr2.markers[first_add..]
+        .iter()
+        .all(|m| m.action == Marker::ADD));
+    let cleared = b.clear(&header());
+    assert_eq!(cleared.markers.len(), 1);
+    assert_eq!(cleared.markers[0].action, Marker::DELETEALL);
+}
+
+#[test]
+fn spatial_mechanism_markers_have_no_instant_centres() {
+    let mut e = engine("bennett.urdf", PairSelection::All);
+    let joint = e.actuated_joints()[0].clone();
+    e.ingest(&js(&[&joint], &[0.2], &[])).unwrap();
+    e.compute().unwrap();
+    let mut b = MarkerBuilder::new(NodeParams::from_params(&defaults()).unwrap().marker);
+    let arr = b.build(&e, &header());
+    validate(&arr).unwrap();
+    assert!(arr.markers.iter().all(|m| m.id != 1));
+    assert!(arr.markers.iter().any(|m| m.text.contains("h=")));
+}
+
+#[test]
+fn bad_setup_is_named() {
+    let path = format!("{}/urdf/fourbar.urdf", env!("CARGO_MANIFEST_DIR"));
+    let model = crate::urdf::load_file(std::path::Path::new(&path)).unwrap();
+    let e = Engine::new(
+        model.clone(),
+        "",
+        &PairSelection::Explicit(vec![("ground".into(), "wheel".into())]),
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("wheel"));
+    assert!(Engine::new(model, "nowhere", &PairSelection::All)
+        .unwrap_err()
+        .to_string()
+        .contains("nowhere"));
+}
