@@ -1,0 +1,72 @@
+//! The geometric engine (`kennedy::locate_axes`: primary, direct Kennedy, coupled
+//! stage, parameter process with root confirmation) against the velocity analysis
+//! (constraint QR + null space + rates + axis table), on the 8-link fixtures and, for
+//! scale, on a determinate one.
+//!
+//! Run: `cargo bench --bench kennedy` (fixtures from `$AXODE_FIXTURES` or
+//! `../shared/fixtures`).
+//!
+//! Results log (2-core VM, release, criterion median):
+//! | fixture | kennedy::locate_axes | velocity analysis + axis table |
+//! |---|---|---|
+//! | (filled in by the run below; see the report of issue 4) | | |
+
+use axode::axis_table::compute_axis_table;
+use axode::fixture::Fixture;
+use axode::kennedy::locate_axes;
+use axode::velocity::{analyse, solve_rates};
+use axode::Input;
+use criterion::{criterion_group, criterion_main, Criterion};
+use std::hint::black_box;
+use std::path::PathBuf;
+
+const FIXTURES: [&str; 4] = [
+    "planar_single_flyer",
+    "spherical_eightbar_a",
+    "planar_sixbar",
+    "schoenflies_rhhhr",
+];
+
+fn dir() -> PathBuf {
+    std::env::var_os("AXODE_FIXTURES")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/fixtures"))
+}
+
+fn bench(c: &mut Criterion) {
+    for name in FIXTURES {
+        let path = dir().join(format!("{name}.json"));
+        let Ok(fx) = Fixture::load(&path) else {
+            eprintln!("skipping {name}: not found in {}", dir().display());
+            continue;
+        };
+        let mut inst = fx.instantiate().unwrap();
+        let links = inst.mechanism.links().len();
+        let mut group = c.benchmark_group(format!("{name} ({links} links)"));
+        group.bench_function("kennedy::locate_axes", |b| {
+            b.iter(|| {
+                let t = locate_axes(&inst.mechanism, &inst.workspace).unwrap();
+                black_box(t.pairs.len())
+            })
+        });
+        let input = [Input::unit(inst.driver.unwrap().0)];
+        group.bench_function("velocity analysis + axis table", |b| {
+            b.iter(|| {
+                let (mech, ws) = (&inst.mechanism, &mut inst.workspace);
+                analyse(mech, ws, Some(1)).unwrap();
+                solve_rates(mech, ws, &input).unwrap();
+                black_box(compute_axis_table(mech, ws).pairs()[0].twist)
+            })
+        });
+        group.finish();
+    }
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default()
+        .warm_up_time(std::time::Duration::from_millis(500))
+        .measurement_time(std::time::Duration::from_secs(3));
+    targets = bench
+}
+criterion_main!(benches);
