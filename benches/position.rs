@@ -31,11 +31,12 @@ fn bench(c: &mut Criterion) {
         let coord = model.joints()[model.joint_id(crank).unwrap()].first_coord;
         let mut solver = PositionSolver::new(&model);
         let mut ws = Workspace::new(mech);
-        // Oscillate within +-0.5 rad so every step is a small step on one branch.
+        // Oscillate within +-0.05 rad (the single flyer locks at J12 = 0.117 rad from the
+        // thesis instant) so every step is a small step on one branch.
         let mut angle = 0.0_f64;
         let mut dir = 1.0;
         let mut next = move || {
-            if angle.abs() > 0.5 {
+            if angle.abs() > 0.05 {
                 dir = -dir;
             }
             angle += 0.01 * dir;

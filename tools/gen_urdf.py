@@ -301,7 +301,8 @@ def main():
     planar_revolute_mech(
         "planar_single_flyer", "The single-flyer eight-bar of the thesis (sec. 3.3, Fig. 3.3; Klein), "
         "joint positions of shared/fixtures/planar_single_flyer.json scaled from mm to m, posed at the "
-        "thesis's instant for zero joint values; closures J34, J68, J78 are <loop_joint>s", 1,
+        "thesis's instant for zero joint values; closures J34, J68, J78 are <loop_joint>s. From this "
+        "instant it assembles for J12 in about (-0.94, 0.117) rad (dead points beyond)", 1,
         ["l%d" % i for i in range(1, 9)],
         [("J12", "l1", "l2", pt("J12"), "tree"), ("J14", "l1", "l4", pt("J14"), "tree"),
          ("J23", "l2", "l3", pt("J23"), "tree"), ("J25", "l2", "l5", pt("J25"), "tree"),
@@ -400,7 +401,8 @@ def main():
     #     (mm -> m), posed at the thesis's instant for zero joint values.
     m = Mech("spatial_rccc", "The spatial RCCC of the thesis (sec. 7.1-7.2, Fig. 7.1): axes and points "
              "of shared/fixtures/spatial_rccc.json scaled from mm to m, posed at the thesis's instant for "
-             "zero joint values; J41 is a <loop_joint type=\"cylindrical\"> from link 4 to link 1", 1, radius=0.01)
+             "zero joint values; J41 is a <loop_joint type=\"cylindrical\"> from link 4 to link 1; it "
+             "assembles for J12 in about (-1.0, 0.47) rad from this instant", 1, radius=0.01)
     for i in range(1, 5):
         m.link("l%d" % i)
     s30 = math.sqrt(30)
