@@ -20,7 +20,8 @@ fixtures="${AXODE_FIXTURES:-../shared/fixtures}"
 count=$(python3 -c "print(int($duration * $rate))")
 work="$(mktemp -d /tmp/axode_soak.XXXXXX)"
 tag="soak$$"
-ipc=(--config config/logger.yaml --root "$work/iox" --prefix "${tag}_" --service "axode/soak/$tag")
+# 8 s of queue at 1 kHz: the 2-core machine is shared, a descheduled logger must not lose frames.
+ipc=(--config config/logger.yaml --root "$work/iox" --prefix "${tag}_" --service "axode/soak/$tag" --buffer 8192)
 echo "soak: $count frames at $rate Hz ($duration s) with $bin; output in $work"
 
 "$bin" record "${ipc[@]}" --output-dir "$work/out" --format rosbag2 --max-frames "$count" \
