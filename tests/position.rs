@@ -386,3 +386,96 @@ fn a_parallel_robot_is_solved_from_its_three_actuators() {
     let back: Iso3 = reference.inverse() * s.poses()[link(&model, "platform")];
     assert!(back.translation.vector.norm() < 1e-9 && back.rotation.angle() < 1e-9);
 }
+
+/// Rocker angle of the RSSR/RSUR of tools/gen_urdf.py for crank angle `th`: the rocker
+/// tip `B = O4 + 0.2 (0, sin psi, -cos psi)`, `psi = 60 deg + phi`, stays at the coupler
+/// length from the crank tip `A = 0.08 (cos th, sin th, 0)`:
+/// `dy sin psi - dz cos psi = K`, `d = O4 - A`.
+fn rssr_rocker(th: f64, phi_near: f64) -> f64 {
+    let o4 = vec3(0.3, 0.2, 0.15);
+    let p0 = 60f64.to_radians();
+    let (a0, b0) = (
+        vec3(0.08, 0.0, 0.0),
+        o4 + vec3(0.0, p0.sin(), -p0.cos()) * 0.2,
+    );
+    let l2 = (b0 - a0).norm_squared();
+    let d = o4 - vec3(0.08 * th.cos(), 0.08 * th.sin(), 0.0);
+    let k = (l2 - d.norm_squared() - 0.04) / 0.4;
+    // dy s - dz c = R sin(phi - alpha), alpha = atan2(dz, dy).
+    let (r, alpha) = (d.y.hypot(d.z), d.z.atan2(d.y));
+    let base = (k / r).asin();
+    // The two branches: alpha + base and alpha + pi - base; the one nearest phi_near.
+    // The tip is at p0 + phi: phi = psi - p0.
+    [alpha + base - p0, alpha + PI - base - p0]
+        .into_iter()
+        .map(|p| p - 2.0 * PI * ((p - phi_near) / (2.0 * PI)).round())
+        .min_by(|x, y| (x - phi_near).abs().total_cmp(&(y - phi_near).abs()))
+        .unwrap()
+}
+
+#[test]
+fn spatial_rssr_and_rsur_follow_the_closed_form() {
+    for file in ["rssr.urdf", "rsur.urdf"] {
+        let model = load(file);
+        let mut s = PositionSolver::new(&model);
+        let cr = coord(&model, "rocker_joint");
+        let mut phi = 0.0;
+        // A full crank turn.
+        for step in 1..=120 {
+            let th = step as f64 * 3f64.to_radians();
+            let rep = s.solve_named(&model, &["crank_joint"], &[th]).unwrap();
+            assert!(rep.converged && s.residual(&model) < 1e-10, "{file} {step}");
+            phi = rssr_rocker(th, phi);
+            assert!(
+                (s.q()[cr] - phi).abs() < 1e-9,
+                "{file} step {step}: rocker {} vs {phi}",
+                s.q()[cr]
+            );
+        }
+    }
+}
+
+#[test]
+fn universal_joint_rates_equal_finite_differences() {
+    check_rates_against_positions("rsur.urdf", "crank_joint", 1.0);
+}
+
+/// Drives `crank` through a full turn in 2-degree steps: every coordinate moves
+/// continuously and all come back (modulo 2 pi) after the turn.
+fn full_turn(file: &str, crank: &str) {
+    let model = load(file);
+    let mut s = PositionSolver::new(&model);
+    let c = coord(&model, crank);
+    let start = s.q().to_vec();
+    let mut prev = start.clone();
+    let dth = 2f64.to_radians();
+    for step in 1..=180 {
+        let rep = s
+            .solve_named(&model, &[crank], &[step as f64 * dth])
+            .unwrap_or_else(|e| panic!("{file} step {step}: {e}"));
+        assert!(rep.residual < 1e-10);
+        for (k, (&now, &before)) in s.q().iter().zip(&prev).enumerate() {
+            assert!(
+                k == c || (now - before).abs() < 4.0 * dth,
+                "{file} step {step}: coordinate {k} jumped from {before} to {now}"
+            );
+        }
+        prev.copy_from_slice(s.q());
+    }
+    for (k, (&now, &before)) in s.q().iter().zip(&start).enumerate() {
+        let d = (now - before + PI).rem_euclid(2.0 * PI) - PI;
+        assert!(
+            k == c || d.abs() < 1e-8,
+            "{file}: coordinate {k} not periodic"
+        );
+    }
+}
+
+#[test]
+fn six_bars_spherical_and_bennett_linkages_turn_fully_on_one_branch() {
+    full_turn("watt_sixbar.urdf", "J12");
+    full_turn("stephenson_sixbar.urdf", "J12");
+    full_turn("spherical_fourbar.urdf", "crank_joint");
+    full_turn("bennett.urdf", "J1");
+    full_turn("rsur.urdf", "crank_joint");
+}

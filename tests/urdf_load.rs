@@ -41,7 +41,7 @@ fn every_urdf_loads_with_its_stated_mobility() {
         .filter(|p| p.extension().is_some_and(|x| x == "urdf"))
         .collect();
     files.sort();
-    assert!(files.len() >= 13, "expected the mechanisms in urdf/");
+    assert!(files.len() >= 15, "expected the mechanisms in urdf/");
     let mut seen = Vec::new();
     for f in &files {
         let model = axode::urdf::load_file(f).unwrap_or_else(|e| panic!("{}: {e}", f.display()));
@@ -68,6 +68,7 @@ fn every_urdf_loads_with_its_stated_mobility() {
         "screw_slider",
         "screw_slider_mimic",
         "planar_3rrr",
+        "rsur",
     ] {
         assert!(seen.iter().any(|s| s == name), "{name} missing from urdf/");
     }

@@ -280,12 +280,23 @@ def main():
 
     # 4. Stephenson six-bar: ternary ground (O2, O4, O6) and ternary coupler 3 (A, B, C).
     o6 = [0.45, 0.45, 0.0]
-    c = add(mul(add(a, b), 0.5), mul([-n34[1], n34[0], 0], 0.12))
-    dd = circles(c, 0.3, o6, 0.22, -1)
+
+    def coupler_point(th):
+        at = [0.1 * math.cos(th), 0.1 * math.sin(th), 0.0]
+        bt = circles(at, 0.35, o4, 0.3, 1)
+        u = unit(sub(bt, at))
+        return add(mul(add(at, bt), 0.5), mul([-u[1], u[0], 0], 0.12))
+
+    # Dyad lengths such that C reaches O6's circle pair over the whole crank turn.
+    dist = [norm(sub(coupler_point(math.radians(90 + k)), o6)) for k in range(360)]
+    l5 = 0.5 * (max(dist) + min(dist)) + 0.02
+    l6 = 0.5 * (max(dist) - min(dist)) + 0.04
+    c = coupler_point(math.radians(90))
+    dd = circles(c, l5, o6, l6, -1)
     planar_revolute_mech(
         "stephenson_sixbar", "Stephenson six-bar (ternary ground and ternary coupler, not adjacent): "
-        "four-bar 1-2-3-4 and dyad 5-6 from coupler point C to ground pivot O6; closures are plain "
-        "extra <joint>s", 1,
+        "four-bar 1-2-3-4 and dyad 5-6 from coupler point C to ground pivot O6 (%.4f and %.4f, so "
+        "that the crank turns fully); closures are plain extra <joint>s" % (l5, l6), 1,
         ["l1", "l2", "l3", "l4", "l5", "l6"],
         [("J12", "l1", "l2", o2, "tree"), ("J23", "l2", "l3", a, "tree"),
          ("J14", "l1", "l4", o4, "tree"), ("J35", "l3", "l5", c, "tree"),
@@ -376,13 +387,15 @@ def main():
     #    closure at theta1 = 70 deg.
     bennett(d)
 
-    # 9. RSSR: crank about z at the origin, rocker about x at (0.3, 0.2, 0.15); the spherical
+    # 9. RSSR: crank 0.08 about z at the origin, rocker 0.2 about x at (0.3, 0.2, 0.15); the spherical
     #    joint at the crank tip is composed of three revolutes through two dummy frames, the
     #    one at the rocker tip is a <loop_joint type="spherical">.
-    A = [0.1, 0.0, 0.0]
+    A = [0.08, 0.0, 0.0]
     O4 = [0.3, 0.2, 0.15]
-    Bp = add(O4, [0.0, 0.0, -0.2])
-    m = Mech("rssr", "Spatial RSSR: crank 0.1 about z, rocker 0.2 about x through (0.3, 0.2, 0.15), "
+    p60 = math.radians(60)
+    Bp = add(O4, [0.0, 0.2 * math.sin(p60), -0.2 * math.cos(p60)])  # a full-turn crank
+    m = Mech("rssr", "Spatial RSSR crank-rocker: crank 0.08 about z, rocker 0.2 about x through (0.3, 0.2, 0.15) "
+             "(at 60 deg from -z), "
              "coupler %.4f between two ball joints; the crank-tip ball is composed of three revolutes "
              "through dummy frames (left out of the axis table), the rocker-tip ball is a <loop_joint>; "
              "mobility 2 = the crank plus the idle spin of the coupler about its own line" % norm(sub(Bp, A)), 2)
@@ -396,6 +409,22 @@ def main():
     m.joint("rocker_joint", "continuous", "ground", "rocker", O4, [1, 0, 0])
     m.joint("rocker_ball", "spherical", "coupler", "rocker", Bp, Z, "loop")
     m.write(os.path.join(d, "rssr.urdf"))
+
+    # 9b. RSUR: the RSSR with the rocker-tip ball replaced by a universal joint (no idle
+    #     freedom): first axis fixed in the coupler, second in the rocker.
+    m = Mech("rsur", "Spatial RSUR: the RSSR of rssr.urdf with the rocker-tip ball replaced by a "
+             "universal joint (<loop_joint type=\"universal\"> with axis and axis2), which removes "
+             "the coupler's idle spin", 1)
+    for nme, geo in [("ground", True), ("crank", True), ("ball_x", False), ("ball_y", False),
+                     ("coupler", True), ("rocker", True)]:
+        m.link(nme, geo)
+    m.joint("crank_joint", "continuous", "ground", "crank", [0, 0, 0], Z)
+    m.joint("ball_rx", "continuous", "crank", "ball_x", A, [1, 0, 0])
+    m.joint("ball_ry", "continuous", "ball_x", "ball_y", A, [0, 1, 0])
+    m.joint("ball_rz", "continuous", "ball_y", "coupler", A, [0, 0, 1])
+    m.joint("rocker_joint", "continuous", "ground", "rocker", O4, [1, 0, 0])
+    m.joint("rocker_cardan", "universal", "coupler", "rocker", Bp, [0, 0, 1], "loop", axis2=[0, 1, 0])
+    m.write(os.path.join(d, "rsur.urdf"))
 
     # 10. RCCC of the thesis (sec. 7.1, Fig. 7.1), from shared/fixtures/spatial_rccc.json
     #     (mm -> m), posed at the thesis's instant for zero joint values.
