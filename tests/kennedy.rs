@@ -337,7 +337,11 @@ fn pictures_of_planar_and_spherical_fixtures_label_every_centre() {
             "planar" | "spherical" | "y_u" | "schoenflies" => {
                 let svg = svg.unwrap();
                 assert!(svg.starts_with("<svg ") && svg.trim_end().ends_with("</svg>"));
-                assert!(!svg.contains("NaN") && !svg.contains("\"inf") && !svg.contains("\"-inf"), "{}", fx.name);
+                assert!(
+                    !svg.contains("NaN") && !svg.contains("\"inf") && !svg.contains("\"-inf"),
+                    "{}",
+                    fx.name
+                );
                 assert_eq!(svg.matches("<text").count(), svg.matches("</text>").count());
                 for p in &table.pairs {
                     let (a, b) = (
@@ -370,4 +374,70 @@ fn pictures_of_planar_and_spherical_fixtures_label_every_centre() {
             ),
         }
     }
+}
+
+fn planar_loop(points: &[(f64, f64)]) -> (Mechanism, axode::Workspace) {
+    let n = points.len();
+    let mut b = axode::MechanismBuilder::new("loop");
+    for l in 0..n {
+        b.link(format!("{}", l + 1));
+    }
+    for j in 0..n {
+        b.joint(
+            format!("J{j}"),
+            axode::JointKind::Revolute,
+            format!("{}", j + 1),
+            format!("{}", (j + 1) % n + 1),
+        );
+    }
+    let mech = b.build().unwrap();
+    let ws = axode::Workspace::new(&mech);
+    (mech, ws)
+}
+
+#[test]
+fn a_two_dof_five_bar_is_reported_unresolved_pair_by_pair() {
+    // Mobility 2: every relative motion of two non-adjacent links has a free ratio, so
+    // no triangle or parameter process can fix those axes.
+    let pts = [(0.0, 0.0), (1.0, 3.0), (4.0, 4.0), (6.0, 1.0), (3.0, -1.0)];
+    let (mech, mut ws) = planar_loop(&pts);
+    for (j, p) in pts.iter().enumerate() {
+        let s = axode::Twist::rotation_about(
+            axode::math::vec3(0.0, 0.0, 1.0),
+            axode::math::vec3(p.0, p.1, 0.0),
+        );
+        ws.set_joint_screws(&mech, axode::JointId(j), &[s]).unwrap();
+    }
+    let mut w2 = ws.clone();
+    assert_eq!(
+        axode::velocity::analyse(&mech, &mut w2, None)
+            .unwrap()
+            .mobility,
+        2
+    );
+    let table = locate_axes(&mech, &ws).unwrap();
+    let unresolved = table.unresolved();
+    assert_eq!(unresolved.len(), 5, "{unresolved:?}");
+    for (a, b) in unresolved {
+        let p = table.pair(a, b);
+        assert!(mech.joint_between(a, b).is_none());
+        assert_eq!(p.class, AxisClass::Unresolved);
+        assert!(p.axis.is_none() && p.mark.is_none());
+        // The (i, i+2) pairs still know their Kennedy line.
+        assert!(p.container_dim <= 3);
+    }
+    assert!(!table.is_complete());
+    let report = KennedyReport::new(&mech, &table, None);
+    assert_eq!(report.unresolved.len(), 5);
+    assert!(report.to_table(&mech).contains('?'));
+}
+
+#[test]
+fn missing_screws_are_an_error_not_a_panic() {
+    let (mech, ws) = planar_loop(&[(0.0, 0.0), (0.0, 1.0), (2.0, 1.5), (2.0, 0.0)]);
+    let err = locate_axes(&mech, &ws).unwrap_err();
+    assert_eq!(
+        err,
+        axode::kennedy::KennedyError::ScrewsNotSet { joint: "J0".into() }
+    );
 }
