@@ -536,12 +536,8 @@ impl KinematicModel {
             body,
             body_names,
             body_geometry,
-            mechanism: MechanismBuilder::new(name).build().unwrap_or_else(|_| {
-                // Placeholder replaced below; a one-link mechanism always builds.
-                let mut b = MechanismBuilder::new(name);
-                b.link("_");
-                b.build().expect("one link")
-            }),
+            // Replaced below, once the reference poses give the helical pitches.
+            mechanism: MechanismBuilder::new(name).link("_").build()?,
             helical: Vec::new(),
             coords,
             spheres,
