@@ -29,3 +29,25 @@
       rate: 50.0
       speed: 1.0
       joint: ""
+    # The frame fan-out (iceoryx2): one axode::frame::AxisFrame per update on a
+    # publish-subscribe service that axode_logger (or any local process) subscribes to.
+    # The node never blocks on a subscriber; frames a full queue could not take are counted
+    # (status line, exit summary). iceoryx2's own signal handling is off (the node owns
+    # SIGINT/SIGTERM). Failure to open the service is a warning: the node keeps running on DDS.
+    # logger_config: the file with the `ipc:` and `logger:` sections (config/logger.yaml
+    # format), the same one `axode_logger --config` reads; both sides must agree on `ipc:`.
+    # Empty = the built-in defaults (those of axode_logger without --config).
+    logger_config: ""
+    ipc:
+      enabled: true
+      # Non-empty values override the file's (as axode_logger --service/--root/--prefix do).
+      service_name: ""     # file default: axode/frames
+      root_path: ""        # iceoryx2 node/service files; file default: /tmp/iceoryx2
+      prefix: ""           # prefix of the /dev/shm objects; file default: axode_
+    logger:
+      # The built-in logger: a thread of this process recording the frames (in-process
+      # fan-out through the same service). A logger error or panic is reported and the
+      # node keeps publishing.
+      enabled: false
+      output_dir: ""       # overrides logger.output_dir of the file (default: bags)
+      formats: ""          # overrides logger.formats: e.g. [rosbag2, mcap]; any of rosbag2, mcap, csv

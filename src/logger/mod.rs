@@ -579,6 +579,12 @@ impl LoggerThread {
         &self.session
     }
 
+    /// True when the thread has ended by itself (an error or a panic): [`LoggerThread::stop`]
+    /// then returns why without waiting.
+    pub fn is_finished(&self) -> bool {
+        self.handle.as_ref().map_or(true, |h| h.is_finished())
+    }
+
     /// Stops, drains what is queued, finishes the files and returns the summary.
     pub fn stop(mut self) -> Result<LoggerSummary, LoggerError> {
         self.stop.store(true, Ordering::Relaxed);

@@ -11,8 +11,12 @@
 
 use super::params::PairSelection;
 use crate::axis_table::{axis_table, compute_axis_table, AxisTable};
+use crate::frame::{
+    fill_frame, AxisFrame, FrameError, FrameModel, FrameStamp, PairRecord, FRAME_FLAG_UNIT_RATE,
+    MOTION_SCREW, PAIR_FLAG_JOINT_AXIS,
+};
 use crate::isa::Isa;
-use crate::kinematics::KinematicModel;
+use crate::kinematics::{rotation_vector, KinematicModel};
 use crate::math::{Iso3, Real, Vec3};
 use crate::mechanism::LinkId;
 use crate::msg::axode::ScrewAxis;
@@ -146,6 +150,7 @@ pub struct Engine {
     computed: Option<Computed>,
     nominal_mobility: Option<usize>,
     body_link: Vec<usize>,
+    frame_positions: Vec<Real>,
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -259,6 +264,7 @@ impl Engine {
             computed: None,
             nominal_mobility: None,
             body_link,
+            frame_positions: Vec::with_capacity(model.mechanism().freedoms()),
             model,
         })
     }
@@ -471,7 +477,83 @@ impl Engine {
         let mut m = ScrewAxis::from_pair(self.model.mechanism(), &e2);
         m.a = p.a_name.clone();
         m.b = p.b_name.clone();
+        m.axis_class = self.pair_class(p.a, p.b);
         Some(m)
+    }
+
+    /// The class (`ScrewAxis::CLASS_*`) of the axis of a pair: primary when a
+    /// one-freedom joint joins it, else secondary. `~/axes` and the iceoryx2 frame
+    /// both take it from here.
+    pub fn pair_class(&self, a: LinkId, b: LinkId) -> u8 {
+        match self.table() {
+            Some(t) if t.axis_between(a, b).primary.is_some() => ScrewAxis::CLASS_PRIMARY,
+            _ => ScrewAxis::CLASS_SECONDARY,
+        }
+    }
+
+    /// The frame model of the current mechanism, with `base_frame` as the frame id.
+    pub fn frame_model(&self) -> Result<FrameModel, FrameError> {
+        FrameModel::new(self.model.mechanism(), &self.base_frame)
+    }
+
+    /// Writes the last computed instant into `frame` (no allocation): the stamp, the
+    /// joint positions (one per Mechanism freedom: the configuration of each joint,
+    /// the rotation vector of a spherical joint, 0 for a virtual helical pair), the
+    /// solved rates, and the ISA of every link pair expressed in the base frame, with
+    /// the node's class. `model` comes from [`Engine::frame_model`] for this engine.
+    pub fn fill_frame(
+        &mut self,
+        model: &FrameModel,
+        stamp: FrameStamp,
+        frame: &mut AxisFrame,
+    ) -> Result<(), FrameError> {
+        let mech = self.model.mechanism();
+        self.frame_positions.clear();
+        self.frame_positions.resize(mech.freedoms(), 0.0);
+        let q = self.solver.q();
+        for jt in self.model.joints() {
+            let Some(mj) = jt.mech_joint else { continue };
+            let mjoint = mech.joint(mj);
+            let out = &mut self.frame_positions[mjoint.freedoms()];
+            if let Some(s) = jt.sphere {
+                let r = rotation_vector(&self.solver.sphere_rotations()[s]);
+                if out.len() == 3 {
+                    out.copy_from_slice(&[r.x, r.y, r.z]);
+                }
+            } else if jt.jtype.coords() == out.len() {
+                out.copy_from_slice(&q[jt.first_coord..jt.first_coord + out.len()]);
+            }
+        }
+        fill_frame(model, mech, &self.ws, &self.frame_positions, stamp, frame)?;
+        frame.flags = match self.computed {
+            Some(c) if c.unit_rate => FRAME_FLAG_UNIT_RATE,
+            _ => 0,
+        };
+        let n = frame.pair_count as usize;
+        let base_is_root = self.base_link == self.model.root();
+        let t = self.t_base_root();
+        for k in 0..n {
+            let rec = &mut frame.pairs[k];
+            rec.class = self.pair_class(LinkId(rec.a as usize), LinkId(rec.b as usize));
+            if !base_is_root {
+                transform_record(rec, &t);
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A frame's pair record carried into another frame by `t_a_b` (as [`transform_isa`]).
+fn transform_record(rec: &mut PairRecord, t: &Iso3) {
+    let v = |a: [f64; 3]| Vec3::new(a[0], a[1], a[2]);
+    let arr = |v: Vec3| [v.x, v.y, v.z];
+    let d = t.rotation * v(rec.direction);
+    rec.direction = arr(d);
+    if rec.pitch.is_finite()
+        && (rec.motion == MOTION_SCREW || rec.flags & PAIR_FLAG_JOINT_AXIS != 0)
+    {
+        let p = t.transform_point(&v(rec.point).into()).coords;
+        rec.point = arr(p - d * p.dot(&d));
     }
 }
 

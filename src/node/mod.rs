@@ -16,11 +16,13 @@
 //!
 //! Modules: [`args`] (command line, `--ros-args`), [`params`] (parameters, params
 //! files), [`names`] (name resolution, remaps), [`qos`], [`engine`] (the computation),
-//! [`markers`] (MarkerArray), [`publish`] (the DDS side), [`demo`] (`--demo`).
+//! [`markers`] (MarkerArray), [`publish`] (the DDS side), [`demo`] (`--demo`),
+//! [`frames`] (one iceoryx2 frame per update, the built-in logger).
 
 pub mod args;
 pub mod demo;
 pub mod engine;
+pub mod frames;
 pub mod markers;
 pub mod names;
 pub mod params;
@@ -220,6 +222,17 @@ fn run(args: args::NodeArgs) -> Result<(), String> {
     if let Some(e) = &engine {
         dds.set_pairs(&names, e)?;
     }
+    let mut frames = if args.relay {
+        let mut off = p.clone();
+        off.ipc.enabled = false;
+        off.logger.enabled = false;
+        frames::FrameOutput::start(&off, &names.node)?
+    } else {
+        frames::FrameOutput::start(&p, &names.node)?
+    };
+    if let Some(e) = &engine {
+        frames.set_model(e);
+    }
     let mut builder = markers::MarkerBuilder::new(p.marker.clone());
     let mut demo = if args.demo {
         let e = engine.as_ref().ok_or("--demo needs a model")?;
@@ -286,6 +299,7 @@ fn run(args: args::NodeArgs) -> Result<(), String> {
                             dds.publish_markers(cleared);
                         }
                         dds.set_pairs(&names, &e)?;
+                        frames.set_model(&e);
                         if args.demo {
                             demo = Some(demo::Demo::new(&e, &p)?);
                         }
@@ -357,6 +371,7 @@ fn run(args: args::NodeArgs) -> Result<(), String> {
                         dds.publish_markers(arr);
                         dds.publish_axes(e, &header, c);
                         dds.publish_twists(e, &header);
+                        frames.publish(e, stamp);
                         stats.published += 1;
                         stats.latencies.push(received_at.elapsed().as_secs_f64());
                     }
@@ -372,6 +387,7 @@ fn run(args: args::NodeArgs) -> Result<(), String> {
             }
         }
 
+        frames.poll();
         if show_status && now >= next_status {
             next_status = now + Duration::from_secs(1);
             let pairs = engine.as_ref().map_or(0, |e| e.pairs().len());
@@ -379,7 +395,11 @@ fn run(args: args::NodeArgs) -> Result<(), String> {
                 .as_ref()
                 .and_then(|e| e.computed())
                 .map(|c| c.mobility);
-            let line = stats.line(pairs, mobility);
+            let mut line = stats.line(pairs, mobility);
+            if let Some(f) = frames.status() {
+                line.push_str(", ");
+                line.push_str(&f);
+            }
             demo::status(&line);
         }
     }
@@ -397,6 +417,7 @@ fn run(args: args::NodeArgs) -> Result<(), String> {
             dds.publish_markers(cleared);
         }
     }
+    frames.finish();
     drop(dds);
     Ok(())
 }

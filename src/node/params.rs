@@ -246,6 +246,35 @@ pub struct MarkerStyle {
     pub instant_centres: bool,
 }
 
+/// The frame fan-out over iceoryx2 (`ipc.*`, `logger_config`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct IpcParams {
+    /// Publish one `AxisFrame` per update on the iceoryx2 service (`ipc.enabled`).
+    pub enabled: bool,
+    /// A file in the format of config/logger.yaml (`ipc:` and `logger:` sections), the one
+    /// `axode_logger --config` reads (`logger_config`); empty = the built-in defaults,
+    /// those of `axode_logger` without `--config`. Relative to the working directory.
+    pub config_file: String,
+    /// Overrides `ipc.service_name` of the file when not empty (`axode_logger --service`).
+    pub service_name: String,
+    /// Overrides `ipc.root_path` of the file when not empty (`axode_logger --root`).
+    pub root_path: String,
+    /// Overrides `ipc.prefix` of the file when not empty (`axode_logger --prefix`).
+    pub prefix: String,
+}
+
+/// The built-in logger thread (`logger.*`); the rest of its settings come from
+/// `logger_config`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LoggerParams {
+    /// Run the logger in-process, on its own thread (`logger.enabled`; needs `ipc.enabled`).
+    pub enabled: bool,
+    /// Overrides `logger.output_dir` of the file when not empty.
+    pub output_dir: String,
+    /// Overrides `logger.formats` of the file when not empty (`rosbag2`, `mcap`, `csv`).
+    pub formats: Vec<String>,
+}
+
 /// The node's settings.
 #[derive(Clone, Debug, PartialEq)]
 pub struct NodeParams {
@@ -271,6 +300,10 @@ pub struct NodeParams {
     pub demo_speed: f64,
     /// Demo: the driven joint; empty = the first actuated joint of the model.
     pub demo_joint: String,
+    /// Frame fan-out over iceoryx2.
+    pub ipc: IpcParams,
+    /// Built-in logger.
+    pub logger: LoggerParams,
 }
 
 /// The defaults, as in config/axode.yaml.
@@ -292,7 +325,40 @@ pub fn defaults() -> Params {
     p.set("demo.rate", ParamValue::Double(50.0));
     p.set("demo.speed", ParamValue::Double(1.0));
     p.set("demo.joint", s(""));
+    p.set("logger_config", s(""));
+    p.set("ipc.enabled", ParamValue::Bool(true));
+    p.set("ipc.service_name", s(""));
+    p.set("ipc.root_path", s(""));
+    p.set("ipc.prefix", s(""));
+    p.set("logger.enabled", ParamValue::Bool(false));
+    p.set("logger.output_dir", s(""));
+    p.set("logger.formats", s(""));
     p
+}
+
+/// `logger.formats`: a list (`[rosbag2, mcap]`) or a comma-separated string; empty =
+/// the file's. Only the names are checked here.
+fn formats(p: &Params) -> Result<Vec<String>, String> {
+    let list: Vec<String> = match p.get("logger.formats") {
+        Some(ParamValue::String(s)) => s
+            .split(',')
+            .map(str::trim)
+            .filter(|x| !x.is_empty())
+            .map(str::to_string)
+            .collect(),
+        Some(ParamValue::StringArray(v)) => v.iter().map(|x| x.trim().to_string()).collect(),
+        // `[]` in YAML has no element type.
+        Some(ParamValue::BoolArray(v)) if v.is_empty() => Vec::new(),
+        _ => return Err("parameter `logger.formats` must be a list of rosbag2, mcap, csv".into()),
+    };
+    for f in &list {
+        if !matches!(f.as_str(), "rosbag2" | "mcap" | "csv") {
+            return Err(format!(
+                "parameter `logger.formats`: unknown format `{f}` (rosbag2, mcap, csv)"
+            ));
+        }
+    }
+    Ok(list)
 }
 
 fn parse_pair(s: &str) -> Result<(String, String), String> {
@@ -373,6 +439,18 @@ impl NodeParams {
             demo_rate,
             demo_speed,
             demo_joint: p.string("demo.joint")?,
+            ipc: IpcParams {
+                enabled: p.bool("ipc.enabled")?,
+                config_file: p.string("logger_config")?,
+                service_name: p.string("ipc.service_name")?,
+                root_path: p.string("ipc.root_path")?,
+                prefix: p.string("ipc.prefix")?,
+            },
+            logger: LoggerParams {
+                enabled: p.bool("logger.enabled")?,
+                output_dir: p.string("logger.output_dir")?,
+                formats: formats(p)?,
+            },
         })
     }
 }
