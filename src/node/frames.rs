@@ -305,3 +305,117 @@ mod stub {
         pub fn finish(self) {}
     }
 }
+
+#[cfg(all(test, feature = "ipc"))]
+mod tests {
+    use super::*;
+    use crate::frame::{AxisFrame, FrameStamp, MOTION_SCREW, MOTION_TRANSLATION};
+    use crate::isa::line_distance;
+    use crate::math::vec3;
+    use crate::msg::sensor::JointState;
+    use crate::node::params::{defaults, PairSelection, ParamValue};
+
+    fn engine(urdf: &str, base: &str) -> Engine {
+        let path = format!("{}/urdf/{urdf}", env!("CARGO_MANIFEST_DIR"));
+        let model = crate::urdf::load_file(std::path::Path::new(&path)).unwrap();
+        Engine::new(model, base, &PairSelection::All).unwrap()
+    }
+
+    /// Every record of the frame is the node's `~/axes` entry of the same pair: in the
+    /// base frame, with the node's class, at the measured rate.
+    fn frame_matches_axes(urdf: &str, base: &str, joint: &str, q: f64, rate: f64) {
+        let mut e = engine(urdf, base);
+        e.ingest(&JointState {
+            name: vec![joint.into()],
+            position: vec![q],
+            velocity: vec![rate],
+            ..Default::default()
+        })
+        .unwrap();
+        let c = e.compute().unwrap();
+        assert!(!c.unit_rate);
+        let model = e.frame_model().unwrap();
+        let mut f = AxisFrame::zeroed();
+        e.fill_frame(&model, FrameStamp { sec: 5, nanosec: 6 }, &mut f)
+            .unwrap();
+        assert_eq!(f.frame_id(), e.base_frame());
+        assert_eq!(f.stamp, FrameStamp { sec: 5, nanosec: 6 });
+        assert_eq!(f.flags, 0, "measured rates");
+        let mech = e.model().mechanism();
+        assert_eq!(f.positions().len(), mech.freedoms());
+        let j = e.model().joints()[e.model().joint_id(joint).unwrap()]
+            .mech_joint
+            .unwrap();
+        assert_eq!(f.positions()[mech.joint(j).first_freedom], q);
+        let pairs = e.pairs().to_vec();
+        assert!(!pairs.is_empty());
+        for p in &pairs {
+            let m = e.screw_axis(p).unwrap();
+            let rec = f
+                .pairs()
+                .iter()
+                .find(|r| {
+                    (r.a as usize, r.b as usize) == (p.a.0, p.b.0)
+                        || (r.a as usize, r.b as usize) == (p.b.0, p.a.0)
+                })
+                .unwrap_or_else(|| panic!("{}: not in the frame", p.label()));
+            let d = vec3(rec.direction[0], rec.direction[1], rec.direction[2]);
+            let md = vec3(m.direction.x, m.direction.y, m.direction.z);
+            assert_eq!(rec.class, m.axis_class, "{}", p.label());
+            assert_eq!(rec.motion, m.motion, "{}", p.label());
+            assert!((rec.rate - m.rate).abs() < 1e-9, "{}", p.label());
+            if rec.motion == MOTION_SCREW {
+                assert!(d.cross(&md).norm() < 1e-9, "{}: direction", p.label());
+                let pt = vec3(rec.point[0], rec.point[1], rec.point[2]);
+                let mp = vec3(m.point.x, m.point.y, m.point.z);
+                assert!(line_distance(pt, d, mp, md) < 1e-9, "{}: axis", p.label());
+                assert!(pt.dot(&d).abs() < 1e-9, "{}: point is the foot", p.label());
+                assert!((rec.pitch - m.pitch).abs() < 1e-9);
+            } else if rec.motion == MOTION_TRANSLATION {
+                assert!(d.cross(&md).norm() < 1e-9, "{}: direction", p.label());
+            }
+        }
+    }
+
+    #[test]
+    fn frame_is_in_the_base_frame_with_the_nodes_class() {
+        frame_matches_axes("fourbar.urdf", "", "crank_joint", 0.4, 2.0);
+        frame_matches_axes("fourbar.urdf", "coupler", "crank_joint", 0.4, 2.0);
+        frame_matches_axes("slider_crank.urdf", "crank", "crank_joint", 0.7, -1.5);
+        frame_matches_axes("spherical_fourbar.urdf", "coupler", "crank_joint", 0.3, 1.0);
+    }
+
+    #[test]
+    fn config_file_and_overrides() {
+        let mut p = defaults();
+        p.set(
+            "logger_config",
+            ParamValue::String(concat!(env!("CARGO_MANIFEST_DIR"), "/config/logger.yaml").into()),
+        );
+        p.set("ipc.service_name", ParamValue::String("axode/x".into()));
+        p.set("ipc.root_path", ParamValue::String("/tmp/axode_x".into()));
+        p.set("logger.formats", ParamValue::parse_cli("[mcap, csv]"));
+        let np = NodeParams::from_params(&p).unwrap();
+        let c = resolve_config(&np).unwrap();
+        assert_eq!(c.ipc.service_name, "axode/x");
+        assert_eq!(c.ipc.root_path.as_deref(), Some("/tmp/axode_x"));
+        assert_eq!(c.ipc.history, 256, "from the file");
+        assert_eq!(c.ipc.prefix, "axode_", "not overridden");
+        use crate::logger::Format;
+        assert_eq!(c.logger.formats, vec![Format::Mcap, Format::Csv]);
+        // Empty parameters: exactly the built-in defaults (axode_logger without --config).
+        let np = NodeParams::from_params(&defaults()).unwrap();
+        assert_eq!(
+            resolve_config(&np).unwrap(),
+            crate::logger::Config::default()
+        );
+        // Bad values are named.
+        let mut p = defaults();
+        p.set("logger.formats", ParamValue::String("rosbag2,bag".into()));
+        assert!(NodeParams::from_params(&p).unwrap_err().contains("bag"));
+        let mut p = defaults();
+        p.set("logger_config", ParamValue::String("/no/such.yaml".into()));
+        let np = NodeParams::from_params(&p).unwrap();
+        assert!(resolve_config(&np).unwrap_err().contains("logger_config"));
+    }
+}
