@@ -21,11 +21,11 @@
 //! `U^perp`. All vectors are in the dimensionless [`super::frame::Frame`].
 
 use super::frame::Vec6;
+use crate::linalg;
 use crate::math::Real;
 use nalgebra::{SMatrix, Vector3};
 
 type Mat6 = SMatrix<Real, 6, 6>;
-type Mat6x12 = SMatrix<Real, 6, 12>;
 
 /// Singular values at most this (on unit vectors) count as zero: a rank decision.
 pub const RANK_TOL: Real = 1e-8;
@@ -73,40 +73,70 @@ impl Subspace {
         self.basis.column(i).into_owned()
     }
 
-    /// The span of up to 12 vectors (zero vectors ignored).
+    /// The span of up to 12 vectors (zero vectors ignored; more than 12 are an error in
+    /// debug builds and truncated otherwise).
     pub fn span(vectors: &[Vec6]) -> Self {
-        let mut m = Mat6x12::zeros();
-        for (c, v) in vectors.iter().take(12).enumerate() {
+        debug_assert!(vectors.len() <= 12);
+        let mut cols = [Vec6::zeros(); 12];
+        let mut k = 0;
+        for v in vectors.iter().take(12) {
             let n = v.norm();
             if n > 0.0 && n.is_finite() {
-                m.set_column(c, &(v / n));
-            }
-        }
-        Self::from_columns(&m, false)
-    }
-
-    /// Column span (`complement == false`) or orthogonal complement of the columns of `m`
-    /// (`complement == true`, the null space of `m^T`), from one SVD of the 6x12 matrix.
-    fn from_columns(m: &Mat6x12, complement: bool) -> Self {
-        let svd = m.svd(true, false);
-        let u = svd.u.expect("u was requested");
-        let mut basis = Mat6::zeros();
-        let mut dim = 0;
-        let keep = |s: Real| (s > RANK_TOL) != complement;
-        for (i, &s) in svd.singular_values.iter().enumerate() {
-            if keep(s) {
-                basis.set_column(dim, &u.column(i));
-                dim += 1;
-            }
-        }
-        let mut k = dim;
-        for (i, &s) in svd.singular_values.iter().enumerate() {
-            if !keep(s) {
-                basis.set_column(k, &u.column(i));
+                cols[k] = v / n;
                 k += 1;
             }
         }
-        Subspace { basis, dim }
+        Self::from_columns(&cols[..k], false)
+    }
+
+    /// Column span (`complement == false`) or orthogonal complement of `cols`
+    /// (`complement == true`, the null space of the matrix whose rows they are), from a
+    /// Householder QR with column pivoting (rank-revealing; `|R_kk| > RANK_TOL` on unit
+    /// columns). The orthogonal factor Q is an orthonormal basis of R^6 whose first
+    /// `rank` columns span the columns and whose others span their complement.
+    fn from_columns(cols: &[Vec6], complement: bool) -> Self {
+        let k = cols.len().min(12);
+        let mut a = [0.0; 72];
+        for (c, v) in cols.iter().take(k).enumerate() {
+            a[6 * c..6 * c + 6].copy_from_slice(v.as_slice());
+        }
+        let (mut perm, mut tau) = ([0usize; 12], [0.0; 6]);
+        let rank = if k == 0 {
+            0
+        } else {
+            linalg::qr_pivoted(
+                &mut a[..6 * k],
+                6,
+                k,
+                &mut perm[..k],
+                &mut tau[..k.min(6)],
+                RANK_TOL,
+            )
+        };
+        // Row i of Q is Q^T e_i.
+        let mut q = Mat6::zeros();
+        for i in 0..6 {
+            let mut e = [0.0; 6];
+            e[i] = 1.0;
+            linalg::apply_qt(&a[..6 * k.max(1)], 6, rank, &tau, &mut e);
+            for (j, x) in e.iter().enumerate() {
+                q[(i, j)] = *x;
+            }
+        }
+        if !complement {
+            return Subspace {
+                basis: q,
+                dim: rank,
+            };
+        }
+        let mut basis = Mat6::zeros();
+        for (c, j) in (rank..6).chain(0..rank).enumerate() {
+            basis.set_column(c, &q.column(j));
+        }
+        Subspace {
+            basis,
+            dim: 6 - rank,
+        }
     }
 
     /// A basis of the Klein annihilator `U^Kl` (dimension `6 - dim`).
@@ -116,28 +146,26 @@ impl Subspace {
 
     /// `U + V`.
     pub fn sum(&self, other: &Subspace) -> Subspace {
-        let mut m = Mat6x12::zeros();
+        let mut cols = [Vec6::zeros(); 12];
         for i in 0..self.dim {
-            m.set_column(i, &self.basis.column(i));
+            cols[i] = self.basis.column(i).into_owned();
         }
         for i in 0..other.dim {
-            m.set_column(6 + i, &other.basis.column(i));
+            cols[self.dim + i] = other.basis.column(i).into_owned();
         }
-        Self::from_columns(&m, false)
+        Self::from_columns(&cols[..self.dim + other.dim], false)
     }
 
     /// `U ∩ V`: the null space of the stacked Klein equations `A_s^T Q X = 0` of both.
     pub fn intersect(&self, other: &Subspace) -> Subspace {
-        let mut m = Mat6x12::zeros();
-        for (c, a) in self
-            .klein_annihilator()
-            .chain(other.klein_annihilator())
-            .enumerate()
-        {
-            // Column c of m is the equation row (A^T Q)^T = Q A.
-            m.set_column(c, &q_times(&a));
+        let mut cols = [Vec6::zeros(); 12];
+        let mut k = 0;
+        for a in self.klein_annihilator().chain(other.klein_annihilator()) {
+            // The equation row (A^T Q) as a column: Q A.
+            cols[k] = q_times(&a);
+            k += 1;
         }
-        Self::from_columns(&m, true)
+        Self::from_columns(&cols[..k], true)
     }
 
     /// Distance of the unit vector `x/|x|` from the subspace (0 when it lies in it).

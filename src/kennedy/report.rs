@@ -247,7 +247,12 @@ impl KennedyReport {
                 _ if p.via.is_empty() => String::new(),
                 _ => format!("via {}", p.via.join(",")),
             };
-            let axis = match p.motion {
+            let shown = if p.motion == "rest" && p.joint.is_some() {
+                "screw"
+            } else {
+                p.motion
+            };
+            let axis = match shown {
                 "screw" => format!(
                     "dir ({:.6}, {:.6}, {:.6}) point ({:.6}, {:.6}, {:.6}) pitch {}",
                     p.direction[0],
@@ -263,6 +268,11 @@ impl KennedyReport {
                     p.direction[0], p.direction[1], p.direction[2]
                 ),
                 m => m.to_string(),
+            };
+            let axis = if p.motion == "rest" && p.joint.is_some() {
+                format!("at rest; joint axis {axis}")
+            } else {
+                axis
             };
             let class = format!("{:?}", p.class).to_lowercase();
             let _ = writeln!(out, "{:>w$}-{:<w$} {class:<13} {how:<16} {axis}", p.a, p.b);
