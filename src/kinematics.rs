@@ -48,7 +48,9 @@
 //! (`q_P = m q_R + offset`) is a helical pair of pitch `m` between the outer links; the
 //! Mechanism gets an extra helical joint named `<prismatic>+<revolute>` between them,
 //! which closes a trivial loop and so adds exactly the mimic constraint to the velocity
-//! analysis.
+//! analysis. Every other mimic (gear pairs, non-coaxial or non-adjacent joints) is a rate
+//! [`crate::mechanism::Coupling`] of the Mechanism, one constraint row
+//! `qdot_slave = multiplier * qdot_master`.
 
 use crate::joint::JointKind;
 use crate::math::{Iso3, Real, Rot3, Vec3};
@@ -495,6 +497,7 @@ impl KinematicModel {
         // Mimic relations.
         let mut dependents = vec![Vec::new(); joints.len()];
         let mut helical_pairs = Vec::new();
+        let mut couplings = Vec::new();
         for (i, s) in specs.iter().enumerate() {
             let Some(m) = &s.mimic else { continue };
             let bad = || UrdfError::BadMimic {
@@ -515,13 +518,12 @@ impl KinematicModel {
             let (jm, jp) = (&joints[master], &joints[i]);
             let revolute = matches!(jm.jtype, JointType::Revolute | JointType::Continuous);
             let adjacent = !jm.closure && (jm.child == jp.parent || jp.child == jm.parent);
-            if !(revolute && jp.jtype.is_prismatic() && adjacent) {
-                return Err(UrdfError::UnsupportedMimic {
-                    joint: s.name.clone(),
-                    master: m.joint.clone(),
-                });
+            if revolute && jp.jtype.is_prismatic() && adjacent {
+                helical_pairs.push((master, i, m.multiplier));
+            } else {
+                // Any other mimic (gears, couplers): a rate coupling of the Mechanism.
+                couplings.push((i, master, m.multiplier));
             }
-            helical_pairs.push((master, i, m.multiplier));
         }
 
         let mut model = KinematicModel {
@@ -559,7 +561,8 @@ impl KinematicModel {
         let s0 = vec![Rot3::identity(); spheres];
         let mut poses = vec![Iso3::identity(); n];
         model.link_poses(&q0, &s0, &mut poses);
-        for &(r, p, _) in &helical_pairs {
+        // A prismatic that is not coaxial with its revolute is a plain rate coupling.
+        helical_pairs.retain(|&(r, p, mult)| {
             let fr = poses[model.joints[r].parent] * model.joints[r].origin;
             let fp = poses[model.joints[p].parent] * model.joints[p].origin;
             let (ar, ap) = (
@@ -568,13 +571,12 @@ impl KinematicModel {
             );
             let offset = fp.translation.vector - fr.translation.vector;
             let off_axis = (offset - ar * offset.dot(&ar)).norm();
-            if ar.cross(&ap).norm() > 1e-9 || off_axis > 1e-9 * (1.0 + offset.norm()) {
-                return Err(UrdfError::UnsupportedMimic {
-                    joint: model.joints[p].name.clone(),
-                    master: model.joints[r].name.clone(),
-                });
+            let coaxial = ar.cross(&ap).norm() <= 1e-9 && off_axis <= 1e-9 * (1.0 + offset.norm());
+            if !coaxial {
+                couplings.push((p, r, mult));
             }
-        }
+            coaxial
+        });
         // Characteristic length: spread of the joint frames about their centroid.
         let centres: Vec<Vec3> = model
             .joints
@@ -650,6 +652,13 @@ impl KinematicModel {
                 mech_joint: JointId(count),
             });
             count += 1;
+        }
+        for &(slave, master, mult) in &couplings {
+            b.coupling(
+                model.joints[slave].name.clone(),
+                model.joints[master].name.clone(),
+                mult,
+            );
         }
         model.mechanism = b.build()?;
         Ok(model)

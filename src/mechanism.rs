@@ -70,6 +70,19 @@ pub struct Loop {
     pub joints: Vec<(JointId, f64)>,
 }
 
+/// A linear coupling of two one-freedom joints, `qdot_slave = multiplier * qdot_master`
+/// (a URDF mimic joint: `q_slave = multiplier * q_master + offset`; a gear pair).
+/// Each adds one scalar row to the velocity constraints.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Coupling {
+    /// The dependent joint.
+    pub slave: JointId,
+    /// The joint it follows.
+    pub master: JointId,
+    /// Rate ratio.
+    pub multiplier: f64,
+}
+
 /// Errors found while building a mechanism; each names the offending item.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ModelError {
@@ -110,6 +123,30 @@ pub enum ModelError {
         /// The link.
         link: String,
     },
+    /// A coupling names a joint that does not exist.
+    #[error("coupling of `{slave}` names unknown joint `{joint}`")]
+    UnknownCouplingJoint {
+        /// The dependent joint of the coupling.
+        slave: String,
+        /// The missing joint.
+        joint: String,
+    },
+    /// A coupling joins a joint that has more than one freedom, or a joint to itself.
+    #[error(
+        "joint `{slave}` cannot be coupled to `{master}`: both must be distinct one-freedom joints"
+    )]
+    BadCoupling {
+        /// The dependent joint.
+        slave: String,
+        /// The joint it follows.
+        master: String,
+    },
+    /// A coupling multiplier is not finite.
+    #[error("coupling of `{slave}` has a non-finite multiplier")]
+    NonFiniteCoupling {
+        /// The dependent joint.
+        slave: String,
+    },
     /// Some links cannot be reached from the ground through joints.
     #[error("links not connected to the ground `{ground}`: {}", links.join(", "))]
     Disconnected {
@@ -126,6 +163,7 @@ pub struct MechanismBuilder {
     name: String,
     links: Vec<String>,
     joints: Vec<(String, JointKind, String, String)>,
+    couplings: Vec<(String, String, f64)>,
     ground: Option<String>,
 }
 
@@ -153,6 +191,18 @@ impl MechanismBuilder {
         b: impl Into<String>,
     ) -> &mut Self {
         self.joints.push((name.into(), kind, a.into(), b.into()));
+        self
+    }
+
+    /// Couples joint `slave` to joint `master`: `qdot_slave = multiplier * qdot_master`.
+    pub fn coupling(
+        &mut self,
+        slave: impl Into<String>,
+        master: impl Into<String>,
+        multiplier: f64,
+    ) -> &mut Self {
+        self.couplings
+            .push((slave.into(), master.into(), multiplier));
         self
     }
 
@@ -298,8 +348,39 @@ impl MechanismBuilder {
             }
         }
 
+        let mut couplings = Vec::with_capacity(self.couplings.len());
+        for (slave, master, multiplier) in &self.couplings {
+            let find = |j: &String| {
+                joint_index
+                    .get(j)
+                    .copied()
+                    .ok_or_else(|| ModelError::UnknownCouplingJoint {
+                        slave: slave.clone(),
+                        joint: j.clone(),
+                    })
+            };
+            let (js, jm) = (find(slave)?, find(master)?);
+            if js == jm || joints[js.0].kind.dof() != 1 || joints[jm.0].kind.dof() != 1 {
+                return Err(ModelError::BadCoupling {
+                    slave: slave.clone(),
+                    master: master.clone(),
+                });
+            }
+            if !multiplier.is_finite() {
+                return Err(ModelError::NonFiniteCoupling {
+                    slave: slave.clone(),
+                });
+            }
+            couplings.push(Coupling {
+                slave: js,
+                master: jm,
+                multiplier: *multiplier,
+            });
+        }
+
         Ok(Mechanism {
             name: self.name.clone(),
+            couplings,
             links,
             joints,
             ground,
@@ -327,6 +408,7 @@ pub fn pair_index(n: usize, a: LinkId, b: LinkId) -> usize {
 #[derive(Clone, Debug)]
 pub struct Mechanism {
     name: String,
+    couplings: Vec<Coupling>,
     links: Vec<Link>,
     joints: Vec<Joint>,
     ground: LinkId,
@@ -376,6 +458,14 @@ impl Mechanism {
     pub fn loops(&self) -> &[Loop] {
         &self.loops
     }
+    /// The rate couplings (mimic joints, gears): one constraint row each.
+    pub fn couplings(&self) -> &[Coupling] {
+        &self.couplings
+    }
+    /// Number of scalar velocity constraints: 6 per loop plus one per coupling.
+    pub fn constraint_rows(&self) -> usize {
+        6 * self.loops.len() + self.couplings.len()
+    }
     /// Total number of joint freedoms (columns of the constraint matrix).
     pub fn freedoms(&self) -> usize {
         self.freedoms
@@ -399,7 +489,7 @@ impl Mechanism {
     pub fn joint_id(&self, name: &str) -> Option<JointId> {
         self.joint_index.get(name).copied()
     }
-    /// The Chebychev–Grübler–Kutzbach count `6(n - 1) - sum(6 - f_i)`, for comparison
+    /// The Chebychev–Grübler–Kutzbach count `6(n - 1) - sum(6 - f_i) - couplings`, for comparison
     /// only: the real mobility comes from the rank of the constraints.
     pub fn gruebler_count(&self) -> i64 {
         let n = self.links.len() as i64;
@@ -409,5 +499,6 @@ impl Mechanism {
                 .iter()
                 .map(|j| 6 - j.kind.dof() as i64)
                 .sum::<i64>()
+            - self.couplings.len() as i64
     }
 }

@@ -173,7 +173,7 @@ pub struct Analysis {
     pub mobility: usize,
     /// Numerical rank of the constraint matrix.
     pub rank: usize,
-    /// Number of scalar loop equations, 6 per loop.
+    /// Number of scalar constraint equations: 6 per loop plus one per coupling.
     pub equations: usize,
     /// Number of joint freedoms (columns).
     pub freedoms: usize,
@@ -195,7 +195,8 @@ impl Analysis {
     }
 }
 
-/// Assembles the loop-closure constraints from the joint screws in `ws`, finds the
+/// Assembles the loop-closure constraints from the joint screws in `ws` (plus one row per
+/// rate [`crate::mechanism::Coupling`]), finds the
 /// numerical rank and the null space. `nominal_mobility`, when known, flags singular
 /// instants. No allocation.
 pub fn analyse(
@@ -209,7 +210,8 @@ pub fn analyse(
         });
     }
     let f = mech.freedoms();
-    let m = 6 * mech.loops().len();
+    let loop_rows = 6 * mech.loops().len();
+    let m = mech.constraint_rows();
 
     // Centre and size: centroid of the foot points of the rotational screws.
     let (mut centre, mut count) = (Vec3::zeros(), 0usize);
@@ -260,6 +262,18 @@ pub fn analyse(
                 }
             }
         }
+    }
+    // Couplings: qdot_s - k qdot_m = 0, i.e. c_s y_s - k c_m y_m = 0 in the scaled
+    // rates, divided by its largest coefficient.
+    for (r, cp) in mech.couplings().iter().enumerate() {
+        let (cs, cm) = (
+            mech.joint(cp.slave).first_freedom,
+            mech.joint(cp.master).first_freedom,
+        );
+        let (es, em) = (ws.col_scale[cs], -cp.multiplier * ws.col_scale[cm]);
+        let big = es.abs().max(em.abs());
+        ws.a[cs * m + loop_rows + r] += es / big;
+        ws.a[cm * m + loop_rows + r] += em / big;
     }
     let rank = linalg::qr_pivoted(&mut ws.a, m, f, &mut ws.perm, &mut ws.tau, RANK_TOL);
     let pivot = |k: usize| ws.a[k + k * m].abs();

@@ -43,7 +43,7 @@ impl Workspace {
     /// Buffers sized for `mech`. Inputs beyond the number of freedoms are never needed.
     pub fn new(mech: &Mechanism) -> Self {
         let f = mech.freedoms();
-        let m = 6 * mech.loops().len();
+        let m = mech.constraint_rows();
         let n = mech.links().len();
         Workspace {
             screws: vec![Twist::ZERO; f],

@@ -534,3 +534,52 @@ fn bad_inputs_are_errors_that_name_the_joint() {
         "joint `J34` screw 0 has a non-finite component"
     );
 }
+
+#[test]
+fn a_gear_coupling_removes_one_freedom_and_fixes_the_rate_ratio() {
+    // Two gears on a frame: 1-2 and 1-3 revolutes, qdot_3 = -0.5 qdot_2 (meshing).
+    let mut b = MechanismBuilder::new("gears");
+    for l in ["frame", "g2", "g3"] {
+        b.link(l);
+    }
+    b.joint("J2", JointKind::Revolute, "frame", "g2")
+        .joint("J3", JointKind::Revolute, "frame", "g3")
+        .coupling("J3", "J2", -0.5);
+    let mech = b.build().unwrap();
+    assert_eq!(mech.gruebler_count(), 1);
+    let mut ws = Workspace::new(&mech);
+    ws.set_joint_screws(&mech, JointId(0), &[planar_r(vec3(0.0, 0.0, 0.0))])
+        .unwrap();
+    ws.set_joint_screws(&mech, JointId(1), &[planar_r(vec3(0.3, 0.0, 0.0))])
+        .unwrap();
+    let an = analyse(&mech, &mut ws, Some(1)).unwrap();
+    assert_eq!((an.mobility, an.equations, an.rank), (1, 1, 1));
+    solve_rates(&mech, &mut ws, &[Input::unit(JointId(0))]).unwrap();
+    assert!((ws.rate_of(&mech, JointId(1), 0) + 0.5).abs() < 1e-15);
+    // The relative centre of the two gears is their pitch point: it divides the centre
+    // distance 0.3 in the ratio of the rates (at x = 0.1 for ratio -1/2).
+    compute_axis_table(&mech, &mut ws);
+    let t = ws.twist_between(mech.link_id("g2").unwrap(), mech.link_id("g3").unwrap());
+    let Isa::Screw { point, .. } = Isa::of(&t, ws.motion_scale()) else {
+        panic!("{t:?}")
+    };
+    assert!((point - vec3(0.1, 0.0, 0.0)).norm() < 1e-12, "{point:?}");
+    // Bad couplings are named.
+    let mut bad = MechanismBuilder::new("bad");
+    bad.link("a")
+        .link("b")
+        .joint("J", JointKind::Spherical, "a", "b")
+        .joint("K", JointKind::Revolute, "a", "b");
+    assert_eq!(
+        bad.clone()
+            .coupling("J", "K", 1.0)
+            .build()
+            .unwrap_err()
+            .to_string(),
+        "joint `J` cannot be coupled to `K`: both must be distinct one-freedom joints"
+    );
+    assert_eq!(
+        bad.coupling("K", "Z", 1.0).build().unwrap_err().to_string(),
+        "coupling of `K` names unknown joint `Z`"
+    );
+}

@@ -286,22 +286,17 @@ fn mimic_relations() {
             master: "nope".into()
         }
     );
-    // Not coaxial.
-    assert_eq!(
-        err(&mimic("bc", "prismatic", "1 0 0")),
-        UrdfError::UnsupportedMimic {
-            joint: "cd".into(),
-            master: "bc".into()
-        }
-    );
-    // A revolute mimicking a revolute (a gear pair) is not expressible as a joint.
-    assert_eq!(
-        err(&mimic("ab", "revolute", "0 0 1")),
-        UrdfError::UnsupportedMimic {
-            joint: "cd".into(),
-            master: "ab".into()
-        }
-    );
+    // Not coaxial, and a revolute mimicking a revolute (a gear pair): rate couplings.
+    for (master, kind, axis) in [("bc", "prismatic", "1 0 0"), ("ab", "revolute", "0 0 1")] {
+        let m = load_str(&mimic(master, kind, axis), "inline", None).unwrap();
+        let mech = m.mechanism();
+        assert_eq!(mech.couplings().len(), 1, "{master} {kind}");
+        let c = mech.couplings()[0];
+        assert_eq!(mech.joint(c.slave).name, "cd");
+        assert_eq!(mech.joint(c.master).name, master);
+        assert_eq!(c.multiplier, 0.01);
+        assert!(m.virtual_helical().is_empty());
+    }
 }
 
 #[test]

@@ -151,14 +151,6 @@ pub enum UrdfError {
         /// The joint it names.
         master: String,
     },
-    /// A mimic relation the velocity model cannot express.
-    #[error("joint `{joint}` mimics `{master}`: only a prismatic joint mimicking an adjacent coaxial revolute (a helical pair) is supported")]
-    UnsupportedMimic {
-        /// The mimic joint.
-        joint: String,
-        /// Its master.
-        master: String,
-    },
     /// The topology is rejected by the mechanism builder.
     #[error(transparent)]
     Model(#[from] ModelError),
