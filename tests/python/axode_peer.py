@@ -7,7 +7,8 @@ node publishes (markers, axes, twists). Loopback only.
     axode_peer.py script < SPEC.json        run steps, print a JSON report
     axode_peer.py bench --rate HZ --count N [--markers-topic T]   latency, JSON report
 
-SPEC: {"node": "/axode", "twists": ["ground/crank"], "steps": [...]} with steps
+SPEC: {"node": "/axode", "twists": ["ground/crank"], "record_all": ["axes"], "steps": [...]}
+("record_all": every message of those keys goes into report["all"][key], by stamp) with steps
   {"publish": JS, "until_reply": true}   publish JS (repeated every 0.2 s until the
                                          node answers with its stamp, if until_reply)
   {"publish": JS}                        publish once
@@ -16,6 +17,9 @@ SPEC: {"node": "/axode", "twists": ["ground/crank"], "steps": [...]} with steps
   {"description": URDF_TEXT}             publish /robot_description (reliable, transient local)
   {"burst": {"count": N, "name": [...], "start": x0, "step": dx, "sec": s0}}
                                          N JointStates back to back, stamps (s0, i)
+  {"stream": {"count": N, "rate": HZ, "name": [...], "start": x0, "step": dx, "sec": s0,
+              "velocity": v}}            N JointStates at HZ (stamps (s0, i), velocity v
+                                         if given), taking the replies in between
   {"sleep": S}
   {"wait_silence": S}                    until nothing arrived for S seconds
 JS: {"stamp": [sec, nanosec], "name": [...], "position": [...], "velocity": [...]}
@@ -102,6 +106,8 @@ class Peer:
         self.seen = {k: {} for k in self.readers}  # key -> stamp -> message (latest)
         self.counts = {k: 0 for k in self.readers}
         self.arrival = {k: {} for k in self.readers}  # key -> stamp -> monotonic time
+        self.keep_all = set()
+        self.all = {}  # key -> stamp -> message (latest), for the keys in keep_all
 
     def _add(self, key, topic, ty):
         r = DataReader(self.dp, Topic(self.dp, topic, ty), qos=READER)
@@ -136,6 +142,8 @@ class Peer:
                         self.arrival[key].setdefault(st, now)
                         if len(self.seen[key]) < 200 or st in self.seen[key]:
                             self.seen[key][st] = m
+                        if key in self.keep_all:
+                            self.all.setdefault(key, {})[st] = m
         return got
 
     def answered(self, st):
@@ -157,6 +165,7 @@ class Peer:
 def run_script(spec):
     peer = Peer(spec.get("node", "/axode"), spec.get("twists", []), spec.get("js_topic", "/joint_states"))
     report = {"expect": [], "ok": True, "errors": []}
+    peer.keep_all = set(spec.get("record_all", []))
     t0 = time.monotonic()
     for step in spec["steps"]:
         if "publish" in step:
@@ -203,6 +212,19 @@ def run_script(spec):
                 if i % 64 == 0:
                     peer.pump(0.0)
             report["burst_publish_s"] = time.monotonic() - start
+        elif "stream" in step:
+            b = step["stream"]
+            period = 1.0 / b["rate"]
+            t_next = time.monotonic()
+            for i in range(b["count"]):
+                while time.monotonic() < t_next:
+                    peer.pump(min(0.005, max(0.0, t_next - time.monotonic())))
+                js = {"stamp": [b["sec"], i], "name": b["name"],
+                      "position": [b["start"] + i * b["step"]] * len(b["name"])}
+                if "velocity" in b:
+                    js["velocity"] = [b["velocity"]] * len(b["name"])
+                peer.publish(js)
+                t_next += period
         elif "sleep" in step:
             end = time.monotonic() + step["sleep"]
             while time.monotonic() < end:
@@ -215,6 +237,8 @@ def run_script(spec):
                 if peer.pump(0.05):
                     last = time.monotonic()
     report["counts"] = peer.counts
+    report["all"] = {k: [{"stamp": list(st), "msg": to_dict(m)} for st, m in sorted(v.items())]
+                     for k, v in peer.all.items()}
     report["stamps"] = {k: sorted([list(s) for s in v]) for k, v in peer.arrival.items()}
     report["elapsed"] = time.monotonic() - t0
     return report
