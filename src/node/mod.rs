@@ -4,7 +4,8 @@
 //! ```text
 //! /joint_states (sensor_msgs/JointState) ─┐            ┌─> ~/markers (visualization_msgs/MarkerArray)
 //! /robot_description (std_msgs/String) ───┼─> Engine ──┼─> ~/axes (axode_msgs/ScrewAxisArray)
-//! params: robot_description, urdf_path ───┘            └─> ~/twist/<a>/<b> (geometry_msgs/TwistStamped)
+//! params: robot_description, urdf_path ───┘            ├─> ~/twist/<a>/<b> (geometry_msgs/TwistStamped)
+//!                                                      └─> iceoryx2 AxisFrame ─> axode_logger, built-in logger
 //! ```
 //!
 //! One thread runs everything: a mio poll on the subscriptions with a timeout (at most
