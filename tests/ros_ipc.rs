@@ -159,8 +159,8 @@ impl Node {
     fn status_frames(&self) -> u64 {
         self.stderr()
             .lines()
-            .filter_map(|l| l.split_once(", frames ")?.1.split_once(' ')?.0.parse().ok())
-            .last()
+            .rev()
+            .find_map(|l| l.split_once(", frames ")?.1.split_once(' ')?.0.parse().ok())
             .unwrap_or(0)
     }
 
