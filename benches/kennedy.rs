@@ -6,10 +6,22 @@
 //! Run: `cargo bench --bench kennedy` (fixtures from `$AXODE_FIXTURES` or
 //! `../shared/fixtures`).
 //!
-//! Results log (2-core VM, release, criterion median):
+//! Results log (`cargo bench --bench kennedy`, release, 2-core VM shared with other
+//! builds, criterion median; 2026-12-14):
+//!
 //! | fixture | kennedy::locate_axes | velocity analysis + axis table |
 //! |---|---|---|
-//! | (filled in by the run below; see the report of issue 4) | | |
+//! | planar_single_flyer (8 links, parameter process) | 553 µs | 5.4 µs |
+//! | spherical_eightbar_a (8 links, parameter process) | 853 µs | 6.9 µs |
+//! | planar_sixbar (6 links, direct only) | 70 µs | 3.1 µs |
+//! | schoenflies_rhhhr (5 links, coupled stage) | 38 µs | 1.7 µs |
+//!
+//! The first version (SVD per subspace operation) took 7.0 ms / 4.2 ms on the two
+//! eight-bars; the rank-revealing pivoted QR brought that down about tenfold. The
+//! engine stays ~100x slower than the velocity analysis: it performs a few thousand
+//! 6x12 factorisations (every triangle of every pair, plus one full propagation per
+//! candidate root), where the velocity analysis factorises one matrix. It answers a
+//! different question (how the axes follow from each other), not the real-time one.
 
 use axode::axis_table::compute_axis_table;
 use axode::fixture::Fixture;

@@ -147,11 +147,10 @@ impl Subspace {
     /// `U + V`.
     pub fn sum(&self, other: &Subspace) -> Subspace {
         let mut cols = [Vec6::zeros(); 12];
-        for i in 0..self.dim {
-            cols[i] = self.basis.column(i).into_owned();
-        }
-        for i in 0..other.dim {
-            cols[self.dim + i] = other.basis.column(i).into_owned();
+        let own = (0..self.dim).map(|i| self.basis.column(i).into_owned());
+        let theirs = (0..other.dim).map(|i| other.basis.column(i).into_owned());
+        for (c, v) in cols.iter_mut().zip(own.chain(theirs)) {
+            *c = v;
         }
         Self::from_columns(&cols[..self.dim + other.dim], false)
     }

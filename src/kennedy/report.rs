@@ -89,6 +89,16 @@ pub struct KennedyReport {
     pub violations: usize,
 }
 
+/// Six decimals, without a sign on values that round to zero.
+fn f6(x: Real) -> String {
+    let s = format!("{x:.6}");
+    if s == "-0.000000" {
+        "0.000000".into()
+    } else {
+        s
+    }
+}
+
 fn arr(v: crate::math::Vec3) -> [Real; 3] {
     [v.x + 0.0, v.y + 0.0, v.z + 0.0]
 }
@@ -254,14 +264,14 @@ impl KennedyReport {
             };
             let axis = match shown {
                 "screw" => format!(
-                    "dir ({:.6}, {:.6}, {:.6}) point ({:.6}, {:.6}, {:.6}) pitch {}",
-                    p.direction[0],
-                    p.direction[1],
-                    p.direction[2],
-                    p.point.map_or(0.0, |q| q[0]),
-                    p.point.map_or(0.0, |q| q[1]),
-                    p.point.map_or(0.0, |q| q[2]),
-                    p.pitch.map_or("unknown".to_string(), |h| format!("{h:.6}"))
+                    "dir ({}, {}, {}) point ({}, {}, {}) pitch {}",
+                    f6(p.direction[0]),
+                    f6(p.direction[1]),
+                    f6(p.direction[2]),
+                    f6(p.point.map_or(0.0, |q| q[0])),
+                    f6(p.point.map_or(0.0, |q| q[1])),
+                    f6(p.point.map_or(0.0, |q| q[2])),
+                    p.pitch.map_or("unknown".to_string(), f6)
                 ),
                 "translation" => format!(
                     "translation along ({:.6}, {:.6}, {:.6})",
