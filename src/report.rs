@@ -62,6 +62,18 @@ pub fn axes_report(
     input: Option<JointId>,
     nominal_mobility: Option<usize>,
 ) -> Result<AxesReport, VelocityError> {
+    let inputs: Vec<Input> = input.map(Input::unit).into_iter().collect();
+    axes_report_with_inputs(mech, ws, &inputs, nominal_mobility)
+}
+
+/// As [`axes_report`], with measured rates of chosen joint freedoms (as many independent
+/// ones as the mobility) selecting the motion.
+pub fn axes_report_with_inputs(
+    mech: &Mechanism,
+    ws: &mut Workspace,
+    inputs: &[Input],
+    nominal_mobility: Option<usize>,
+) -> Result<AxesReport, VelocityError> {
     let analysis = velocity::analyse(mech, ws, nominal_mobility)?;
     let mut notes = Vec::new();
     if analysis.singular {
@@ -71,8 +83,7 @@ pub fn axes_report(
             nominal_mobility.unwrap_or(0)
         ));
     }
-    let inputs: Vec<Input> = input.map(Input::unit).into_iter().collect();
-    match velocity::solve_rates(mech, ws, &inputs) {
+    match velocity::solve_rates(mech, ws, inputs) {
         Ok(()) => {}
         Err(VelocityError::Underdetermined { locked, .. })
             if analysis.mobility == 1 && !locked.is_empty() =>

@@ -154,3 +154,51 @@ fn bad_input_names_the_offending_item() {
     let ok = write_tmp("ok.json", FOUR_BAR);
     assert!(axode(&["axes", ok.to_str().unwrap()]).status.success());
 }
+
+#[test]
+fn measured_rates_select_the_motion_of_a_multi_freedom_mechanism() {
+    let urdf = concat!(env!("CARGO_MANIFEST_DIR"), "/urdf/planar_3rrr.urdf");
+    assert_fails(
+        &["axes", urdf],
+        "mobility 3 but the inputs fix only 1 direction(s)",
+    );
+    assert_fails(
+        &["axes", urdf, "--rate", "nope=1"],
+        "--rate names unknown joint `nope`",
+    );
+    let out = axode(&[
+        "axes",
+        urdf,
+        "--format",
+        "json",
+        "--rate",
+        "base1=1",
+        "--rate",
+        "base2=0",
+        "--rate",
+        "base3=-0.5",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["mobility"], 3);
+    let pair = |a: &str, b: &str| {
+        v["pairs"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|p| p["a"] == a && p["b"] == b)
+            .unwrap()
+            .clone()
+    };
+    // The measured rates are the relative angular velocities of the base joints.
+    assert_eq!(
+        pair("ground", "proximal1")["twist"][2].as_f64().unwrap(),
+        1.0
+    );
+    assert_eq!(pair("ground", "proximal2")["motion"], "rest");
+    assert!((pair("ground", "proximal3")["twist"][2].as_f64().unwrap() + 0.5).abs() < 1e-12);
+}

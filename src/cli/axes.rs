@@ -1,7 +1,8 @@
-//! `axode axes [FILE] [--set JOINT=VALUE ...] [--links a,b] [--format table|json]`.
+//! `axode axes [FILE] [--set JOINT=VALUE ...] [--rate JOINT=RATE ...] [--links a,b] [--format table|json]`.
 
 use super::{CliError, Format};
-use crate::report::axes_report;
+use crate::report::axes_report_with_inputs;
+use crate::Input;
 use std::path::PathBuf;
 
 /// Arguments of `axode axes`.
@@ -20,6 +21,10 @@ pub struct AxesArgs {
     /// inertial, visual or collision elements (dummy frames) are left out by default.
     #[arg(long, value_delimiter = ',')]
     pub links: Option<Vec<String>>,
+    /// A measured joint rate (rad/s, m/s) selecting the motion; repeatable, one per degree
+    /// of freedom. Default: a unit rate of the driver (the first actuated joint).
+    #[arg(long = "rate", value_name = "JOINT=RATE", value_parser = super::sweep::parse_set, allow_negative_numbers = true)]
+    pub rate: Vec<(String, f64)>,
 }
 
 /// Runs `axode axes`.
@@ -30,10 +35,29 @@ pub fn run(args: AxesArgs) -> Result<(), CliError> {
         .file
         .as_ref()
         .map_or("built-in demo".to_string(), |f| f.display().to_string());
-    let mut report = axes_report(
+    let inputs: Vec<Input> = if args.rate.is_empty() {
+        inst.driver.map(|d| Input::unit(d.0)).into_iter().collect()
+    } else {
+        args.rate
+            .iter()
+            .map(|(name, rate)| {
+                inst.mechanism
+                    .joint_id(name)
+                    .map(|joint| Input {
+                        joint,
+                        freedom: 0,
+                        rate: *rate,
+                    })
+                    .ok_or_else(|| CliError::BadArgument {
+                        message: format!("--rate names unknown joint `{name}`"),
+                    })
+            })
+            .collect::<Result<_, _>>()?
+    };
+    let mut report = axes_report_with_inputs(
         &inst.mechanism,
         &mut inst.workspace,
-        inst.driver.map(|d| d.0),
+        &inputs,
         inst.nominal_mobility,
     )
     .map_err(|source| CliError::Velocity { file, source })?;
