@@ -45,9 +45,16 @@ struct Node {
 
 impl Node {
     fn start(domain: u16, args: &[&str]) -> Node {
+        // These tests cover DDS; the iceoryx2 fan-out has its own (tests/ros_ipc.rs), so
+        // it is off here and parallel nodes cannot meet on the default service.
+        let mut args: Vec<&str> = args.to_vec();
+        if !args.contains(&"--ros-args") {
+            args.push("--ros-args");
+        }
+        args.extend(["-p", "ipc.enabled:=false"]);
         let mut child = Command::new(env!("CARGO_BIN_EXE_axode_node"))
             .args(["--exit-after", "90"])
-            .args(args)
+            .args(&args)
             .env("ROS_DOMAIN_ID", domain.to_string())
             .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
             .env_remove("ROS_LOCALHOST_ONLY")
