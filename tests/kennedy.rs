@@ -441,3 +441,115 @@ fn missing_screws_are_an_error_not_a_panic() {
         axode::kennedy::KennedyError::ScrewsNotSet { joint: "J0".into() }
     );
 }
+
+fn thesis_process(file: &str, pair: (&str, &str), via: &str) -> axode::kennedy::ParameterProcess {
+    let fx = Fixture::load(&common::fixtures_dir().join(file)).unwrap();
+    let inst = fx.instantiate().unwrap();
+    let id = |n: &str| inst.mechanism.link_id(n).unwrap();
+    let options = axode::kennedy::Options {
+        seeds: vec![axode::kennedy::Seed {
+            pair: (id(pair.0), id(pair.1)),
+            via: id(via),
+        }],
+    };
+    let table =
+        axode::kennedy::locate_axes_with(&inst.mechanism, &inst.workspace, &options).unwrap();
+    assert!(table.is_complete());
+    let pr = table.processes[0].clone();
+    assert_eq!(
+        pr.seed,
+        (id(pair.0), id(pair.1)),
+        "the requested seed is used"
+    );
+    pr
+}
+
+fn names(file: &str, ids: &[axode::LinkId]) -> Vec<String> {
+    let fx = Fixture::load(&common::fixtures_dir().join(file)).unwrap();
+    let inst = fx.instantiate().unwrap();
+    ids.iter()
+        .map(|&l| inst.mechanism.link(l).name.clone())
+        .collect()
+}
+
+/// Checks one process against the thesis: the over-determined pair, the kept root,
+/// and the rejected root with the two coinciding lines.
+fn check_thesis_process(
+    file: &str,
+    pr: &axode::kennedy::ParameterProcess,
+    over: [&str; 2],
+    kept: f64,
+    spurious: f64,
+    coinciding: [&str; 2],
+) {
+    let o = names(file, &[pr.overdetermined.0, pr.overdetermined.1]);
+    let mut o_sorted = o.clone();
+    o_sorted.sort();
+    let mut want = over.map(String::from).to_vec();
+    want.sort();
+    assert_eq!(o_sorted, want, "over-determined pair");
+    assert!(
+        (pr.kept - kept).abs() < 1e-10,
+        "kept {} roots {:?}",
+        pr.kept,
+        pr.roots
+    );
+    let r = pr
+        .rejected
+        .iter()
+        .find(|r| (r.lambda - spurious).abs() < 1e-10)
+        .unwrap_or_else(|| panic!("{spurious} not rejected: {:?}", pr.rejected));
+    match r.why {
+        axode::kennedy::Rejection::CoincidentLines { via } => {
+            let mut v = names(file, &via);
+            v.sort();
+            let mut w = coinciding.map(String::from).to_vec();
+            w.sort();
+            assert_eq!(v, w, "coinciding lines");
+        }
+        ref other => panic!("rejected for {other:?}"),
+    }
+}
+
+#[test]
+fn the_single_flyer_with_the_thesis_seeds_reproduces_both_quadratics() {
+    // Sec. 3.3, process 1: r62 = lambda r32 + (1 - lambda) r63; O84 over-determined;
+    // eq. 3.90 roots 711865/816796 (kept) and 36400/49073 (rejected: the lines
+    // O82-O42 (via 2) and O86-O64 (via 6) coincide).
+    let f = "planar_single_flyer.json";
+    let pr = thesis_process(f, ("6", "2"), "3");
+    check_thesis_process(
+        f,
+        &pr,
+        ["8", "4"],
+        711865.0 / 816796.0,
+        36400.0 / 49073.0,
+        ["2", "6"],
+    );
+    // Process 2: r72 = l* r42 + (1 - l*) r74; O83 over-determined; eq. 3.120 roots
+    // -1138984/1599991 (kept) and -44072/29873 (rejected: O82-O32 (via 2) and O87-O73
+    // (via 7) coincide).
+    let pr = thesis_process(f, ("7", "2"), "4");
+    check_thesis_process(
+        f,
+        &pr,
+        ["8", "3"],
+        -1138984.0 / 1599991.0,
+        -44072.0 / 29873.0,
+        ["2", "7"],
+    );
+}
+
+#[test]
+fn the_spherical_eight_bar_with_the_thesis_seed_keeps_the_thesis_root() {
+    // Sec. 4.4: 3u5 = lambda 4u5 + (1 - lambda) 3u4 (eq. 4.54); eq. 4.81 has the roots
+    // lambda_b (kept, eq. 4.83) and lambda_a (rejected, eq. 4.82).
+    let f = "spherical_eightbar_a.json";
+    let pr = thesis_process(f, ("3", "5"), "4");
+    let s3 = 3f64.sqrt();
+    let den = 42020.0 * s3 + 106219.0;
+    let kept = -(949.0 / 5.0) * (148.0 * s3 + 169.0) / den;
+    let spurious = -13.0 * (14567.0 * s3 - 19764.0) / den;
+    // 2u6 over-determined [8; 3; 5]; at lambda_a the planes (2u3, 3u6) and (2u5, 5u6) coincide.
+    check_thesis_process(f, &pr, ["2", "6"], kept, spurious, ["3", "5"]);
+}

@@ -2,7 +2,7 @@
 //! geometric method, with its class and certificate.
 
 use super::{load_instant, CliError, Format};
-use crate::kennedy::{locate_axes, report::KennedyReport, KennedyError};
+use crate::kennedy::{locate_axes_with, report::KennedyReport, KennedyError, Options, Seed};
 use crate::report::axes_report;
 use crate::VelocityError;
 use std::path::PathBuf;
@@ -15,6 +15,11 @@ pub struct KennedyArgs {
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Table)]
     pub format: Format,
+    /// A seed for the parameter process, tried first: `I,K,J` selects the pair I-K with
+    /// `x = lambda*axis(J,K) + (1-lambda)*axis(I,J)` (link names; repeatable). E.g. the
+    /// thesis's single flyer: `--seed 6,2,3`.
+    #[arg(long, value_name = "I,K,J")]
+    pub seed: Vec<String>,
 }
 
 /// Runs `axode kennedy`. The velocity analysis is run only to fill the mobility and
@@ -22,15 +27,31 @@ pub struct KennedyArgs {
 pub fn run(args: KennedyArgs) -> Result<(), CliError> {
     let inst = load_instant(&args.file)?;
     let file = args.file.display().to_string();
+    let mut options = Options::default();
+    for s in &args.seed {
+        let ids: Vec<Option<crate::LinkId>> = s
+            .split(',')
+            .map(|n| inst.mechanism.link_id(n.trim()))
+            .collect();
+        match ids.as_slice() {
+            [Some(i), Some(k), Some(j)] => options.seeds.push(Seed {
+                pair: (*i, *k),
+                via: *j,
+            }),
+            _ => eprintln!("axode: warning: ignoring seed `{s}` (expected three link names I,K,J)"),
+        }
+    }
     // The engine's errors are the velocity analysis's input errors.
-    let table = locate_axes(&inst.mechanism, &inst.workspace).map_err(|e| CliError::Velocity {
-        file: file.clone(),
-        source: match e {
-            KennedyError::ScrewsNotSet { joint } => VelocityError::ScrewsNotSet { joint },
-            KennedyError::NonFiniteScrew { joint, index } => {
-                VelocityError::NonFiniteScrew { joint, index }
-            }
-        },
+    let table = locate_axes_with(&inst.mechanism, &inst.workspace, &options).map_err(|e| {
+        CliError::Velocity {
+            file: file.clone(),
+            source: match e {
+                KennedyError::ScrewsNotSet { joint } => VelocityError::ScrewsNotSet { joint },
+                KennedyError::NonFiniteScrew { joint, index } => {
+                    VelocityError::NonFiniteScrew { joint, index }
+                }
+            },
+        }
     })?;
     let mut ws = inst.workspace.clone();
     let axes = axes_report(

@@ -51,7 +51,7 @@ use crate::screw::Twist;
 use crate::workspace::Workspace;
 use annihilator::Subspace;
 use frame::{Frame, Vec6};
-pub use parameter::{ParameterProcess, RejectedRoot, Rejection};
+pub use parameter::{ParameterProcess, RejectedRoot, Rejection, Seed};
 use propagate::{Inputs, State};
 use serde::Serialize;
 
@@ -209,10 +209,27 @@ pub enum KennedyError {
     },
 }
 
+/// Choices the thesis leaves to the analyst.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Options {
+    /// Seeds to try first in the parameter process (the thesis's selected centres,
+    /// e.g. O62 then O72 in the single flyer); the engine falls back to its own order.
+    pub seeds: Vec<Seed>,
+}
+
 /// Locates and classifies the axis of every link pair from the joint screws in `ws`
 /// (set with [`Workspace::set_joint_screws`]); reads nothing else of the workspace
 /// (no rates, no null space). Allocates the table and its working state.
 pub fn locate_axes(mech: &Mechanism, ws: &Workspace) -> Result<KennedyTable, KennedyError> {
+    locate_axes_with(mech, ws, &Options::default())
+}
+
+/// [`locate_axes`] with explicit [`Options`].
+pub fn locate_axes_with(
+    mech: &Mechanism,
+    ws: &Workspace,
+    options: &Options,
+) -> Result<KennedyTable, KennedyError> {
     if let Some(j) = ws.unset_joint() {
         return Err(KennedyError::ScrewsNotSet {
             joint: mech.joint(j).name.clone(),
@@ -247,7 +264,7 @@ pub fn locate_axes(mech: &Mechanism, ws: &Workspace) -> Result<KennedyTable, Ken
     }
     let mut processes = Vec::new();
     while state.open() > 0 {
-        match parameter::resolve(&state, &g, processes.len()) {
+        match parameter::resolve(&state, &g, processes.len(), &options.seeds) {
             Some((s, p)) => {
                 state = s;
                 processes.push(p);

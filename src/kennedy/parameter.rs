@@ -112,59 +112,108 @@ fn oriented(a: &Vec6, b: &Vec6) -> Vec6 {
     }
 }
 
-/// Runs the process from the stalled `state` in the subalgebra `g` (dim 3), trying the
-/// open pairs with a Kennedy line as seeds in order until one gives a single consistent
-/// root. Returns the completed state and the certificate.
+/// A requested seed: the open pair `(i, k)` gets
+/// `x(lambda) = lambda * axis(via, k) + (1 - lambda) * axis(i, via)` (the thesis's
+/// general rule; e.g. the single flyer's `r62 = lambda r32 + (1 - lambda) r63` is
+/// `pair (6, 2), via 3`). Joint axes enter with the sign of the joint's screw.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Seed {
+    /// The selected pair, ordered.
+    pub pair: (LinkId, LinkId),
+    /// The intermediate whose two known axes span the pair's line.
+    pub via: LinkId,
+}
+
+/// `x / |w|` (a unit screw `[s; r x s + h s]`), or `x / |v|` for a translation.
+fn thesis_unit(x: &Vec6) -> Vec6 {
+    let w = x.fixed_rows::<3>(0).norm();
+    if w > 1e-9 * x.norm() {
+        x / w
+    } else {
+        x / x.fixed_rows::<3>(3).norm().max(Real::MIN_POSITIVE)
+    }
+}
+
+/// Runs the process from the stalled `state` in the subalgebra `g` (dim 3): the
+/// requested `seeds` first, then every open pair with a Kennedy line in order, until
+/// one gives a single consistent root. Returns the completed state and the certificate.
 pub(crate) fn resolve(
     state: &State,
     g: &Subspace,
     process: usize,
+    seeds: &[Seed],
 ) -> Option<(State, ParameterProcess)> {
     if g.dim() != 3 {
         return None;
     }
     let e = [g.vector(0), g.vector(1), g.vector(2)];
-    let seeds: Vec<usize> = (0..state.pairs.len())
+    let n = state.n;
+    let requested = seeds.iter().filter_map(|s| {
+        let (i, k, j) = (s.pair.0 .0, s.pair.1 .0, s.via.0);
+        (i < n && k < n && j < n && i != k && j != i && j != k).then_some((i, k, Some(j)))
+    });
+    let default = (0..state.pairs.len())
         .filter(|&p| {
             let s = &state.pairs[p];
             s.joint.is_none() && !s.fixed() && s.space.dim() == 2
         })
-        .collect();
-    seeds
-        .into_iter()
-        .find_map(|p| attempt(state, &e, p, process))
+        .map(|p| (state.pairs[p].a.0, state.pairs[p].b.0, None));
+    requested
+        .chain(default)
+        .find_map(|(i, k, j)| attempt(state, &e, (i, k, j), process))
 }
 
 fn attempt(
     state: &State,
     e: &[Vec6; 3],
-    p: usize,
+    (i, k, via): (usize, usize, Option<usize>),
     process: usize,
 ) -> Option<(State, ParameterProcess)> {
     let np = state.pairs.len();
+    let p = state.idx(i, k);
     let sp = &state.pairs[p];
-    let (i, k) = (sp.a.0, sp.b.0);
+    if sp.joint.is_some() || sp.fixed() || sp.space.dim() != 2 {
+        return None;
+    }
     let one = |q: usize| state.pairs[q].space.dim() == 1 && !state.pairs[q].rest;
+    let vector = |q: usize| {
+        state.pairs[q]
+            .reference
+            .unwrap_or_else(|| state.pairs[q].space.vector(0))
+    };
     // The triangle i-j-k whose two fixed axes span the seed's line.
-    let triangle = (0..state.n).filter(|&j| j != i && j != k).find(|&j| {
+    let spans = |j: usize| {
         let (pa, pb) = (state.idx(j, k), state.idx(i, j));
         one(pa)
             && one(pb)
-            && sp.space.contains(&state.pairs[pa].space.vector(0))
-            && sp.space.contains(&state.pairs[pb].space.vector(0))
-            && Subspace::span(&[
-                state.pairs[pa].space.vector(0),
-                state.pairs[pb].space.vector(0),
-            ])
-            .dim()
-                == 2
-    });
+            && sp.space.contains(&vector(pa))
+            && sp.space.contains(&vector(pb))
+            && Subspace::span(&[vector(pa), vector(pb)]).dim() == 2
+    };
+    let triangle = match via {
+        Some(j) => Some(j).filter(|&j| spans(j)),
+        None => (0..state.n).filter(|&j| j != i && j != k).find(|&j| spans(j)),
+    };
+    if via.is_some() && triangle.is_none() {
+        return None;
+    }
     let (a6, b6, between) = if let Some(j) = triangle {
         let (pa, pb) = (state.idx(j, k), state.idx(i, j));
-        let a6 = state.pairs[pa].space.vector(0);
-        let b6 = oriented(&a6, &state.pairs[pb].space.vector(0));
-        let pair = |q: usize| (state.pairs[q].a, state.pairs[q].b);
-        (a6, b6, [pair(pa), pair(pb)])
+        let (a6, b6) = (vector(pa), vector(pb));
+        // Keep the joints' own signs; orient a computed axis like the other one.
+        let (a6, b6) = match (
+            state.pairs[pa].reference.is_some(),
+            state.pairs[pb].reference.is_some(),
+        ) {
+            (true, true) => (a6, b6),
+            (false, true) => (oriented(&b6, &a6), b6),
+            _ => (a6, oriented(&a6, &b6)),
+        };
+        // Unit screws in the thesis's sense (unit angular part, else unit translation),
+        // so that lambda is the affine parameter of the centre along the line.
+        let (a6, b6) = (thesis_unit(&a6), thesis_unit(&b6));
+        let ordered = |x: usize, y: usize| (LinkId(x), LinkId(y));
+        (a6, b6, [ordered(j, k), ordered(i, j)])
     } else {
         let a6 = sp.space.vector(0);
         (a6, sp.space.vector(1), [(sp.a, sp.b), (sp.a, sp.b)])
@@ -319,7 +368,7 @@ fn attempt(
     Some((
         st,
         ParameterProcess {
-            seed: pair(p),
+            seed: (LinkId(i), LinkId(k)),
             between,
             overdetermined: pair(q),
             lines,

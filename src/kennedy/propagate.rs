@@ -46,6 +46,9 @@ pub(crate) struct PairState {
     pub rest: bool,
     /// Index of the parameter process that seeded or fixed it.
     pub process: Option<usize>,
+    /// The joint's own unit screw, with its sign (one-freedom joints): the parameter
+    /// process writes `lambda a + (1 - lambda) b` with the screws as given.
+    pub reference: Option<Vec6>,
 }
 
 impl PairState {
@@ -86,6 +89,7 @@ impl State {
                     via: Vec::new(),
                     rest: false,
                     process: None,
+                    reference: None,
                 });
             }
         }
@@ -106,6 +110,9 @@ impl State {
             // A one-freedom joint names the pair's axis; else keep the first joint.
             if p.joint.is_none() || joint.kind.dof() == 1 {
                 p.joint = Some(JointId(j));
+            }
+            if joint.kind.dof() == 1 && p.reference.is_none() {
+                p.reference = vs.first().copied();
             }
             p.class = AxisClass::Primary;
             p.mark = Some(-1);
