@@ -30,8 +30,11 @@
 //! let fx = Fixture::parse(axode::cli::DEMO_FIXTURE, "demo")?;
 //! let inst = fx.instantiate()?;
 //! let table = locate_axes(&inst.mechanism, &inst.workspace)?;
-//! let (l1, l3) = (inst.mechanism.link_id("1").unwrap(), inst.mechanism.link_id("3").unwrap());
-//! assert_eq!(table.pair(l1, l3).class, AxisClass::Direct);
+//! let id = |n: &str| inst.mechanism.link_id(n).unwrap();
+//! // The coupler's instant centre relative to the ground: direct Kennedy (via crank, rocker).
+//! let p = table.pair(id("ground"), id("coupler"));
+//! assert_eq!(p.class, AxisClass::Direct);
+//! assert_eq!(p.via, [id("crank"), id("rocker")]);
 //! assert!(table.is_complete());
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
