@@ -43,6 +43,12 @@ pub enum Rejection {
         /// The intermediates of the two coinciding lines.
         via: [LinkId; 2],
     },
+    /// At this root the seed is one of the two known axes of its line (lambda = 1 or
+    /// 0): every Kennedy line through the seed and that axis is undefined.
+    SeedOnKnownAxis {
+        /// The pair whose axis the seed would coincide with.
+        pair: (LinkId, LinkId),
+    },
     /// Propagating with this root, some triangles contradict a fixed axis.
     Contradiction {
         /// Number of contradicting triangles.
@@ -192,7 +198,9 @@ fn attempt(
     };
     let triangle = match via {
         Some(j) => Some(j).filter(|&j| spans(j)),
-        None => (0..state.n).filter(|&j| j != i && j != k).find(|&j| spans(j)),
+        None => (0..state.n)
+            .filter(|&j| j != i && j != k)
+            .find(|&j| spans(j)),
     };
     if via.is_some() && triangle.is_none() {
         return None;
@@ -307,6 +315,18 @@ fn attempt(
     let mut rejected = Vec::new();
     let mut candidates: Vec<(Real, State, (usize, usize))> = Vec::new();
     for &l in &roots {
+        if between[0] != between[1] {
+            let on = [(1.0, between[0]), (0.0, between[1])]
+                .into_iter()
+                .find(|(at, _)| (l - at).abs() <= 1e-9);
+            if let Some((_, pair)) = on {
+                rejected.push(RejectedRoot {
+                    lambda: l,
+                    why: Rejection::SeedOnKnownAxis { pair },
+                });
+                continue;
+            }
+        }
         let n: Vec<Vector3<Real>> = normals.iter().map(|v| poly::eval(v, l)).collect();
         let mut coincide = None;
         for (x, y) in [(0, 1), (0, 2), (1, 2)] {

@@ -43,7 +43,7 @@ pub struct KennedyPairReport {
 pub struct RejectedReport {
     /// The root.
     pub lambda: Real,
-    /// coincident_lines | contradiction | fewer_fixed.
+    /// coincident_lines | seed_on_known_axis | contradiction | fewer_fixed.
     pub reason: &'static str,
     /// Details (the coinciding lines' intermediates, or a count).
     pub detail: String,
@@ -171,6 +171,15 @@ impl KennedyReport {
                                 "lines via {} and {} coincide",
                                 name(via[0]),
                                 name(via[1])
+                            ),
+                        },
+                        Rejection::SeedOnKnownAxis { pair } => RejectedReport {
+                            lambda: r.lambda,
+                            reason: "seed_on_known_axis",
+                            detail: format!(
+                                "the seed coincides with the axis of {}-{}",
+                                name(pair.0),
+                                name(pair.1)
                             ),
                         },
                         Rejection::Contradiction { triangles } => RejectedReport {
