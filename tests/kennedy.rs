@@ -541,7 +541,7 @@ fn the_single_flyer_with_the_thesis_seeds_reproduces_both_quadratics() {
 }
 
 #[test]
-fn the_spherical_eight_bar_with_the_thesis_seed_keeps_the_thesis_root() {
+fn the_spherical_eight_bar_with_the_thesis_seeds_reproduces_both_quadratics() {
     // Sec. 4.4: 3u5 = lambda 4u5 + (1 - lambda) 3u4 (eq. 4.54); eq. 4.81 has the roots
     // lambda_b (kept, eq. 4.83) and lambda_a (rejected, eq. 4.82).
     let f = "spherical_eightbar_a.json";
@@ -552,4 +552,12 @@ fn the_spherical_eight_bar_with_the_thesis_seed_keeps_the_thesis_root() {
     let spurious = -13.0 * (14567.0 * s3 - 19764.0) / den;
     // 2u6 over-determined [8; 3; 5]; at lambda_a the planes (2u3, 3u6) and (2u5, 5u6) coincide.
     check_thesis_process(f, &pr, ["2", "6"], kept, spurious, ["3", "5"]);
+    // Second process: 2u7 = l* 3u7 + (1 - l*) 2u3 (eq. 4.88); 4u6 over-determined
+    // [2; 5; 7]; eq. 4.114 roots l*_b (kept, eq. 4.116) and l*_a (rejected, eq. 4.115:
+    // the planes (4u2, 2u6) and (4u7, 7u6) coincide).
+    let pr = thesis_process(f, ("2", "7"), "3");
+    let den = 365.0 * s3 - 186.0;
+    let kept = (27.0 * s3 - 212.0) / den;
+    let spurious = -0.25 * (97.0 * s3 + 678.0) / den;
+    check_thesis_process(f, &pr, ["4", "6"], kept, spurious, ["2", "7"]);
 }
