@@ -6,22 +6,24 @@
 //! Run: `cargo bench --bench kennedy` (fixtures from `$AXODE_FIXTURES` or
 //! `../shared/fixtures`).
 //!
-//! Results log (`cargo bench --bench kennedy`, release, 2-core VM shared with other
-//! builds, criterion median; 2026-12-14):
+//! Results log (`cargo bench --bench kennedy`, release, 2-core Intel Xeon VM,
+//! criterion median; 2026-12-14, final code of issue 4):
 //!
 //! | fixture | kennedy::locate_axes | velocity analysis + axis table |
 //! |---|---|---|
-//! | planar_single_flyer (8 links, parameter process) | 553 µs | 5.4 µs |
-//! | spherical_eightbar_a (8 links, parameter process) | 853 µs | 6.9 µs |
-//! | planar_sixbar (6 links, direct only) | 70 µs | 3.1 µs |
-//! | schoenflies_rhhhr (5 links, coupled stage) | 38 µs | 1.7 µs |
+//! | planar_single_flyer (8 links, parameter process) | 229 µs | 3.0 µs |
+//! | spherical_eightbar_a (8 links, parameter process) | 262 µs | 3.6 µs |
+//! | planar_sixbar (6 links, direct only) | 28 µs | 1.8 µs |
+//! | schoenflies_rhhhr (5 links, coupled stage) | 19 µs | 1.2 µs |
 //!
-//! The first version (SVD per subspace operation) took 7.0 ms / 4.2 ms on the two
-//! eight-bars; the rank-revealing pivoted QR brought that down about tenfold. The
-//! engine stays ~100x slower than the velocity analysis: it performs a few thousand
-//! 6x12 factorisations (every triangle of every pair, plus one full propagation per
-//! candidate root), where the velocity analysis factorises one matrix. It answers a
-//! different question (how the axes follow from each other), not the real-time one.
+//! History: the first version (one SVD per subspace operation) took 7.0 ms / 4.2 ms on
+//! the two eight-bars; the rank-revealing pivoted QR brought that to 0.55 / 0.85 ms on
+//! a loaded machine, and rejecting seed-on-known-axis roots before their confirming
+//! propagation to the numbers above. The engine stays ~15-75x slower than the velocity
+//! analysis: it factorises a few thousand 6x12 matrices (every triangle of every pair,
+//! plus one full propagation per candidate root), where the velocity analysis
+//! factorises one. It answers a different question (how the axes follow from each
+//! other and why), not the real-time one.
 
 use axode::axis_table::compute_axis_table;
 use axode::fixture::Fixture;
