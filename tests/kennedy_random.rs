@@ -456,3 +456,81 @@ fn random_spatial_rccc_and_7r_loops_agree_where_resolved() {
     assert!(worst < 1e-7, "worst relative error {worst:.2e}");
     eprintln!("7R loops: {resolved7} of {seven} resolved completely");
 }
+
+#[test]
+fn degenerate_geometry_never_panics_and_never_gives_nan() {
+    // Joint points from a tiny grid (coincident joints, collinear centres, parallel
+    // lines), random sliders, any mobility: the engine must return finite axes or
+    // leave pairs unresolved, and the report and the picture must stay finite.
+    let mut rng = Rng(0xabad_1dea);
+    for case in 0..150 {
+        let family = match case % 4 {
+            0 => Family::Dyads(0),
+            1 => Family::Dyads(1),
+            2 => Family::Dyads(2),
+            _ => Family::Triad,
+        };
+        let (n, joints) = topology(&mut rng, family);
+        let spherical = case % 5 == 4;
+        let mut b = MechanismBuilder::new("degenerate");
+        for l in 0..n {
+            b.link(format!("{}", l + 1));
+        }
+        let mut screws = Vec::new();
+        for (j, &(p, q)) in joints.iter().enumerate() {
+            let grid = |rng: &mut Rng| (rng.below(3) as f64 - 1.0) * 100.0;
+            let (kind, s) = if !spherical && rng.below(6) == 0 {
+                let d = vec3(grid(&mut rng), grid(&mut rng), 0.0);
+                let d = if d.norm() == 0.0 {
+                    vec3(1.0, 0.0, 0.0)
+                } else {
+                    d
+                };
+                (JointKind::Prismatic, Twist::translation_along(d))
+            } else if spherical {
+                let a = vec3(grid(&mut rng), grid(&mut rng), 100.0);
+                (
+                    JointKind::Revolute,
+                    Twist::rotation_about(a, vec3(0.0, 0.0, 0.0)),
+                )
+            } else {
+                let pt = vec3(grid(&mut rng), grid(&mut rng), 0.0);
+                (
+                    JointKind::Revolute,
+                    Twist::rotation_about(vec3(0.0, 0.0, 1.0), pt),
+                )
+            };
+            b.joint(
+                format!("J{j}"),
+                kind,
+                format!("{}", p + 1),
+                format!("{}", q + 1),
+            );
+            screws.push(s);
+        }
+        let mech = b.build().unwrap();
+        let mut ws = Workspace::new(&mech);
+        for (j, s) in screws.iter().enumerate() {
+            ws.set_joint_screws(&mech, JointId(j), &[*s]).unwrap();
+        }
+        let table = locate_axes(&mech, &ws).unwrap();
+        for p in &table.pairs {
+            if let Some(a) = p.axis {
+                let s = a.unit_screw();
+                assert!(s.is_finite(), "case {case}: {p:?}");
+            }
+        }
+        for pr in &table.processes {
+            assert!(pr.kept.is_finite() && pr.coefficients.iter().all(|c| c.is_finite()));
+        }
+        let json = axode::kennedy::report::KennedyReport::new(&mech, &table, None).to_json();
+        // (serde_json would write a NaN as null: the finiteness checks above cover it.)
+        assert!(json.contains("\"pairs\""));
+        if let Ok(svg) = axode::draw::svg(&mech, &ws, &table) {
+            assert!(
+                !svg.contains("NaN") && !svg.contains("\"inf"),
+                "case {case}"
+            );
+        }
+    }
+}
