@@ -6,7 +6,7 @@
 //! space `K(i,j)` (a joint's screw system, or an axis already found) and `^jV^k` in
 //! `K(j,k)`, then `^iV^k` lies in `K(i,j) + K(j,k)`; the Klein annihilators of those sums
 //! are linear equations on `^iS^k`, and intersecting them over the intermediates j fixes
-//! the axis once the intersection is one-dimensional ([`annihilator`], [`propagate`]).
+//! the axis once the intersection is one-dimensional ([`annihilator`]; the propagation lives in `propagate.rs`).
 //! Planar linkages give Aronhold–Kennedy (the centre lies on the line of two known
 //! centres, 3.2), spherical ones the plane of two known axes (4.1), y_u and Schönflies the
 //! line plus the pitch equation (5.4, 6.4), spatial ones the intersection of screw
@@ -16,7 +16,7 @@
 //! 1. **primary** (mark -1): the joints' screw systems;
 //! 2. **direct** (mark -2): propagation to a fixed point using only joint systems and
 //!    axes already found;
-//! 3. **coupled** ([`coupled`]): open Kennedy lines used as inputs too — the linear form
+//! 3. **coupled** (`coupled.rs`): open Kennedy lines used as inputs too — the linear form
 //!    of the Schönflies five-bars' simultaneous system;
 //! 4. **parameter process** ([`parameter`]): for planar and spherical indeterminate
 //!    linkages, one open axis on a known line/plane with parameter lambda (mark 0), a
