@@ -17,8 +17,10 @@ string b
 # infinity (pitch infinite); MOTION_REST: no relative motion at this instant.
 uint8 motion
 # CLASS_PRIMARY: a one-freedom joint joins a and b and this is its axis;
-# CLASS_SECONDARY: found by the velocity analysis; CLASS_KENNEDY / CLASS_INDETERMINATE:
-# located by the theorem of three axes directly / by the indeterminate method.
+# CLASS_KENNEDY / CLASS_INDETERMINATE: the geometric method (theorem of three axes) locates
+# it directly / only by its indeterminate process (parameter process or coupled system);
+# CLASS_SECONDARY: the geometric method leaves it unresolved, only the velocity analysis
+# finds it. Classes are those of the mechanism's first computed instant.
 uint8 axis_class
 # False only for a pair at rest with no joint of its own (direction and point are zero).
 bool has_axis

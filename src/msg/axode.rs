@@ -56,7 +56,7 @@ impl ScrewAxis {
     pub const MOTION_TRANSLATION: u8 = 1;
     /// No relative motion.
     pub const MOTION_REST: u8 = 2;
-    /// Found by the velocity analysis.
+    /// Found by the velocity analysis only (the geometric method leaves it unresolved).
     pub const CLASS_SECONDARY: u8 = 0;
     /// The axis of the one-freedom joint joining the pair.
     pub const CLASS_PRIMARY: u8 = 1;

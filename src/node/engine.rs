@@ -151,6 +151,10 @@ pub struct Engine {
     nominal_mobility: Option<usize>,
     body_link: Vec<usize>,
     frame_positions: Vec<Real>,
+    /// `ScrewAxis::CLASS_*` of every pair (pair index order) from the geometric engine,
+    /// found once per model at the first computed instant (it allocates and takes ~0.2 ms
+    /// on an eight-bar, so it is not on the per-update path).
+    classes: Option<Vec<u8>>,
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -265,6 +269,7 @@ impl Engine {
             nominal_mobility: None,
             body_link,
             frame_positions: Vec::with_capacity(model.mechanism().freedoms()),
+            classes: None,
             model,
         })
     }
@@ -412,6 +417,9 @@ impl Engine {
             velocity::solve_rates_normalized(mech, &mut self.ws)?;
         }
         compute_axis_table(mech, &mut self.ws);
+        if self.classes.is_none() {
+            self.classes = Some(kennedy_classes(mech, &self.ws));
+        }
         let c = Computed {
             mobility,
             unit_rate,
@@ -485,6 +493,10 @@ impl Engine {
     /// one-freedom joint joins it, else secondary. `~/axes` and the iceoryx2 frame
     /// both take it from here.
     pub fn pair_class(&self, a: LinkId, b: LinkId) -> u8 {
+        if let (Some(classes), true) = (&self.classes, a != b) {
+            let n = self.model.mechanism().links().len();
+            return classes[crate::mechanism::pair_index(n, a, b)];
+        }
         match self.table() {
             Some(t) if t.axis_between(a, b).primary.is_some() => ScrewAxis::CLASS_PRIMARY,
             _ => ScrewAxis::CLASS_SECONDARY,
@@ -540,6 +552,37 @@ impl Engine {
             }
         }
         Ok(())
+    }
+}
+
+/// The class of every pair by the geometric engine (thesis method): primary, direct
+/// Kennedy, indeterminate; pairs it leaves unresolved are "secondary" (found by the
+/// velocity analysis only). Falls back to primary/secondary if the engine fails.
+fn kennedy_classes(mech: &crate::Mechanism, ws: &Workspace) -> Vec<u8> {
+    use crate::kennedy::{locate_axes, AxisClass};
+    match locate_axes(mech, ws) {
+        Ok(table) => table
+            .pairs
+            .iter()
+            .map(|p| match p.class {
+                AxisClass::Primary => ScrewAxis::CLASS_PRIMARY,
+                AxisClass::Direct => ScrewAxis::CLASS_KENNEDY,
+                AxisClass::Indeterminate => ScrewAxis::CLASS_INDETERMINATE,
+                AxisClass::Unresolved => ScrewAxis::CLASS_SECONDARY,
+            })
+            .collect(),
+        Err(e) => {
+            crate::node_warn!("geometric engine failed ({e}); axis classes from the joints only");
+            mech.links()
+                .iter()
+                .enumerate()
+                .flat_map(|(a, _)| (a + 1..mech.links().len()).map(move |b| (a, b)))
+                .map(|(a, b)| match mech.joint_between(LinkId(a), LinkId(b)) {
+                    Some(_) => ScrewAxis::CLASS_PRIMARY,
+                    None => ScrewAxis::CLASS_SECONDARY,
+                })
+                .collect()
+        }
     }
 }
 

@@ -197,3 +197,17 @@ fn bad_setup_is_named() {
         .to_string()
         .contains("nowhere"));
 }
+
+#[test]
+fn axis_classes_come_from_the_geometric_engine() {
+    use crate::msg::axode::ScrewAxis;
+    let mut e = engine("planar_single_flyer.urdf", PairSelection::All);
+    e.ingest(&js(&["J12"], &[0.0], &[])).unwrap();
+    e.compute().unwrap();
+    let mech = e.model().mechanism();
+    let id = |n: &str| mech.link_id(n).unwrap();
+    // Thesis 3.3: O21 is a joint, O31 direct Kennedy, O62 only by the lambda process.
+    assert_eq!(e.pair_class(id("l1"), id("l2")), ScrewAxis::CLASS_PRIMARY);
+    assert_eq!(e.pair_class(id("l1"), id("l3")), ScrewAxis::CLASS_KENNEDY);
+    assert_eq!(e.pair_class(id("l2"), id("l6")), ScrewAxis::CLASS_INDETERMINATE);
+}
