@@ -70,8 +70,11 @@ def expected(path: Path) -> list[dict]:
     return [json.loads(l) for l in path.read_text().splitlines()]
 
 
-pytestmark = pytest.mark.skipif(not BIN.exists() or not FLYER.exists(),
-                                reason="axode_logger not built or fixtures missing")
+@pytest.fixture(autouse=True)
+def _built():
+    # A missing binary or fixture is a failure, never a silent skip.
+    assert BIN.exists(), f"axode_logger is not built at {BIN} (cargo build first)"
+    assert FLYER.exists(), f"fixture missing: {FLYER}"
 
 
 def test_rosbag2_holds_exactly_the_published_frames(tmp_path):
