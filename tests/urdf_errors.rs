@@ -317,3 +317,40 @@ fn sidecar_errors() {
         }
     );
 }
+
+#[test]
+fn a_gear_mimic_is_solved_and_constrains_the_rates() {
+    // cd (revolute about z) mimics ab: q_cd = -2 q_ab + 0.1, a gear pair.
+    let text = chain(&format!(
+        "{}<joint name=\"cd\" type=\"continuous\"><parent link=\"c\"/><child link=\"d\"/>\
+         <origin xyz=\"0.1 0 0\"/><axis xyz=\"0 0 1\"/>\
+         <mimic joint=\"ab\" multiplier=\"-2\" offset=\"0.1\"/></joint>",
+        links(&["d"])
+    ));
+    let model = load_str(&text, "inline", None).unwrap();
+    let mut solver = axode::position::PositionSolver::new(&model);
+    let rep = solver
+        .solve_named(&model, &["ab", "bc"], &[0.3, -0.2])
+        .unwrap();
+    assert!(rep.converged);
+    let q = |name: &str| solver.q()[model.joints()[model.joint_id(name).unwrap()].first_coord];
+    assert!((q("cd") - (-2.0 * 0.3 + 0.1)).abs() < 1e-12, "{}", q("cd"));
+    let mech = model.mechanism();
+    let mut ws = axode::Workspace::new(mech);
+    solver.write_screws(&model, &mut ws).unwrap();
+    let an = axode::velocity::analyse(mech, &mut ws, None).unwrap();
+    assert_eq!(an.mobility, 2, "3 revolutes, 1 coupling, no loop");
+    let ab = mech.joint_id("ab").unwrap();
+    let bc = mech.joint_id("bc").unwrap();
+    let inputs = [
+        axode::Input::unit(ab),
+        axode::Input {
+            joint: bc,
+            freedom: 0,
+            rate: 0.0,
+        },
+    ];
+    axode::velocity::solve_rates(mech, &mut ws, &inputs).unwrap();
+    let cd = mech.joint_id("cd").unwrap();
+    assert!((ws.rate_of(mech, cd, 0) + 2.0).abs() < 1e-12);
+}
