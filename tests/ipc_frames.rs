@@ -276,3 +276,100 @@ fn separate_process_subscriber_receives_every_frame() {
     assert_eq!(seqs, (0..500).collect::<Vec<_>>());
     assert_eq!(text.lines().count(), 1 + 500 * 28);
 }
+
+/// Publishes `n` single-flyer frames `gap` apart to a logger thread with `rotation` and
+/// returns its summary.
+fn record_with_rotation(
+    tag: &str,
+    rotation: axode::logger::Rotation,
+    formats: Vec<Format>,
+    n: u64,
+    gap: Duration,
+) -> axode::logger::LoggerSummary {
+    let (cfg, dir) = private_ipc(tag);
+    let config = Config {
+        ipc: cfg.clone(),
+        logger: LoggerConfig {
+            output_dir: dir.join("out"),
+            formats,
+            rotation,
+            ..LoggerConfig::default()
+        },
+    };
+    let logger = LoggerThread::spawn(config, "logger").unwrap();
+    let mut publisher = FramePublisher::new(&cfg, "pub").unwrap();
+    let mut src = flyer();
+    let mut frame = AxisFrame::zeroed();
+    for i in 0..n {
+        src.fill(i, FrameStamp::from_nanos(1_000_000 * i), &mut frame)
+            .unwrap();
+        publisher.publish(&frame).unwrap();
+        std::thread::sleep(gap);
+    }
+    assert_eq!(publisher.stats().undelivered, 0);
+    logger.stop().unwrap()
+}
+
+#[test]
+fn files_rotate_by_size_and_together_hold_every_message() {
+    let rotation = axode::logger::Rotation {
+        max_bytes: 400_000,
+        max_seconds: 0,
+    };
+    let s = record_with_rotation(
+        "rot_size",
+        rotation,
+        vec![Format::Mcap],
+        300,
+        Duration::from_micros(500),
+    );
+    assert_eq!((s.frames, s.missing), (300, 0));
+    assert!(s.files.len() >= 3, "{} files: {:?}", s.files.len(), s.files);
+    let mut total = 0;
+    for f in &s.files {
+        let bytes = std::fs::read(f).unwrap();
+        // Each file is a complete MCAP (footer and all), readable on its own.
+        let n = mcap::MessageStream::new(&bytes).unwrap().count();
+        assert!(n > 0, "{f:?} is empty");
+        total += n;
+    }
+    assert_eq!(total as u64, s.messages);
+    assert_eq!(s.messages, 300 * 9);
+}
+
+#[test]
+fn files_rotate_by_time() {
+    let rotation = axode::logger::Rotation {
+        max_bytes: 0,
+        max_seconds: 1,
+    };
+    // 2.6 s of frames: at least three files.
+    let s = record_with_rotation(
+        "rot_time",
+        rotation,
+        vec![Format::Rosbag2],
+        130,
+        Duration::from_millis(20),
+    );
+    assert_eq!((s.frames, s.missing), (130, 0));
+    assert!(s.files.len() >= 3, "{:?}", s.files);
+    let total: usize = s
+        .files
+        .iter()
+        .map(|f| {
+            mcap::MessageStream::new(&std::fs::read(f).unwrap())
+                .unwrap()
+                .count()
+        })
+        .sum();
+    assert_eq!(total as u64, s.messages);
+    // metadata.yaml names every file of the bag.
+    let meta = std::fs::read_to_string(s.files[0].parent().unwrap().join("metadata.yaml")).unwrap();
+    for f in &s.files {
+        let name = f.file_name().unwrap().to_str().unwrap();
+        assert!(
+            meta.contains(name),
+            "{name} missing from metadata.yaml:\n{meta}"
+        );
+    }
+}
