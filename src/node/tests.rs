@@ -209,5 +209,8 @@ fn axis_classes_come_from_the_geometric_engine() {
     // Thesis 3.3: O21 is a joint, O31 direct Kennedy, O62 only by the lambda process.
     assert_eq!(e.pair_class(id("l1"), id("l2")), ScrewAxis::CLASS_PRIMARY);
     assert_eq!(e.pair_class(id("l1"), id("l3")), ScrewAxis::CLASS_KENNEDY);
-    assert_eq!(e.pair_class(id("l2"), id("l6")), ScrewAxis::CLASS_INDETERMINATE);
+    assert_eq!(
+        e.pair_class(id("l2"), id("l6")),
+        ScrewAxis::CLASS_INDETERMINATE
+    );
 }
