@@ -1,8 +1,11 @@
 #!/usr/bin/env bash
 # Latency of axode_node seen from a foreign DDS peer (Cyclone DDS, Python): JointState
 # published by the peer -> MarkerArray carrying its stamp back at the peer; median and
-# p99 at 100 Hz and 1 kHz, side by side with a bare relay (`axode_node --relay`: the same
-# Rust DDS path, one marker back per JointState, no computation). Not a test.
+# p99 at 100 Hz and 1 kHz, side by side with two baselines on the same Rust DDS path:
+# `relay` (`axode_node --relay`: one marker back per JointState, nothing else) and `replay`
+# (`axode_node --replay`: every output of the node — markers, axis array, twists, frame —
+# re-stamped from the first instant, without the position and velocity analysis). The
+# difference node - replay is the cost of the computation. Not a test.
 #   benches/ros_latency.sh [URDF]        (default urdf/fourbar.urdf; release build)
 # Needs the venv of tests/run (.venv with cyclonedds). Loopback only.
 set -euo pipefail
@@ -21,8 +24,13 @@ run() { # domain mode rate count
   local domain=$1 mode=$2 rate=$3 count=$4 pid out
   if [ "$mode" = relay ]; then
     ROS_DOMAIN_ID=$domain "$bin" --relay --exit-after 120 2>/dev/null &
+  elif [ "$mode" = replay ]; then
+    # shellcheck disable=SC2086
+    ROS_DOMAIN_ID=$domain "$bin" --replay --exit-after 120 --ros-args -p "urdf_path:=$urdf" -p max_rate:=0 ${AXODE_NODE_ARGS:-} 2>/dev/null &
   else
-    ROS_DOMAIN_ID=$domain "$bin" --exit-after 120 --ros-args -p "urdf_path:=$urdf" -p max_rate:=0 2>/dev/null &
+    # AXODE_NODE_ARGS: extra node parameters, e.g. "-p ipc.enabled:=false".
+    # shellcheck disable=SC2086
+    ROS_DOMAIN_ID=$domain "$bin" --exit-after 120 --ros-args -p "urdf_path:=$urdf" -p max_rate:=0 ${AXODE_NODE_ARGS:-} 2>/dev/null &
   fi
   pid=$!
   out=$(ROS_DOMAIN_ID=$domain timeout 120 "$py" tests/python/axode_peer.py bench \
@@ -44,7 +52,7 @@ echo "|-------|-----------|-------------|------------|------------|------------|
 d=150
 for spec in "100 1000" "1000 5000"; do
   set -- $spec
-  for mode in relay node; do
+  for mode in relay replay node; do
     d=$((d + 1))
     run "$d" "$mode" "$1" "$2"
   done

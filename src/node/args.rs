@@ -29,6 +29,10 @@ pub struct NodeArgs {
     pub version: bool,
     /// `--relay`: benchmark mode, republish a MarkerArray per JointState without computation.
     pub relay: bool,
+    /// `--replay`: benchmark mode, the node's whole output path (markers, axis array,
+    /// twists, frames) re-sent for each JointState from the first computed instant, with
+    /// the new stamp but no position or velocity analysis.
+    pub replay: bool,
     /// Seconds after which the node exits by itself (`--exit-after S`, for scripts).
     pub exit_after: Option<f64>,
     /// `-r __node:=NAME`.
@@ -45,13 +49,15 @@ pub struct NodeArgs {
 
 /// Usage text.
 pub const USAGE: &str = "\
-usage: axode_node [--demo] [--relay] [--exit-after SECONDS] [--ros-args ...]
+usage: axode_node [--demo] [--relay | --replay] [--exit-after SECONDS] [--ros-args ...]
 
 The ROS 2 node of axode: the instantaneous screw axis of every selected link pair of a
 closed-chain mechanism, from /joint_states, published as markers, twists and an axis array.
 
   --demo                also publish /joint_states, driving the built-in mechanism
   --relay               benchmark baseline: answer each JointState with an empty MarkerArray
+  --replay              benchmark baseline: answer each JointState with the outputs of the
+                        first computed instant, re-stamped (every output, no analysis)
   --exit-after SECONDS  stop by itself after this long
   --ros-args ... [--]   ROS 2 arguments: -r from:=to, -r __node:=NAME, -r __ns:=/NS,
                         -p name:=value, --params-file FILE
@@ -150,6 +156,7 @@ pub fn parse(args: &[String]) -> Result<NodeArgs, ArgsError> {
                 "--ros-args" => ros = true,
                 "--demo" => out.demo = true,
                 "--relay" => out.relay = true,
+                "--replay" => out.replay = true,
                 "-h" | "--help" => out.help = true,
                 "-V" | "--version" => out.version = true,
                 "--exit-after" => {

@@ -331,6 +331,13 @@ fn run(args: args::NodeArgs) -> Result<(), String> {
                 stats.published += 1;
                 continue;
             }
+            if args.replay && engine.as_ref().is_some_and(|e| e.computed().is_some()) {
+                // Benchmark baseline: the same outputs, re-stamped, no analysis.
+                stamp = js.header.stamp;
+                received_at = Instant::now();
+                dirty = true;
+                continue;
+            }
             let Some(e) = engine.as_mut() else {
                 throttle.warn("nomodel", Duration::from_secs(5), || {
                     "no robot description yet: joint states are ignored".into()
@@ -362,7 +369,11 @@ fn run(args: args::NodeArgs) -> Result<(), String> {
             dirty = false;
             last_compute = Some(now);
             if let Some(e) = engine.as_mut() {
-                match e.compute() {
+                let result = match e.computed() {
+                    Some(c) if args.replay => Ok(c),
+                    _ => e.compute(),
+                };
+                match result {
                     Ok(c) => {
                         let header = Header {
                             stamp,
