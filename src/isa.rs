@@ -59,6 +59,40 @@ impl MotionScale {
     }
 }
 
+/// Centre and characteristic length of a mechanism from its joint screws: the centroid of
+/// the foot points of the rotational screws and their largest distance from it. With
+/// concurrent axes (spherical chains) or translations only there is no length: any is
+/// right as long as it is not below the rounding of the coordinates, so the length is
+/// never below `max(1, 1e-6 |centre|)` in that case. The velocity analysis and the
+/// geometric engine both judge rank and zero on this scale.
+pub fn extent_of_screws<'a>(screws: impl Iterator<Item = &'a Twist> + Clone) -> (Vec3, Real) {
+    let (mut centre, mut count) = (Vec3::zeros(), 0usize);
+    for s in screws.clone() {
+        let w2 = s.w.norm_squared();
+        if w2 > 0.0 {
+            centre += s.w.cross(&s.v) / w2;
+            count += 1;
+        }
+    }
+    if count > 0 {
+        centre /= count as Real;
+    }
+    let mut length: Real = 0.0;
+    for s in screws {
+        let w2 = s.w.norm_squared();
+        if w2 > 0.0 {
+            length = length.max((s.w.cross(&s.v) / w2 - centre).norm());
+        }
+    }
+    let floor = 1e-6 * centre.norm().max(1.0);
+    let length = if length > floor && length.is_finite() {
+        length
+    } else {
+        floor.max(1.0)
+    };
+    (centre, length)
+}
+
 /// The kind of relative motion of a pair at an instant.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize)]
 #[serde(rename_all = "lowercase")]

@@ -213,33 +213,8 @@ pub fn analyse(
     let loop_rows = 6 * mech.loops().len();
     let m = mech.constraint_rows();
 
-    // Centre and size: centroid of the foot points of the rotational screws.
-    let (mut centre, mut count) = (Vec3::zeros(), 0usize);
-    for s in &ws.screws {
-        let w2 = s.w.norm_squared();
-        if w2 > 0.0 {
-            centre += s.w.cross(&s.v) / w2;
-            count += 1;
-        }
-    }
-    if count > 0 {
-        centre /= count as Real;
-    }
-    let mut length: Real = 0.0;
-    for s in &ws.screws {
-        let w2 = s.w.norm_squared();
-        if w2 > 0.0 {
-            length = length.max((s.w.cross(&s.v) / w2 - centre).norm());
-        }
-    }
-    // With concurrent axes (spherical chains) or translations only there is no length:
-    // any is right as long as it is not below the rounding of the coordinates.
-    let floor = 1e-6 * centre.norm().max(1.0);
-    let length = if length > floor {
-        length
-    } else {
-        floor.max(1.0)
-    };
+    // Centre and size of the mechanism (centroid of the joint axes and its radius).
+    let (centre, length) = crate::isa::extent_of_screws(ws.screws.iter());
 
     // Column scales: each scaled column has a largest part of 1.
     for (c, s) in ws.screws.iter().enumerate() {

@@ -28,30 +28,7 @@ pub struct Frame {
 impl Frame {
     /// The frame of a set of joint screws (the same rule as the velocity analysis).
     pub fn of_screws<'a>(screws: impl Iterator<Item = &'a Twist> + Clone) -> Frame {
-        let (mut centre, mut count) = (Vec3::zeros(), 0usize);
-        for s in screws.clone() {
-            let w2 = s.w.norm_squared();
-            if w2 > 0.0 {
-                centre += s.w.cross(&s.v) / w2;
-                count += 1;
-            }
-        }
-        if count > 0 {
-            centre /= count as Real;
-        }
-        let mut length: Real = 0.0;
-        for s in screws {
-            let w2 = s.w.norm_squared();
-            if w2 > 0.0 {
-                length = length.max((s.w.cross(&s.v) / w2 - centre).norm());
-            }
-        }
-        let floor = 1e-6 * centre.norm().max(1.0);
-        let length = if length > floor && length.is_finite() {
-            length
-        } else {
-            floor.max(1.0)
-        };
+        let (centre, length) = crate::isa::extent_of_screws(screws);
         Frame { centre, length }
     }
 

@@ -23,25 +23,7 @@ pub enum TwistPairs {
     All,
 }
 
-/// The ROS name token of a link, the node's rule (`node::names::token`, issue 5):
-/// characters other than `[A-Za-z0-9_]` become `_`, a leading digit gets a `_` in front,
-/// so the logger's twist topics are the node's.
-pub fn name_token(link: &str) -> String {
-    let mut s: String = link
-        .chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || c == '_' {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect();
-    if s.is_empty() || s.starts_with(|c: char| c.is_ascii_digit()) {
-        s.insert(0, '_');
-    }
-    s
-}
+pub use crate::msg::name_token;
 
 /// The frame's link name `i`, or `link<i>` when the frame lacks it.
 pub fn link_name(frame: &AxisFrame, i: u16) -> String {

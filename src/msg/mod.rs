@@ -42,6 +42,26 @@ pub trait RosMessage: serde::Serialize + serde::de::DeserializeOwned {
     }
 }
 
+/// A link name made into a valid ROS name token (for topic names such as
+/// `~/twist/<a>/<b>`): characters other than `[A-Za-z0-9_]` become `_`, a leading digit
+/// (or an empty name) gets a `_` in front. The node and the logger share this rule.
+pub fn name_token(link: &str) -> String {
+    let mut s: String = link
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '_' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    if s.is_empty() || s.starts_with(|c: char| c.is_ascii_digit()) {
+        s.insert(0, '_');
+    }
+    s
+}
+
 /// Serialises `msg` as a ROS 2 CDR payload: the encapsulation header `00 01 00 00`
 /// (CDR, little endian) followed by the body, as rosbag2 stores it.
 pub fn to_cdr<M: serde::Serialize>(msg: &M) -> Result<Vec<u8>, CdrError> {

@@ -21,24 +21,7 @@ pub fn valid_token(s: &str) -> bool {
         && s.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
 }
 
-/// A link name made into a valid name token: other characters become `_`, a leading
-/// digit gets a `_` in front.
-pub fn token(s: &str) -> String {
-    let mut t: String = s
-        .chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || c == '_' {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect();
-    if t.is_empty() || t.starts_with(|c: char| c.is_ascii_digit()) {
-        t.insert(0, '_');
-    }
-    t
-}
+pub use crate::msg::name_token as token;
 
 impl Names {
     /// Checks the node name and namespace.
