@@ -50,7 +50,8 @@ echo "axode_node latency ($bin), $urdf, $(nproc) cores, $(date -u +%Y-%m-%dT%H:%
 echo "| mode  |   rate    | received    |  median    |   p99      |   max      |"
 echo "|-------|-----------|-------------|------------|------------|------------|"
 d=150
-for spec in "100 1000" "1000 5000"; do
+# AXODE_BENCH_N100 / AXODE_BENCH_N1000: samples per run (default 1000 and 5000).
+for spec in "100 ${AXODE_BENCH_N100:-1000}" "1000 ${AXODE_BENCH_N1000:-5000}"; do
   set -- $spec
   for mode in relay replay node; do
     d=$((d + 1))
