@@ -346,15 +346,7 @@ impl PositionSolver {
                 residual_into(model, &self.wq, &self.wsph, &self.tposes, &mut self.r);
                 report.initial_residual = norm(&self.r);
             }
-            let (ok, res, it) = self.iterate(model);
-            report.iterations += it;
-            report.residual = res;
-            if !ok {
-                return Err(PositionError::NotConverged {
-                    iterations: report.iterations,
-                    residual: res,
-                });
-            }
+            self.iterate_into(model, &mut report)?;
         }
         report.converged = true;
         self.commit(model);
@@ -366,18 +358,30 @@ impl PositionSolver {
         model: &KinematicModel,
         mut report: SolveReport,
     ) -> Result<SolveReport, PositionError> {
-        let (ok, res, it) = self.iterate(model);
-        report.iterations += it;
-        report.residual = res;
-        if !ok {
-            return Err(PositionError::NotConverged {
-                iterations: report.iterations,
-                residual: res,
-            });
-        }
+        self.iterate_into(model, &mut report)?;
         report.converged = true;
         self.commit(model);
         Ok(report)
+    }
+
+    /// One Newton/LM run from the working state, accumulated into `report`; an error
+    /// (the committed state untouched) when it does not converge.
+    fn iterate_into(
+        &mut self,
+        model: &KinematicModel,
+        report: &mut SolveReport,
+    ) -> Result<(), PositionError> {
+        let (ok, res, it) = self.iterate(model);
+        report.iterations += it;
+        report.residual = res;
+        if ok {
+            Ok(())
+        } else {
+            Err(PositionError::NotConverged {
+                iterations: report.iterations,
+                residual: res,
+            })
+        }
     }
 
     fn commit(&mut self, model: &KinematicModel) {
