@@ -9,33 +9,18 @@
 //! The Python interpreter is `$AXODE_PYTHON`, else `.venv/bin/python`.
 #![cfg(feature = "ros")]
 
+#[path = "common/ros.rs"]
+mod ros_common;
 use axode::axis_table::compute_axis_table;
 use axode::isa::line_distance;
-use axode::math::{vec3, Vec3};
 use axode::position::PositionSolver;
 use axode::velocity::{self, Input};
 use axode::{Isa, Workspace};
+use ros_common::{js, python, root, v3};
 use serde_json::{json, Value};
 use std::io::{Read, Write};
-use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn python() -> PathBuf {
-    if let Some(p) = std::env::var_os("AXODE_PYTHON") {
-        return p.into();
-    }
-    let p = root().join(".venv/bin/python");
-    assert!(
-        p.exists(),
-        "no Python with cyclonedds: run tests/run (it creates .venv) or set AXODE_PYTHON"
-    );
-    p
-}
 
 /// A running node; killed (SIGTERM) and reaped on drop if still running.
 struct Node {
@@ -169,18 +154,6 @@ fn peer(domain: u16, spec: &Value, timeout: Duration) -> Value {
     }
     let s = reader.join().unwrap();
     serde_json::from_str(s.trim()).unwrap_or_else(|e| panic!("peer output {s:?}: {e}"))
-}
-
-fn js(stamp: [u32; 2], names: &[&str], pos: &[f64], vel: &[f64]) -> Value {
-    json!({"stamp": stamp, "name": names, "position": pos, "velocity": vel})
-}
-
-fn v3(v: &Value) -> Vec3 {
-    vec3(
-        v["x"].as_f64().unwrap(),
-        v["y"].as_f64().unwrap(),
-        v["z"].as_f64().unwrap(),
-    )
 }
 
 /// The library's answer for a sequence of (partial) joint states, the last one being the

@@ -11,8 +11,10 @@
 //! `$AXODE_PYTHON`, else `.venv/bin/python`.
 #![cfg(all(feature = "ros", feature = "ipc"))]
 
+#[path = "common/ros.rs"]
+mod ros_common;
 use axode::isa::line_distance;
-use axode::math::{vec3, Vec3};
+use ros_common::{js, python, root, v3};
 use serde_json::{json, Value};
 use std::collections::BTreeMap;
 use std::io::{BufRead, BufReader, Read, Write};
@@ -20,22 +22,6 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn python() -> PathBuf {
-    if let Some(p) = std::env::var_os("AXODE_PYTHON") {
-        return p.into();
-    }
-    let p = root().join(".venv/bin/python");
-    assert!(
-        p.exists(),
-        "no Python with cyclonedds and rosbags: run tests/run (it creates .venv) or set AXODE_PYTHON"
-    );
-    p
-}
 
 /// Collects a pipe into a shared string on a thread.
 fn collect(mut r: impl Read + Send + 'static) -> Arc<Mutex<String>> {
@@ -330,10 +316,6 @@ fn the_bag(out: &Path) -> PathBuf {
     dirs[0].clone()
 }
 
-fn js(stamp: [u32; 2], names: &[&str], pos: &[f64], vel: &[f64]) -> Value {
-    json!({"stamp": stamp, "name": names, "position": pos, "velocity": vel})
-}
-
 /// The peer's steps: a first state until the node answers (discovery), then `count`
 /// states at `rate` Hz stamped (2, i), then the last one's answer awaited.
 fn stream_spec(count: u32, rate: f64) -> Value {
@@ -360,14 +342,6 @@ fn stamp_of(header: &Value) -> [u64; 2] {
         header["stamp"]["sec"].as_u64().unwrap(),
         header["stamp"]["nanosec"].as_u64().unwrap(),
     ]
-}
-
-fn v3(v: &Value) -> Vec3 {
-    vec3(
-        v["x"].as_f64().unwrap(),
-        v["y"].as_f64().unwrap(),
-        v["z"].as_f64().unwrap(),
-    )
 }
 
 /// The node's `~/axes` as the peer received them, by stamp.
