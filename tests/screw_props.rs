@@ -23,6 +23,10 @@ fn pose() -> impl Strategy<Value = Iso3> {
 }
 
 proptest! {
+    // A random spatial 4R chain is mostly rigid (mobility 0, rejected): allow the rejects
+    // that a large PROPTEST_CASES brings.
+    #![proptest_config(ProptestConfig { max_global_rejects: 1 << 20, ..ProptestConfig::default() })]
+
     #[test]
     fn klein_and_killing_are_invariant_under_rigid_transforms(a in twist(), b in twist(), t in pose()) {
         let (ta, tb) = (a.transformed(&t), b.transformed(&t));
@@ -115,12 +119,20 @@ proptest! {
         prop_assume!(solved);
         compute_axis_table(&mech, &mut ws);
         let table = axis_table(&mech, &ws);
+        // Rounding is relative to the terms added, not to their sum: near a singular
+        // instant the rates are large and the link twists cancel. Every link twist is a sum
+        // of joint twists along the tree, so the sum of all |rate * screw| bounds them.
+        let mut chain_scale = 1.0;
+        for (j, joint) in mech.joints().iter().enumerate() {
+            let screws = ws.joint_screws(&mech, JointId(j));
+            for (s, c) in screws.iter().zip(joint.freedoms()) { chain_scale += (*s * ws.rates()[c]).magnitude(1.0); }
+        }
         let ids: Vec<_> = mech.links().iter().map(|l| mech.link_id(&l.name).unwrap()).collect();
         for &i in &ids { for &j in &ids { for &k in &ids {
             if i == j || j == k || i == k { continue; }
             let lhs = table.twist_between(i, k);
             let rhs = table.twist_between(i, j) + table.twist_between(j, k);
-            prop_assert!((lhs - rhs).magnitude(1.0) < 1e-12 * (1.0 + lhs.magnitude(1.0)));
+            prop_assert!((lhs - rhs).magnitude(1.0) < 1e-12 * chain_scale, "{i:?} {j:?} {k:?}: chain scale {chain_scale:e}");
         }}}
         // Each joint's relative twist is a combination of its own screws (Klein-orthogonal
         // to every screw reciprocal to them): check by least squares residual.
@@ -130,7 +142,7 @@ proptest! {
             let rates: Vec<Real> = joint.freedoms().map(|c| ws.rates()[c]).collect();
             let mut rebuilt = Twist::ZERO;
             for (s, r) in screws.iter().zip(&rates) { rebuilt += *s * *r; }
-            prop_assert!((rebuilt - t).magnitude(1.0) < 1e-12 * (1.0 + t.magnitude(1.0)));
+            prop_assert!((rebuilt - t).magnitude(1.0) < 1e-12 * chain_scale, "joint {j}: chain scale {chain_scale:e}");
         }
     }
 }
