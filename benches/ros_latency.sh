@@ -33,8 +33,9 @@ run() { # domain mode rate count
     ROS_DOMAIN_ID=$domain "$bin" --exit-after 120 --ros-args -p "urdf_path:=$urdf" -p max_rate:=0 ${AXODE_NODE_ARGS:-} 2>/dev/null &
   fi
   pid=$!
+  # AXODE_BENCH_DECODE=1: the peer deserializes every MarkerArray and takes ~/axes too.
   out=$(ROS_DOMAIN_ID=$domain timeout 120 "$py" tests/python/axode_peer.py bench \
-        --rate "$rate" --count "$count" --joint "$joint" || true)
+        --rate "$rate" --count "$count" --joint "$joint" ${AXODE_BENCH_DECODE:+--decode} || true)
   kill -TERM "$pid" 2>/dev/null || true
   wait "$pid" 2>/dev/null || true
   "$py" - "$out" "$mode" <<'PY'

@@ -690,3 +690,58 @@ fn namespace_remaps_and_params_file() {
     assert!(node.stop("TERM"));
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// The one wire difference between the Jazzy and the Humble build (cargo feature
+/// `humble`): the Gid of rmw_dds_common, 24 bytes in Humble and 16 from Iron on, in the
+/// `ros_discovery_info` that `ros2 node list` reads. The Cyclone peer decodes it with
+/// the layout of the distro this test was built for and finds the node with its
+/// namespace, readers and writers; with the other layout nothing decodes (Cyclone drops
+/// the samples that do not fit the type when they arrive, or the peer rejects them).
+#[test]
+fn discovery_info_has_the_gid_layout_of_the_built_distro() {
+    let domain = 177;
+    let (right, wrong): (usize, usize) = if cfg!(feature = "humble") && !cfg!(feature = "jazzy") {
+        (24, 16)
+    } else {
+        (16, 24)
+    };
+    let mut node = Node::start(
+        domain,
+        &[
+            "--ros-args",
+            "-r",
+            "__ns:=/rig",
+            "-p",
+            "urdf_path:=urdf/fourbar.urdf",
+        ],
+    );
+    let spec = |gid: usize, timeout: u32| {
+        json!({"node": "/rig/axode", "steps": [
+            {"discovery_info": {"gid_size": gid, "node": "axode", "timeout": timeout}},
+        ]})
+    };
+    let r = peer(domain, &spec(right, 20), T);
+    let info = &r["discovery_info"];
+    let nodes = info["nodes"].as_array().unwrap();
+    assert!(
+        !nodes.is_empty(),
+        "the node is not in ros_discovery_info: {info}"
+    );
+    let n = &nodes[0];
+    assert_eq!(n["namespace"], "/rig", "{info}");
+    // Readers: joint_states and robot_description at least; writers: markers, axes and
+    // one twist per selected pair (six for the four-bar).
+    assert!(n["readers"].as_u64().unwrap() >= 2, "{info}");
+    assert!(n["writers"].as_u64().unwrap() >= 8, "{info}");
+    assert_eq!(n["participant_gid"].as_array().unwrap().len(), right);
+    // The node is up and its discovery info is transient local: a late reader with the
+    // right layout gets it at once (above); with the wrong one nothing decodes.
+    let r = peer(domain, &spec(wrong, 5), T);
+    let info = &r["discovery_info"];
+    assert!(
+        info["nodes"].as_array().unwrap().is_empty(),
+        "decoded with the other distro's Gid layout: {info}"
+    );
+    assert_eq!(info["decoded"], 0, "{info}");
+    assert!(node.stop("TERM"));
+}

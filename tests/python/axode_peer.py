@@ -5,7 +5,7 @@ names, reliable/volatile/keep-last-10 like rclpy's default publisher) and record
 node publishes (markers, axes, twists). Loopback only.
 
     axode_peer.py script < SPEC.json        run steps, print a JSON report
-    axode_peer.py bench --rate HZ --count N [--markers-topic T]   latency, JSON report
+    axode_peer.py bench --rate HZ --count N [--decode]   latency, JSON report
 
 SPEC: {"node": "/axode", "twists": ["ground/crank"], "record_all": ["axes"], "steps": [...]}
 ("record_all": every message of those keys goes into report["all"][key], by stamp) with steps
@@ -27,6 +27,7 @@ JS: {"stamp": [sec, nanosec], "name": [...], "position": [...], "velocity": [...
 
 import json
 import os
+import struct
 import sys
 import time
 
@@ -46,6 +47,7 @@ def _cyclone_config():
 
 _cyclone_config()
 
+from cyclonedds._clayer import ddspy_take  # noqa: E402
 from cyclonedds.core import Policy, Qos, ReadCondition, SampleState, ViewState, InstanceState, WaitSet  # noqa: E402
 from cyclonedds.domain import DomainParticipant  # noqa: E402
 from cyclonedds.pub import DataWriter  # noqa: E402
@@ -84,12 +86,25 @@ LATCHED = Qos(
 )
 
 
+def cdr_marker_array_stamp(data):
+    """The stamp of the first marker of a CDR-serialized MarkerArray, or None if empty.
+    Layout after the 4-byte encapsulation header (CDR_LE 00 01 / CDR_BE 00 00): uint32
+    marker count, then the first Marker's header.stamp (int32 sec, uint32 nanosec)."""
+    if len(data) < 8:
+        return None
+    endian = "<" if data[1] & 1 else ">"
+    (count,) = struct.unpack_from(endian + "I", data, 4)
+    if count == 0 or len(data) < 16:
+        return None
+    return struct.unpack_from(endian + "iI", data, 8)
+
+
 def stamp_of(st):
     return (st.sec, st.nanosec)
 
 
 class Peer:
-    def __init__(self, node="/axode", twists=(), js_topic="/joint_states"):
+    def __init__(self, node="/axode", twists=(), js_topic="/joint_states", axes=True, raw_markers=False):
         domain = int(os.environ.get("ROS_DOMAIN_ID", "0"))
         self.dp = DomainParticipant(domain)
         node = node.rstrip("/")
@@ -100,7 +115,12 @@ class Peer:
         self.readers = {}
         self.types = {}
         self._add("markers", f"rt{node}/markers", R.MarkerArray)
-        self._add("axes", f"rt{node}/axes", R.ScrewAxisArray)
+        if axes:
+            self._add("axes", f"rt{node}/axes", R.ScrewAxisArray)
+        # raw_markers: take the serialized MarkerArray and read only the first marker's
+        # stamp from its CDR bytes (the latency benchmark measures the node, not Python's
+        # deserializer, which at 1 kHz would be the bottleneck).
+        self.raw_markers = raw_markers
         for pair in twists:
             self._add("twist:" + pair, f"rt{node}/twist/{pair}", R.TwistStamped)
         self.seen = {k: {} for k in self.readers}  # key -> stamp -> message (latest)
@@ -128,6 +148,9 @@ class Peer:
         got = 0
         now = time.monotonic()
         for key, r in self.readers.items():
+            if key == "markers" and self.raw_markers:
+                got += self._take_raw_markers(r, now)
+                continue
             while True:
                 batch = r.take(N=256)
                 if not batch:
@@ -145,6 +168,22 @@ class Peer:
                         if key in self.keep_all:
                             self.all.setdefault(key, {})[st] = m
         return got
+
+    def _take_raw_markers(self, reader, now):
+        got = 0
+        mask = SampleState.Any | ViewState.Any | InstanceState.Any
+        while True:
+            batch = ddspy_take(reader._ref, mask, 256)
+            if isinstance(batch, int) or not batch:
+                return got
+            for data, info in batch:
+                if not info.valid_data:
+                    continue
+                got += 1
+                self.counts["markers"] += 1
+                st = cdr_marker_array_stamp(data)
+                if st is not None:
+                    self.arrival["markers"].setdefault(st, now)
 
     def answered(self, st):
         return all(st in self.arrival[k] for k in self.readers)
@@ -225,6 +264,10 @@ def run_script(spec):
                     js["velocity"] = [b["velocity"]] * len(b["name"])
                 peer.publish(js)
                 t_next += period
+        elif "discovery_info" in step:
+            d = step["discovery_info"]
+            report["discovery_info"] = read_discovery_info(peer.dp, d["gid_size"], d["node"],
+                                                           d.get("timeout", 10))
         elif "sleep" in step:
             end = time.monotonic() + step["sleep"]
             while time.monotonic() < end:
@@ -244,6 +287,43 @@ def run_script(spec):
     return report
 
 
+def read_discovery_info(dp, gid_size, node_name, timeout):
+    """Reads `ros_discovery_info` (rmw_dds_common/ParticipantEntitiesInfo, reliable,
+    transient local, as every rmw publishes it) decoding the Gid as `gid_size` bytes: 24 in
+    Humble, 16 from Iron on. Returns the entries naming `node_name`, the samples decoded
+    and the samples that did not decode with that layout."""
+    T = R.participant_entities_info(gid_size)
+    reader = DataReader(dp, Topic(dp, "ros_discovery_info", T), qos=LATCHED)
+    mask = SampleState.Any | ViewState.Any | InstanceState.Any
+    out = {"gid_size": gid_size, "decoded": 0, "undecodable": 0, "nodes": []}
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline and not out["nodes"]:
+        time.sleep(0.05)
+        batch = ddspy_take(reader._ref, mask, 64)
+        if isinstance(batch, int):
+            continue
+        for data, info in batch:
+            if not info.valid_data:
+                continue
+            try:
+                msg = T.deserialize(data)
+                # A wrong Gid size shifts every later field: the sequence lengths read
+                # then are garbage, so the whole sample must consume exactly its bytes.
+                if len(msg.serialize()) != len(data):
+                    raise ValueError("trailing bytes")
+            except Exception:  # noqa: BLE001 - any decoding failure counts the same
+                out["undecodable"] += 1
+                continue
+            out["decoded"] += 1
+            for n in msg.node_entities_info_seq:
+                if n.node_name == node_name:
+                    out["nodes"].append({"namespace": n.node_namespace, "name": n.node_name,
+                                         "readers": len(n.reader_gid_seq),
+                                         "writers": len(n.writer_gid_seq),
+                                         "participant_gid": list(msg.gid.data)})
+    return out
+
+
 def run_bench(args):
     """Publishes `count` JointStates at `rate` Hz after a warm-up and reports the
     latency from publication to the arrival of the marker array carrying its stamp."""
@@ -255,8 +335,11 @@ def run_bench(args):
     ap.add_argument("--node", default="/axode")
     ap.add_argument("--joint", default="crank_joint")
     ap.add_argument("--warmup", type=int, default=50)
+    ap.add_argument("--decode", action="store_true",
+                    help="deserialize every MarkerArray and subscribe to ~/axes too, as an "
+                         "rclpy node listening to both would (Python-bound at 1 kHz)")
     a = ap.parse_args(args)
-    peer = Peer(a.node)
+    peer = Peer(a.node, axes=a.decode, raw_markers=not a.decode)
     # Discovery: repeat until the first reply.
     st0 = (1, 0)
     deadline = time.monotonic() + 30

@@ -180,3 +180,38 @@ class ScrewAxisArray(IdlStruct, typename=_n("axode_msgs", "ScrewAxisArray")):
     mobility: t.uint32 = 0
     unit_rate: bool = False
     axes: t.sequence[ScrewAxis] = field(default_factory=list)
+
+
+_ENTITIES_INFO = {}
+
+
+def participant_entities_info(gid_size):
+    """rmw_dds_common/msg/ParticipantEntitiesInfo with a Gid of `gid_size` bytes (24 in
+    Humble, 16 from Iron on); one set of classes per size."""
+    if gid_size in _ENTITIES_INFO:
+        return _ENTITIES_INFO[gid_size]
+
+    def _c(name):
+        return f"rmw_dds_common::msg::dds_::{name}_"
+
+    @dataclass
+    @annotate.final
+    class Gid(IdlStruct, typename=_c("Gid")):
+        data: t.array[t.uint8, gid_size] = field(default_factory=lambda: [0] * gid_size)
+
+    @dataclass
+    @annotate.final
+    class NodeEntitiesInfo(IdlStruct, typename=_c("NodeEntitiesInfo")):
+        node_namespace: t.bounded_str[256] = ""
+        node_name: t.bounded_str[256] = ""
+        reader_gid_seq: t.sequence[Gid] = field(default_factory=list)
+        writer_gid_seq: t.sequence[Gid] = field(default_factory=list)
+
+    @dataclass
+    @annotate.final
+    class ParticipantEntitiesInfo(IdlStruct, typename=_c("ParticipantEntitiesInfo")):
+        gid: Gid = field(default_factory=Gid)
+        node_entities_info_seq: t.sequence[NodeEntitiesInfo] = field(default_factory=list)
+
+    _ENTITIES_INFO[gid_size] = ParticipantEntitiesInfo
+    return ParticipantEntitiesInfo
