@@ -157,6 +157,108 @@ pub struct Engine {
     classes: Option<Vec<u8>>,
 }
 
+/// The base link and the selected pairs of a model (what [`Engine::new`] and
+/// [`Engine::reselect`] check and set).
+#[derive(Debug)]
+struct Selection {
+    base_link: usize,
+    base_frame: String,
+    pairs: Vec<SelectedPair>,
+    body_link: Vec<usize>,
+}
+
+fn select(
+    model: &KinematicModel,
+    base_frame: &str,
+    pairs: &PairSelection,
+) -> Result<Selection, SetupError> {
+    let root = model.root();
+    let base_link = if base_frame.is_empty() {
+        root
+    } else {
+        model
+            .link_id(base_frame)
+            .ok_or_else(|| SetupError::BaseFrame(base_frame.to_string()))?
+    };
+    let base_frame = model.links()[base_link].name.clone();
+    let mech = model.mechanism();
+    let nb = mech.links().len();
+    // A URDF link of each body (the one the body is named after).
+    let body_link: Vec<usize> = (0..nb)
+        .map(|b| {
+            model
+                .link_id(&mech.link(LinkId(b)).name)
+                .unwrap_or_else(|| {
+                    (0..model.links().len())
+                        .find(|&l| model.body_of(l) == b)
+                        .unwrap_or(root)
+                })
+        })
+        .collect();
+    let body = |name: &str, pair: &str| -> Result<LinkId, SetupError> {
+        let l = model.link_id(name).ok_or_else(|| SetupError::UnknownLink {
+            pair: pair.to_string(),
+            link: name.to_string(),
+        })?;
+        Ok(LinkId(model.body_of(l)))
+    };
+    let shown: Vec<String> = model.default_links();
+    let mut selected = Vec::new();
+    match pairs {
+        PairSelection::All => {
+            for (i, a) in shown.iter().enumerate() {
+                for b in &shown[i + 1..] {
+                    let (la, lb) = (body(a, a)?, body(b, b)?);
+                    if la != lb {
+                        selected.push(SelectedPair {
+                            a: la,
+                            b: lb,
+                            a_name: a.clone(),
+                            b_name: b.clone(),
+                        });
+                    }
+                }
+            }
+        }
+        PairSelection::Ground => {
+            let g = LinkId(model.body_of(base_link));
+            let gname = mech.link(g).name.clone();
+            for b in &shown {
+                let lb = body(b, b)?;
+                if lb != g {
+                    selected.push(SelectedPair {
+                        a: g,
+                        b: lb,
+                        a_name: gname.clone(),
+                        b_name: b.clone(),
+                    });
+                }
+            }
+        }
+        PairSelection::Explicit(list) => {
+            for (a, b) in list {
+                let label = format!("{a}/{b}");
+                let (la, lb) = (body(a, &label)?, body(b, &label)?);
+                if la == lb {
+                    return Err(SetupError::SameBody(label));
+                }
+                selected.push(SelectedPair {
+                    a: la,
+                    b: lb,
+                    a_name: a.clone(),
+                    b_name: b.clone(),
+                });
+            }
+        }
+    }
+    Ok(Selection {
+        base_link,
+        base_frame,
+        pairs: selected,
+        body_link,
+    })
+}
+
 #[derive(Clone, Copy, Debug)]
 struct Measured {
     joint: usize,
@@ -172,85 +274,12 @@ impl Engine {
         base_frame: &str,
         pairs: &PairSelection,
     ) -> Result<Engine, SetupError> {
-        let root = model.root();
-        let base_link = if base_frame.is_empty() {
-            root
-        } else {
-            model
-                .link_id(base_frame)
-                .ok_or_else(|| SetupError::BaseFrame(base_frame.to_string()))?
-        };
-        let base_frame = model.links()[base_link].name.clone();
-        let mech = model.mechanism();
-        let nb = mech.links().len();
-        // A URDF link of each body (the one the body is named after).
-        let body_link: Vec<usize> = (0..nb)
-            .map(|b| {
-                model
-                    .link_id(&mech.link(LinkId(b)).name)
-                    .unwrap_or_else(|| {
-                        (0..model.links().len())
-                            .find(|&l| model.body_of(l) == b)
-                            .unwrap_or(root)
-                    })
-            })
-            .collect();
-        let body = |name: &str, pair: &str| -> Result<LinkId, SetupError> {
-            let l = model.link_id(name).ok_or_else(|| SetupError::UnknownLink {
-                pair: pair.to_string(),
-                link: name.to_string(),
-            })?;
-            Ok(LinkId(model.body_of(l)))
-        };
-        let shown: Vec<String> = model.default_links();
-        let mut selected = Vec::new();
-        match pairs {
-            PairSelection::All => {
-                for (i, a) in shown.iter().enumerate() {
-                    for b in &shown[i + 1..] {
-                        let (la, lb) = (body(a, a)?, body(b, b)?);
-                        if la != lb {
-                            selected.push(SelectedPair {
-                                a: la,
-                                b: lb,
-                                a_name: a.clone(),
-                                b_name: b.clone(),
-                            });
-                        }
-                    }
-                }
-            }
-            PairSelection::Ground => {
-                let g = LinkId(model.body_of(base_link));
-                let gname = mech.link(g).name.clone();
-                for b in &shown {
-                    let lb = body(b, b)?;
-                    if lb != g {
-                        selected.push(SelectedPair {
-                            a: g,
-                            b: lb,
-                            a_name: gname.clone(),
-                            b_name: b.clone(),
-                        });
-                    }
-                }
-            }
-            PairSelection::Explicit(list) => {
-                for (a, b) in list {
-                    let label = format!("{a}/{b}");
-                    let (la, lb) = (body(a, &label)?, body(b, &label)?);
-                    if la == lb {
-                        return Err(SetupError::SameBody(label));
-                    }
-                    selected.push(SelectedPair {
-                        a: la,
-                        b: lb,
-                        a_name: a.clone(),
-                        b_name: b.clone(),
-                    });
-                }
-            }
-        }
+        let Selection {
+            base_link,
+            base_frame,
+            pairs: selected,
+            body_link,
+        } = select(&model, base_frame, pairs)?;
         let solver = PositionSolver::new(&model);
         let ws = Workspace::new(model.mechanism());
         let coords = model.coords();
@@ -272,6 +301,28 @@ impl Engine {
             classes: None,
             model,
         })
+    }
+
+    /// Changes the base frame and the pair selection of the running engine (the
+    /// parameters `base_frame` and `pairs` set at runtime). All or nothing: on an error
+    /// the engine is unchanged. The measured state and the last computed instant are
+    /// kept (the outputs are read in the base frame, so they follow at once).
+    pub fn reselect(&mut self, base_frame: &str, pairs: &PairSelection) -> Result<(), SetupError> {
+        let s = select(&self.model, base_frame, pairs)?;
+        self.base_link = s.base_link;
+        self.base_frame = s.base_frame;
+        self.pairs = s.pairs;
+        self.body_link = s.body_link;
+        Ok(())
+    }
+
+    /// Would [`Engine::reselect`] accept this base frame and selection?
+    pub fn check_selection(
+        &self,
+        base_frame: &str,
+        pairs: &PairSelection,
+    ) -> Result<(), SetupError> {
+        select(&self.model, base_frame, pairs).map(|_| ())
     }
 
     /// The model.

@@ -18,7 +18,9 @@
 //! Modules: [`args`] (command line, `--ros-args`), [`params`] (parameters, params
 //! files), [`names`] (name resolution, remaps), [`qos`], [`engine`] (the computation),
 //! [`markers`] (MarkerArray), [`publish`] (the DDS side), [`demo`] (`--demo`),
-//! [`frames`] (one iceoryx2 frame per update, the built-in logger).
+//! [`frames`] (one iceoryx2 frame per update, the built-in logger), [`param_services`]
+//! (the ROS 2 parameter services, polled from the same loop: `ros2 param set` takes
+//! effect at once, see [`Live`]).
 
 pub mod args;
 pub mod demo;
@@ -26,6 +28,7 @@ pub mod engine;
 pub mod frames;
 pub mod markers;
 pub mod names;
+pub mod param_services;
 pub mod params;
 pub mod publish;
 pub mod qos;
@@ -153,6 +156,125 @@ pub fn load_engine(text: &str, origin: &str, p: &NodeParams) -> Result<Engine, S
     Engine::new(model, &p.base_frame, &p.pairs).map_err(|e| format!("{origin}: {e}"))
 }
 
+/// Parameter requests answered per turn of the loop at most.
+const PARAM_REQUESTS_PER_TURN: usize = 4;
+
+/// The minimum period between two computations for `max_rate` (0 = none).
+fn min_period(max_rate: f64) -> Duration {
+    if max_rate > 0.0 {
+        Duration::from_secs_f64(1.0 / max_rate)
+    } else {
+        Duration::ZERO
+    }
+}
+
+/// The running node as a parameter set sees it: [`param_services::Apply`] for the
+/// parameters that change at runtime.
+/// - `robot_description` / `urdf_path`: the model is reloaded as from the
+///   robot_description topic (a URDF that does not load refuses the set);
+/// - `pairs`, `base_frame`: the engine re-selects (an unknown link refuses the set),
+///   the twist publishers follow, the removed pairs' markers get DELETEALL with the next
+///   array, which is computed at once from the last joint state;
+/// - `marker.*`: every drawn marker is cleared (DELETEALL) and redrawn in the new style;
+/// - `max_rate`: the next computation already waits for the new period.
+struct Live<'a> {
+    demo_mode: bool,
+    relay: bool,
+    names: &'a names::Names,
+    p: &'a mut NodeParams,
+    engine: &'a mut Option<Engine>,
+    dds: &'a mut publish::Dds,
+    builder: &'a mut markers::MarkerBuilder,
+    frames: &'a mut frames::FrameOutput,
+    demo: &'a mut Option<demo::Demo>,
+    dirty: &'a mut bool,
+    min_period: &'a mut Duration,
+}
+
+impl Live<'_> {
+    fn clear_markers(&mut self) {
+        let Some(e) = self.engine.as_ref() else {
+            return;
+        };
+        let header = Header {
+            stamp: Time::now(),
+            frame_id: e.base_frame().to_string(),
+        };
+        let cleared = self.builder.clear(&header);
+        if !cleared.markers.is_empty() {
+            self.dds.publish_markers(cleared);
+        }
+    }
+}
+
+impl param_services::Apply for Live<'_> {
+    fn apply(&mut self, old: &NodeParams, new: &NodeParams) -> Result<(), String> {
+        // Everything that can fail first, changing nothing.
+        let source_changed =
+            old.robot_description != new.robot_description || old.urdf_path != new.urdf_path;
+        let mut loaded = None;
+        if source_changed && !self.relay {
+            // Both empty: no source to load, the current model stays.
+            if let Some((text, origin)) = initial_urdf(new, self.demo_mode)? {
+                loaded = Some(load_engine(&text, &origin, new)?);
+            }
+        }
+        let new_demo = match &loaded {
+            Some(e) if self.demo_mode => Some(demo::Demo::new(e, new)?),
+            _ => None,
+        };
+        let reselect =
+            loaded.is_none() && (old.pairs != new.pairs || old.base_frame != new.base_frame);
+        if reselect {
+            if let Some(e) = self.engine.as_mut() {
+                // The last fallible step; all or nothing itself.
+                e.reselect(&new.base_frame, &new.pairs)
+                    .map_err(|err| err.to_string())?;
+            }
+        }
+        // From here on nothing fails.
+        let style_changed = old.marker != new.marker;
+        if loaded.is_some() || style_changed {
+            self.clear_markers();
+        }
+        if style_changed {
+            *self.builder = markers::MarkerBuilder::new(new.marker.clone());
+        }
+        if let Some(e) = loaded {
+            node_info!(
+                "loaded `{}`: {} links, {} pairs selected, base frame `{}`",
+                e.model().name(),
+                e.model().mechanism().links().len(),
+                e.pairs().len(),
+                e.base_frame()
+            );
+            if let Err(err) = self.dds.set_pairs(self.names, &e) {
+                node_warn!("twist publishers: {err}");
+            }
+            self.frames.set_model(&e);
+            if new_demo.is_some() {
+                *self.demo = new_demo;
+            }
+            *self.engine = Some(e);
+            *self.dirty = false;
+        } else if let (true, Some(e)) = (reselect, self.engine.as_ref()) {
+            if let Err(err) = self.dds.set_pairs(self.names, e) {
+                node_warn!("twist publishers: {err}");
+            }
+            self.frames.set_model(e);
+        }
+        if (reselect || style_changed)
+            && self.engine.as_ref().is_some_and(|e| e.computed().is_some())
+        {
+            // Republish at once from the last joint state.
+            *self.dirty = true;
+        }
+        *self.min_period = min_period(new.max_rate);
+        *self.p = new.clone();
+        Ok(())
+    }
+}
+
 /// `main` of `axode_node`; returns the exit code.
 pub fn main_with_args(argv: Vec<String>) -> i32 {
     let args = match args::parse(argv.get(1..).unwrap_or(&[])) {
@@ -186,7 +308,8 @@ fn run(args: args::NodeArgs) -> Result<(), String> {
         args.remaps.clone(),
     )?;
     let params = args.resolve_params(params::defaults(), &names.fully_qualified())?;
-    let p = NodeParams::from_params(&params)?;
+    let mut store = param_services::ParamStore::new(&params)?;
+    let mut p = store.node_params().clone();
 
     let stop = Arc::new(AtomicBool::new(false));
     for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
@@ -223,6 +346,14 @@ fn run(args: args::NodeArgs) -> Result<(), String> {
     if let Some(e) = &engine {
         dds.set_pairs(&names, e)?;
     }
+    let mapping = param_services::mapping_from_env();
+    let servers = dds.param_servers(&names, mapping)?;
+    node_info!(
+        "parameter services on {}/* (service mapping {mapping:?}: RMW_IMPLEMENTATION={})",
+        names.fully_qualified(),
+        std::env::var("RMW_IMPLEMENTATION").unwrap_or_else(|_| "unset".into())
+    );
+    servers.publish_initial(&store);
     let mut frames = if args.relay {
         let mut off = p.clone();
         off.ipc.enabled = false;
@@ -242,11 +373,7 @@ fn run(args: args::NodeArgs) -> Result<(), String> {
         None
     };
 
-    let min_period = if p.max_rate > 0.0 {
-        Duration::from_secs_f64(1.0 / p.max_rate)
-    } else {
-        Duration::ZERO
-    };
+    let mut min_period = min_period(p.max_rate);
     let started = Instant::now();
     let deadline = args
         .exit_after
@@ -264,10 +391,14 @@ fn run(args: args::NodeArgs) -> Result<(), String> {
     let mut stamp = Time::default();
     let mut received_at = started;
     let mut js_buf: Vec<JointState> = Vec::with_capacity(64);
+    let mut params_pending = false;
 
     while !stop.load(Ordering::Relaxed) && deadline.map_or(true, |d| Instant::now() < d) {
         let now = Instant::now();
         let mut timeout = Duration::from_millis(50);
+        if params_pending {
+            timeout = Duration::ZERO;
+        }
         if dirty {
             let due = last_compute.map_or(now, |t| t + min_period);
             timeout = timeout.min(due.saturating_duration_since(now));
@@ -311,6 +442,26 @@ fn run(args: args::NodeArgs) -> Result<(), String> {
                 }
             }
         }
+
+        // Parameter requests: a few per iteration, so that a flood of them cannot starve
+        // the joint states (the rest is taken on the next turn, without waiting).
+        params_pending = servers.poll(
+            &mut store,
+            &mut Live {
+                demo_mode: args.demo,
+                relay: args.relay,
+                names: &names,
+                p: &mut p,
+                engine: &mut engine,
+                dds: &mut dds,
+                builder: &mut builder,
+                frames: &mut frames,
+                demo: &mut demo,
+                dirty: &mut dirty,
+                min_period: &mut min_period,
+            },
+            PARAM_REQUESTS_PER_TURN,
+        );
 
         // Drain every queued JointState (bounded per wake so that the loop stays live).
         js_buf.clear();
@@ -430,6 +581,7 @@ fn run(args: args::NodeArgs) -> Result<(), String> {
         }
     }
     frames.finish();
+    drop(servers);
     drop(dds);
     Ok(())
 }

@@ -69,7 +69,8 @@ impl ParamValue {
         })
     }
 
-    fn type_name(&self) -> &'static str {
+    /// `bool`, `integer`, `double`, `string`, `string array`, ...
+    pub fn type_name(&self) -> &'static str {
         match self {
             ParamValue::Bool(_) => "bool",
             ParamValue::Integer(_) => "integer",

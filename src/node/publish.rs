@@ -81,6 +81,8 @@ pub fn context(localhost_default: bool) -> Result<(Context, u16, bool), String> 
 
 const JS: Token = Token(1);
 const DESC: Token = Token(2);
+/// Tokens of the six parameter services: 16..22.
+const PARAMS_FIRST_TOKEN: usize = 16;
 
 /// Every DDS entity of the node.
 pub struct Dds {
@@ -214,6 +216,20 @@ impl Dds {
             );
         }
         Ok(())
+    }
+
+    /// Creates the parameter services and the `/parameter_events` writer on the node
+    /// and registers the services with the loop's poll (a request wakes the loop).
+    pub fn param_servers(
+        &mut self,
+        names: &Names,
+        mapping: ros2_client::ServiceMapping,
+    ) -> Result<super::param_services::ParamServers, String> {
+        let topic = self._ctx.get_parameter_events_topic();
+        let mut s =
+            super::param_services::ParamServers::new(&mut self.node, &topic, names, mapping)?;
+        s.register(self.poll.registry(), PARAMS_FIRST_TOKEN)?;
+        Ok(s)
     }
 
     /// Waits for data or the timeout.

@@ -1,0 +1,603 @@
+//! The parameter services of axode_node against a real foreign client: Python on Cyclone
+//! DDS (tests/python/param_client.py, PyPI `cyclonedds` in the venv that tests/run
+//! creates) speaking rcl_interfaces with rmw_cyclonedds_cpp's service mapping
+//! (`rq/<node>/<service>Request`, `rr/.../<service>Reply`, the `client_guid,
+//! sequence_number` header in the payload). The node runs with
+//! `RMW_IMPLEMENTATION=rmw_cyclonedds_cpp`, so it answers with ros2-client's Cyclone
+//! mapping.
+//!
+//! Loopback only (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST for the node, a Cyclone config
+//! on `lo` without multicast for the client); each test on its own ROS_DOMAIN_ID
+//! (191..); every process is bounded in time (`--exit-after` for the node, a timeout on
+//! every answer of the client, which is killed on drop).
+#![cfg(feature = "ros")]
+
+#[path = "common/ros.rs"]
+mod ros_common;
+use ros_common::{python, root};
+use serde_json::{json, Value};
+use std::io::{BufRead, BufReader, Read, Write};
+use std::process::{Child, ChildStdin, Command, Stdio};
+use std::sync::mpsc::{channel, Receiver};
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+/// Every parameter of the node.
+const ALL: [&str; 23] = [
+    "base_frame",
+    "demo.joint",
+    "demo.rate",
+    "demo.speed",
+    "ipc.enabled",
+    "ipc.prefix",
+    "ipc.root_path",
+    "ipc.service_name",
+    "joint_states_qos",
+    "logger.enabled",
+    "logger.formats",
+    "logger.output_dir",
+    "logger_config",
+    "marker.axis_length",
+    "marker.color_by_pitch",
+    "marker.instant_centres",
+    "marker.labels",
+    "marker.line_width",
+    "max_rate",
+    "pairs",
+    "robot_description",
+    "robot_description_topic",
+    "urdf_path",
+];
+
+// rcl_interfaces/msg/ParameterType
+const DOUBLE: u64 = 3;
+const STRING: u64 = 4;
+const BOOL: u64 = 1;
+const STRING_ARRAY: u64 = 9;
+// visualization_msgs/msg/Marker actions
+const ADD: i64 = 0;
+const DELETEALL: i64 = 3;
+
+/// A running axode_node (Cyclone service mapping); killed and reaped on drop.
+struct Node {
+    child: Option<Child>,
+    stderr: Arc<Mutex<String>>,
+}
+
+impl Node {
+    fn start(domain: u16, ros_args: &[&str]) -> Node {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_axode_node"))
+            .args([
+                "--exit-after",
+                "90",
+                "--ros-args",
+                "-p",
+                "ipc.enabled:=false",
+            ])
+            .args(ros_args)
+            .env("ROS_DOMAIN_ID", domain.to_string())
+            .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+            .env("RMW_IMPLEMENTATION", "rmw_cyclonedds_cpp")
+            .env_remove("ROS_LOCALHOST_ONLY")
+            .current_dir(root())
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("axode_node starts");
+        let mut err = child.stderr.take().unwrap();
+        let buf = Arc::new(Mutex::new(String::new()));
+        let b2 = buf.clone();
+        std::thread::spawn(move || {
+            let mut chunk = [0u8; 4096];
+            while let Ok(n) = err.read(&mut chunk) {
+                if n == 0 {
+                    break;
+                }
+                b2.lock()
+                    .unwrap()
+                    .push_str(&String::from_utf8_lossy(&chunk[..n]));
+            }
+        });
+        Node {
+            child: Some(child),
+            stderr: buf,
+        }
+    }
+
+    fn stderr(&self) -> String {
+        self.stderr.lock().unwrap().clone()
+    }
+}
+
+impl Drop for Node {
+    fn drop(&mut self) {
+        if let Some(mut c) = self.child.take() {
+            let _ = c.kill();
+            let _ = c.wait();
+        }
+    }
+}
+
+/// tests/python/param_client.py, one JSON command and one JSON answer at a time.
+struct Client {
+    child: Child,
+    stdin: ChildStdin,
+    lines: Receiver<String>,
+}
+
+impl Client {
+    fn start(domain: u16, node: &str) -> Client {
+        let mut child = Command::new(python())
+            .arg(root().join("tests/python/param_client.py"))
+            .args(["--node", node])
+            .env("ROS_DOMAIN_ID", domain.to_string())
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::inherit())
+            .spawn()
+            .expect("python starts");
+        let stdin = child.stdin.take().unwrap();
+        let out = child.stdout.take().unwrap();
+        let (tx, lines) = channel();
+        std::thread::spawn(move || {
+            for line in BufReader::new(out).lines() {
+                let Ok(line) = line else { break };
+                if tx.send(line).is_err() {
+                    break;
+                }
+            }
+        });
+        let mut c = Client {
+            child,
+            stdin,
+            lines,
+        };
+        let ready = c.read(Duration::from_secs(30));
+        assert_eq!(ready["ready"], true, "{ready}");
+        c
+    }
+
+    fn read(&mut self, timeout: Duration) -> Value {
+        let line = self
+            .lines
+            .recv_timeout(timeout)
+            .unwrap_or_else(|e| panic!("no answer from param_client.py within {timeout:?}: {e}"));
+        serde_json::from_str(&line).unwrap_or_else(|e| panic!("bad answer {line:?}: {e}"))
+    }
+
+    /// Sends a command; the answer must come within `timeout` (the client's own
+    /// timeouts are shorter).
+    fn cmd(&mut self, c: Value, timeout: Duration) -> Value {
+        writeln!(self.stdin, "{c}").unwrap();
+        self.stdin.flush().unwrap();
+        self.read(timeout)
+    }
+
+    /// Calls a service; the answer's `response`.
+    fn call(&mut self, service: &str, request: Value) -> Value {
+        let r = self.cmd(
+            json!({"op": "call", "service": service, "request": request, "timeout": 15}),
+            Duration::from_secs(25),
+        );
+        assert_eq!(r["ok"], true, "{service}: {r}");
+        r["response"].clone()
+    }
+
+    fn get(&mut self, names: &[&str]) -> Vec<Value> {
+        let r = self.call("get_parameters", json!({ "names": names }));
+        let v = r["values"].as_array().unwrap().clone();
+        assert_eq!(v.len(), names.len(), "{r}");
+        v
+    }
+
+    /// set_parameters of one parameter: (successful, reason).
+    fn set(&mut self, name: &str, value: Value) -> (bool, String) {
+        let r = self.call(
+            "set_parameters",
+            json!({"parameters": [{"name": name, "value": value}]}),
+        );
+        let res = &r["results"][0];
+        (
+            res["successful"].as_bool().unwrap(),
+            res["reason"].as_str().unwrap().to_string(),
+        )
+    }
+
+    fn set_atomically(&mut self, params: Value) -> (bool, String) {
+        let r = self.call("set_parameters_atomically", json!({ "parameters": params }));
+        (
+            r["result"]["successful"].as_bool().unwrap(),
+            r["result"]["reason"].as_str().unwrap().to_string(),
+        )
+    }
+
+    /// The ParameterEvents received since the last call (waiting for `count`).
+    fn events(&mut self, count: usize, timeout_s: f64) -> Vec<Value> {
+        let r = self.cmd(
+            json!({"op": "events", "count": count, "timeout": timeout_s}),
+            Duration::from_secs_f64(timeout_s + 10.0),
+        );
+        r["events"].as_array().unwrap().clone()
+    }
+
+    fn wait_services(&mut self) {
+        let r = self.cmd(
+            json!({"op": "wait_services", "timeout": 30}),
+            Duration::from_secs(40),
+        );
+        assert_eq!(r["ok"], true, "services not found: {r}");
+    }
+}
+
+impl Drop for Client {
+    fn drop(&mut self) {
+        let _ = writeln!(self.stdin, "{}", json!({"op": "quit"}));
+        let _ = self.stdin.flush();
+        let t0 = std::time::Instant::now();
+        while t0.elapsed() < Duration::from_secs(3) {
+            if let Ok(Some(_)) = self.child.try_wait() {
+                return;
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+fn typed(v: &Value) -> (u64, Value) {
+    (v["type"].as_u64().unwrap(), v["value"].clone())
+}
+
+fn names_of(v: &Value) -> Vec<String> {
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_str().unwrap().to_string())
+        .collect()
+}
+
+/// list, get, types and describe under a remapped name and namespace, with the values
+/// given on the command line.
+#[test]
+fn parameters_are_listed_typed_gettable_and_described() {
+    let domain = 191;
+    let node = Node::start(
+        domain,
+        &[
+            "-r",
+            "__node:=isa",
+            "-r",
+            "__ns:=/robot1",
+            "-p",
+            "urdf_path:=urdf/fourbar.urdf",
+            "-p",
+            "max_rate:=30",
+            "-p",
+            "pairs:=[ground/crank, ground/rocker]",
+            "-p",
+            "marker.labels:=false",
+            "-p",
+            "not_a_parameter:=1",
+        ],
+    );
+    let mut c = Client::start(domain, "/robot1/isa");
+    c.wait_services();
+
+    let list = c.call("list_parameters", json!({"prefixes": [], "depth": 0}));
+    let names = names_of(&list["result"]["names"]);
+    assert_eq!(names, ALL, "{list}");
+    assert_eq!(
+        names_of(&list["result"]["prefixes"]),
+        ["demo", "ipc", "logger", "marker"]
+    );
+    // A burst of requests (within the service QoS depth of 10) is answered in full,
+    // over several turns of the node's loop (it takes 4 per turn).
+    let r = c.cmd(
+        json!({"op": "flood", "service": "get_parameters", "request": {"names": ["max_rate"]},
+               "count": 9, "timeout": 15}),
+        Duration::from_secs(25),
+    );
+    assert_eq!(r["answered"], 9, "{r}");
+    let marker = c.call(
+        "list_parameters",
+        json!({"prefixes": ["marker"], "depth": 0}),
+    );
+    assert_eq!(names_of(&marker["result"]["names"]).len(), 5, "{marker}");
+
+    let v = c.get(&[
+        "max_rate",
+        "pairs",
+        "marker.labels",
+        "urdf_path",
+        "joint_states_qos",
+        "not_a_parameter",
+    ]);
+    // `-p max_rate:=30` is an integer on the command line, a double parameter.
+    assert_eq!(typed(&v[0]), (DOUBLE, json!(30.0)));
+    assert_eq!(
+        typed(&v[1]),
+        (STRING_ARRAY, json!(["ground/crank", "ground/rocker"]))
+    );
+    assert_eq!(typed(&v[2]), (BOOL, json!(false)));
+    assert_eq!(typed(&v[3]), (STRING, json!("urdf/fourbar.urdf")));
+    assert_eq!(typed(&v[4]), (STRING, json!("sensor_data")));
+    assert_eq!(v[5]["type"], 0, "undeclared: NOT_SET");
+
+    let all_types = c.call("get_parameter_types", json!({ "names": ALL }));
+    let types: Vec<u64> = all_types["types"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|t| t.as_u64().unwrap())
+        .collect();
+    assert_eq!(types.len(), ALL.len());
+    assert!(types.iter().all(|&t| t != 0), "{all_types}");
+    let ty = |n: &str| types[ALL.iter().position(|x| *x == n).unwrap()];
+    assert_eq!(ty("max_rate"), DOUBLE);
+    assert_eq!(ty("pairs"), STRING_ARRAY);
+    assert_eq!(ty("ipc.enabled"), BOOL);
+    assert_eq!(ty("base_frame"), STRING);
+
+    let d = c.call(
+        "describe_parameters",
+        json!({"names": ["joint_states_qos", "ipc.enabled", "max_rate", "pairs"]}),
+    );
+    let d = d["descriptors"].as_array().unwrap();
+    assert_eq!(d.len(), 4);
+    for (k, name, read_only, ty) in [
+        (0, "joint_states_qos", true, STRING),
+        (1, "ipc.enabled", true, BOOL),
+        (2, "max_rate", false, DOUBLE),
+        (3, "pairs", false, STRING_ARRAY),
+    ] {
+        assert_eq!(d[k]["name"], name);
+        assert_eq!(d[k]["read_only"], read_only, "{name}: {}", d[k]);
+        assert_eq!(d[k]["type"], ty, "{name}");
+        assert!(!d[k]["description"].as_str().unwrap().is_empty());
+    }
+    assert_eq!(d[3]["dynamic_typing"], true);
+    let err = node.stderr();
+    assert!(
+        err.contains("parameter services on /robot1/isa/* (service mapping Cyclone"),
+        "{err}"
+    );
+}
+
+/// A valid set takes effect at once and is announced on /parameter_events; `pairs`
+/// re-selects what the node publishes.
+#[test]
+fn sets_take_effect_and_are_announced() {
+    let domain = 192;
+    let node = Node::start(
+        domain,
+        &["-p", "urdf_path:=urdf/fourbar.urdf", "-p", "max_rate:=30"],
+    );
+    let mut c = Client::start(domain, "/axode");
+    c.wait_services();
+    c.events(0, 0.0);
+
+    // max_rate.
+    let (ok, reason) = c.set("max_rate", json!({"double": 50.0}));
+    assert!(ok, "{reason}");
+    assert_eq!(typed(&c.get(&["max_rate"])[0]), (DOUBLE, json!(50.0)));
+    let ev = c.events(1, 10.0);
+    assert_eq!(ev.len(), 1, "{ev:?}");
+    assert_eq!(ev[0]["node"], "/axode");
+    assert_eq!(ev[0]["new"], json!([]));
+    assert_eq!(
+        ev[0]["changed"],
+        json!([{"name": "max_rate", "value": {"type": DOUBLE, "value": 50.0}}])
+    );
+
+    // Every pair is published before the change...
+    let r = c.cmd(
+        json!({"op": "watch", "twists": ["ground/crank", "ground/rocker"]}),
+        Duration::from_secs(10),
+    );
+    assert_eq!(r["ok"], true);
+    let r = c.cmd(
+        json!({"op": "publish_js", "stamp": [5, 1], "name": ["crank_joint"], "position": [0.4],
+               "wait_twists": ["ground/crank", "ground/rocker"], "timeout": 20, "settle": 0.5}),
+        Duration::from_secs(40),
+    );
+    assert_eq!(r["ok"], true, "{r}");
+    assert_eq!(r["axes"].as_array().unwrap().len(), 6, "{r}");
+
+    // ... then only the one of `pairs`.
+    let (ok, reason) = c.set("pairs", json!({"string_array": ["ground/crank"]}));
+    assert!(ok, "{reason}");
+    assert_eq!(
+        typed(&c.get(&["pairs"])[0]),
+        (STRING_ARRAY, json!(["ground/crank"]))
+    );
+    let ev = c.events(1, 10.0);
+    assert_eq!(
+        ev[0]["changed"],
+        json!([{"name": "pairs", "value": {"type": STRING_ARRAY, "value": ["ground/crank"]}}])
+    );
+    let r = c.cmd(
+        json!({"op": "publish_js", "stamp": [5, 2], "name": ["crank_joint"], "position": [0.6],
+               "wait_twists": ["ground/crank"], "timeout": 20, "settle": 1.0}),
+        Duration::from_secs(40),
+    );
+    assert_eq!(r["ok"], true, "{r}");
+    assert_eq!(r["axes"], json!(["ground/crank"]), "{r}");
+    // The twist of the removed pair is no longer published.
+    let rocker = r["twists"]["ground/rocker"].as_array().unwrap();
+    assert!(!rocker.contains(&json!([5, 2])), "{r}");
+    assert!(r["twists"]["ground/crank"]
+        .as_array()
+        .unwrap()
+        .contains(&json!([5, 2])));
+    // The removed pairs' markers are cleared (DELETEALL of their namespaces), and the
+    // arrays of the new instant draw the one pair only.
+    let arrays = r["markers"].as_array().unwrap();
+    let mut deleted = std::collections::BTreeSet::new();
+    let mut drawn_now = std::collections::BTreeSet::new();
+    for a in arrays {
+        let stamped_now = a["stamps"].as_array().unwrap().contains(&json!([5, 2]));
+        for m in a["markers"].as_array().unwrap() {
+            let (ns, action) = (m[0].as_str().unwrap(), m[2].as_i64().unwrap());
+            if action == DELETEALL {
+                deleted.insert(ns.to_string());
+            }
+            if stamped_now && action == ADD {
+                drawn_now.insert(ns.to_string());
+            }
+        }
+    }
+    let removed = [
+        "ground/coupler",
+        "ground/rocker",
+        "crank/coupler",
+        "crank/rocker",
+        "coupler/rocker",
+    ];
+    for ns in removed {
+        assert!(deleted.contains(ns), "{ns} not cleared: {arrays:?}");
+    }
+    assert!(!deleted.contains("ground/crank"));
+    assert_eq!(
+        drawn_now.into_iter().collect::<Vec<_>>(),
+        ["ground/crank"],
+        "{arrays:?}"
+    );
+
+    // A marker style change: cleared and redrawn without labels (id 2).
+    let (ok, reason) = c.set("marker.labels", json!({"bool": false}));
+    assert!(ok, "{reason}");
+    let r = c.cmd(
+        json!({"op": "publish_js", "stamp": [5, 3], "name": ["crank_joint"], "position": [0.7],
+               "timeout": 20, "settle": 0.5}),
+        Duration::from_secs(40),
+    );
+    assert_eq!(r["ok"], true, "{r}");
+    for a in r["markers"].as_array().unwrap() {
+        if a["stamps"].as_array().unwrap().contains(&json!([5, 3])) {
+            for m in a["markers"].as_array().unwrap() {
+                assert_ne!(m[1], 2, "a label drawn after marker.labels:=false: {a}");
+            }
+        }
+    }
+    let err = node.stderr();
+    assert!(err.contains("parameter set: max_rate = 50.0"), "{err}");
+    assert!(
+        err.contains("parameter set: pairs = [\"ground/crank\"]"),
+        "{err}"
+    );
+}
+
+/// Refused sets: successful false with a reason, nothing changed, no event; an atomic
+/// set with one bad entry changes nothing; one with good entries changes them all.
+#[test]
+fn invalid_sets_change_nothing() {
+    let domain = 193;
+    let node = Node::start(
+        domain,
+        &[
+            "-p",
+            "urdf_path:=urdf/fourbar.urdf",
+            "-p",
+            "max_rate:=30",
+            "-p",
+            "pairs:=ground",
+        ],
+    );
+    let mut c = Client::start(domain, "/axode");
+    c.wait_services();
+    c.events(0, 0.0);
+    let watched = [
+        "max_rate",
+        "pairs",
+        "joint_states_qos",
+        "marker.labels",
+        "base_frame",
+        "urdf_path",
+    ];
+    let before = c.get(&watched);
+    assert_eq!(typed(&before[0]), (DOUBLE, json!(30.0)));
+    assert_eq!(typed(&before[1]), (STRING, json!("ground")));
+
+    for (name, value, want) in [
+        ("max_rate", json!({"string": "fast"}), "must be a double"),
+        ("max_rate", json!({"double": -1.0}), "must be >= 0"),
+        ("marker.labels", json!({"integer": 1}), "must be a bool"),
+        (
+            "pairs",
+            json!({"string_array": ["ground/crank", "ground/nope"]}),
+            "`nope` is not a link",
+        ),
+        ("pairs", json!({"string": "ground-crank"}), "link_a/link_b"),
+        ("base_frame", json!({"string": "nowhere"}), "nowhere"),
+        (
+            "joint_states_qos",
+            json!({"string": "reliable"}),
+            "read-only",
+        ),
+        ("ipc.enabled", json!({"bool": true}), "read-only"),
+        ("no_such_parameter", json!({"double": 1.0}), "not declared"),
+        (
+            "urdf_path",
+            json!({"string": "urdf/no_such.urdf"}),
+            "cannot read urdf_path",
+        ),
+    ] {
+        let (ok, reason) = c.set(name, value.clone());
+        assert!(!ok, "{name} := {value} accepted");
+        assert!(
+            reason.contains(want),
+            "{name} := {value}: reason {reason:?} lacks {want:?}"
+        );
+    }
+    // The atomic set with one bad entry.
+    let (ok, reason) = c.set_atomically(json!([
+        {"name": "max_rate", "value": {"double": 40.0}},
+        {"name": "marker.labels", "value": {"bool": false}},
+        {"name": "pairs", "value": {"string_array": ["ground/ghost"]}},
+    ]));
+    assert!(!ok);
+    assert!(reason.contains("ghost"), "{reason}");
+    assert_eq!(c.get(&watched), before, "a refused set changed something");
+    assert_eq!(
+        c.events(0, 1.0),
+        Vec::<Value>::new(),
+        "event after a refusal"
+    );
+
+    // All good: applied together, one event with both.
+    let (ok, reason) = c.set_atomically(json!([
+        {"name": "max_rate", "value": {"double": 40.0}},
+        {"name": "marker.labels", "value": {"bool": false}},
+    ]));
+    assert!(ok, "{reason}");
+    let after = c.get(&["max_rate", "marker.labels"]);
+    assert_eq!(typed(&after[0]), (DOUBLE, json!(40.0)));
+    assert_eq!(typed(&after[1]), (BOOL, json!(false)));
+    let ev = c.events(1, 10.0);
+    assert_eq!(ev.len(), 1, "{ev:?}");
+    assert_eq!(
+        ev[0]["changed"],
+        json!([
+            {"name": "max_rate", "value": {"type": DOUBLE, "value": 40.0}},
+            {"name": "marker.labels", "value": {"type": BOOL, "value": false}},
+        ])
+    );
+    // urdf_path reloads the model (here the same four-bar by another path).
+    let (ok, reason) = c.set("urdf_path", json!({"string": "./urdf/fourbar.urdf"}));
+    assert!(ok, "{reason}");
+    let err = node.stderr();
+    assert!(
+        err.contains("loaded `fourbar`: 4 links, 3 pairs selected"),
+        "{err}"
+    );
+    assert!(
+        err.contains("[WARN] [axode]: refused to set joint_states_qos: read-only"),
+        "{err}"
+    );
+    assert!(
+        err.contains("parameter set: max_rate = 40.0, marker.labels = false"),
+        "{err}"
+    );
+}
