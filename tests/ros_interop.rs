@@ -687,6 +687,20 @@ fn namespace_remaps_and_params_file() {
     let got = &e["twist:crank/slider"]["twist"];
     assert!((v3(&got["angular"]) - tw.w).norm() < 1e-9);
     assert!((v3(&got["linear"]) - tw.v).norm() < 1e-9);
+    // The log lines are in rcutils' format with the node's logger name.
+    let err = node.stderr();
+    let line = err
+        .lines()
+        .find(|l| l.contains("node /robot1/isa on ROS_DOMAIN_ID"))
+        .unwrap_or_else(|| panic!("{err}"));
+    let rest = line.strip_prefix("[INFO] [").expect(line);
+    let (time, rest) = rest.split_once("] ").expect(line);
+    let (secs, nanos) = time.split_once('.').expect(line);
+    assert!(
+        secs.parse::<u64>().unwrap() > 1_600_000_000 && nanos.len() == 9,
+        "{line}"
+    );
+    assert!(rest.starts_with("[robot1.isa]: node /robot1/isa"), "{line}");
     assert!(node.stop("TERM"));
     let _ = std::fs::remove_dir_all(dir);
 }

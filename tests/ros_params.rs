@@ -592,8 +592,10 @@ fn invalid_sets_change_nothing() {
         err.contains("loaded `fourbar`: 4 links, 3 pairs selected"),
         "{err}"
     );
+    // rcutils' console format: [SEVERITY] [TIME] [LOGGER]: MESSAGE.
     assert!(
-        err.contains("[WARN] [axode]: refused to set joint_states_qos: read-only"),
+        err.lines().any(|l| l.starts_with("[WARN] [")
+            && l.contains("] [axode]: refused to set joint_states_qos: read-only")),
         "{err}"
     );
     assert!(

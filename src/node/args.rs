@@ -45,6 +45,8 @@ pub struct NodeArgs {
     pub params_files: Vec<PathBuf>,
     /// `-p name:=value` in order (they win over files).
     pub params: Vec<(String, ParamValue)>,
+    /// `--log-level LEVEL` or `--log-level NAME:=LEVEL`, in order (see `log::level_for`).
+    pub log_levels: Vec<String>,
 }
 
 /// Usage text.
@@ -60,7 +62,7 @@ closed-chain mechanism, from /joint_states, published as markers, twists and an 
                         first computed instant, re-stamped (every output, no analysis)
   --exit-after SECONDS  stop by itself after this long
   --ros-args ... [--]   ROS 2 arguments: -r from:=to, -r __node:=NAME, -r __ns:=/NS,
-                        -p name:=value, --params-file FILE
+                        -p name:=value, --params-file FILE, --log-level LEVEL
 Environment: ROS_DOMAIN_ID, ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST or ROS_LOCALHOST_ONLY=1.
 Parameters (defaults in config/axode.yaml): robot_description, urdf_path,
 robot_description_topic, base_frame, pairs, max_rate, joint_states_qos, marker.*, demo.*,
@@ -140,7 +142,8 @@ pub fn parse(args: &[String]) -> Result<NodeArgs, ArgsError> {
                         .push((name.to_string(), ParamValue::parse_cli(v)));
                 }
                 "--params-file" => out.params_files.push(PathBuf::from(value(&mut i, a)?)),
-                "--log-level" | "--enclave" | "-e" | "--log-config-file" => {
+                "--log-level" => out.log_levels.push(value(&mut i, a)?),
+                "--enclave" | "-e" | "--log-config-file" => {
                     value(&mut i, a)?;
                 }
                 "--disable-rosout-logs"

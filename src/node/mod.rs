@@ -26,6 +26,7 @@ pub mod args;
 pub mod demo;
 pub mod engine;
 pub mod frames;
+pub mod log;
 pub mod markers;
 pub mod names;
 pub mod param_services;
@@ -41,17 +42,17 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-/// A warning on stderr, in the style of rclcpp's console output.
+/// A warning of the node, through `tracing` (printed in rcutils' format, see `log`).
 #[macro_export]
 #[doc(hidden)]
 macro_rules! node_warn {
-    ($($t:tt)*) => { eprintln!("[WARN] [axode]: {}", format!($($t)*)) };
+    ($($t:tt)*) => { ::tracing::warn!(target: "axode", $($t)*) };
 }
-/// An info line on stderr.
+/// An info line of the node, through `tracing`.
 #[macro_export]
 #[doc(hidden)]
 macro_rules! node_info {
-    ($($t:tt)*) => { eprintln!("[INFO] [axode]: {}", format!($($t)*)) };
+    ($($t:tt)*) => { ::tracing::info!(target: "axode", $($t)*) };
 }
 
 /// A warning printed at most once per period per key.
@@ -307,6 +308,8 @@ fn run(args: args::NodeArgs) -> Result<(), String> {
         args.namespace.as_deref().unwrap_or("/"),
         args.remaps.clone(),
     )?;
+    let logger = log::logger_name(&names.fully_qualified());
+    log::init(&logger, log::level_for(&logger, &args.log_levels)?);
     let params = args.resolve_params(params::defaults(), &names.fully_qualified())?;
     let mut store = param_services::ParamStore::new(&params)?;
     let mut p = store.node_params().clone();
