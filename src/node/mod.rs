@@ -104,15 +104,17 @@ impl Stats {
             .since
             .map_or(1.0, |t| t.elapsed().as_secs_f64().max(1e-3));
         self.latencies.sort_by(|a, b| a.total_cmp(b));
+        // No update in the window: "-" rather than a NaN.
         let q = |f: f64| {
             if self.latencies.is_empty() {
-                f64::NAN
+                "-".to_string()
             } else {
-                self.latencies[((self.latencies.len() - 1) as f64 * f).round() as usize] * 1e3
+                let i = ((self.latencies.len() - 1) as f64 * f).round() as usize;
+                format!("{:.3}", self.latencies[i] * 1e3)
             }
         };
         let s = format!(
-            "in {:.1} Hz, out {:.1} Hz, latency median {:.3} ms p99 {:.3} ms, {} pairs, mobility {}, rejected {}",
+            "in {:.1} Hz, out {:.1} Hz, latency median {} ms p99 {} ms, {} pairs, mobility {}, rejected {}",
             self.received as f64 / dt,
             self.published as f64 / dt,
             q(0.5),

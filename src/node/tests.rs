@@ -214,3 +214,19 @@ fn axis_classes_come_from_the_geometric_engine() {
         ScrewAxis::CLASS_INDETERMINATE
     );
 }
+
+#[test]
+fn status_line_has_no_nan_when_nothing_was_computed() {
+    let mut stats = super::Stats::default();
+    let idle = stats.line(6, None);
+    assert!(idle.contains("latency median - ms p99 - ms"), "{idle}");
+    assert!(!idle.contains("NaN"), "{idle}");
+    stats.latencies.extend([0.001, 0.002, 0.003]);
+    stats.published = 3;
+    let busy = stats.line(6, Some(1));
+    assert!(
+        busy.contains("latency median 2.000 ms p99 3.000 ms"),
+        "{busy}"
+    );
+    assert!(busy.contains("mobility 1"), "{busy}");
+}
