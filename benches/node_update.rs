@@ -62,6 +62,13 @@ fn bench(c: &mut Criterion) {
             stamp: js.header.stamp,
             frame_id: engine.base_frame().to_string(),
         };
+        group.bench_function(format!("{name}/markers build"), |b| {
+            b.iter(|| black_box(builder.build(&engine, black_box(&header))))
+        });
+        let arr = builder.build(&engine, &header);
+        group.bench_function(format!("{name}/markers cdr"), |b| {
+            b.iter(|| black_box(to_cdr(black_box(&arr)).unwrap()))
+        });
         group.bench_function(format!("{name}/markers build+cdr"), |b| {
             b.iter(|| {
                 let arr = builder.build(&engine, black_box(&header));

@@ -41,7 +41,7 @@
     ipc:
       enabled: true
       # Non-empty values override the file's (as axode_logger --service/--root/--prefix do).
-      service_name: ""     # file default: axode/frames
+      service_name: ""     # file's, or without a file <node>/frames: axode/frames for /axode
       root_path: ""        # iceoryx2 node/service files; file default: /tmp/iceoryx2
       prefix: ""           # prefix of the /dev/shm objects; file default: axode_
     logger:

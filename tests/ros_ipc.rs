@@ -630,3 +630,69 @@ fn built_in_logger_failure_does_not_stop_the_node() {
         .count();
     assert!(later > stopped_at, "status lines after the logger stopped");
 }
+
+/// Without a logger_config file or a service name, each node's frame service is named
+/// after the node: two nodes on one machine (same iceoryx2 root and prefix) do not meet.
+/// Each runs its demo and its built-in logger, which records exactly its own node's
+/// frames (a shared service would mix both streams: more frames than published, gaps).
+#[test]
+fn two_nodes_on_one_machine_get_their_own_frame_services() {
+    let domain = 185;
+    let ipc = Ipc::new("two");
+    let start = |ns: &str| {
+        let out = ipc.dir.join(ns);
+        let args: Vec<String> = [
+            "-r".to_string(),
+            format!("__ns:=/{ns}"),
+            "-p".into(),
+            format!("ipc.root_path:={}", ipc.root),
+            "-p".into(),
+            format!("ipc.prefix:={}", ipc.prefix),
+            "-p".into(),
+            "logger.enabled:=true".into(),
+            "-p".into(),
+            format!("logger.output_dir:={}", out.display()),
+            "-p".into(),
+            "logger.formats:=[csv]".into(),
+        ]
+        .into();
+        let mut child = Command::new(env!("CARGO_BIN_EXE_axode_node"))
+            .args(["--demo", "--exit-after", "90", "--ros-args"])
+            .args(&args)
+            .env("ROS_DOMAIN_ID", domain.to_string())
+            .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+            .env_remove("ROS_LOCALHOST_ONLY")
+            .current_dir(root())
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("axode_node starts");
+        let stderr = collect(child.stderr.take().unwrap());
+        Node {
+            child: Some(child),
+            stderr,
+        }
+    };
+    let mut a = start("ipc_a");
+    let mut b = start("ipc_b");
+    std::thread::sleep(Duration::from_secs(3));
+    assert!(a.stop("TERM"), "{}", a.stderr());
+    assert!(b.stop("TERM"), "{}", b.stderr());
+    for (node, service) in [(&a, "ipc_a/axode/frames"), (&b, "ipc_b/axode/frames")] {
+        let err = node.stderr();
+        let [published, delivered, undelivered, failed] = node.frame_totals();
+        assert!(published > 20, "{err}");
+        assert_eq!((delivered, undelivered, failed), (published, 0, 0), "{err}");
+        assert!(
+            err.contains(&format!("built-in logger: {published} frames, 0 missing")),
+            "{err}"
+        );
+        assert!(
+            err.contains(&format!(
+                "publishing frames on iceoryx2 service `{service}`"
+            )),
+            "{err}"
+        );
+    }
+}

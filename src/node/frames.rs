@@ -29,6 +29,12 @@ use crate::msg::std::Time;
 
 #[cfg(feature = "ipc")]
 pub use imp::{resolve_config, FrameOutput};
+
+/// The frame service of the node `fq_name` when nothing names one: `<fq_name>/frames`
+/// without the leading slash (`axode/frames`, the logger's default, for `/axode`).
+pub fn service_for_node(fq_name: &str) -> String {
+    format!("{}/frames", fq_name.trim_start_matches('/'))
+}
 #[cfg(not(feature = "ipc"))]
 pub use stub::FrameOutput;
 
@@ -42,11 +48,17 @@ mod imp {
     use std::path::{Path, PathBuf};
     use std::time::{Duration, Instant};
 
-    /// The configuration the node uses: `logger_config` (or the built-in defaults) with
-    /// the non-empty overrides applied, checked.
-    pub fn resolve_config(p: &NodeParams) -> Result<Config, String> {
+    /// The configuration the node `fq_name` uses: `logger_config` (or the built-in
+    /// defaults) with the non-empty overrides applied, checked. Without a file and without
+    /// `ipc.service_name`, the service is named after the node, `<fq_name>/frames` without
+    /// the leading slash: `axode/frames` (the logger's default) for the default node,
+    /// `robot1/isa/frames` for `/robot1/isa`, so that two nodes on one machine never share
+    /// a service by accident.
+    pub fn resolve_config(p: &NodeParams, fq_name: &str) -> Result<Config, String> {
         let mut c = if p.ipc.config_file.is_empty() {
-            Config::default()
+            let mut c = Config::default();
+            c.ipc.service_name = service_for_node(fq_name);
+            c
         } else {
             Config::load(Path::new(&p.ipc.config_file))
                 .map_err(|e| format!("parameter `logger_config`: {e}"))?
@@ -96,7 +108,11 @@ mod imp {
     impl FrameOutput {
         /// Opens the service (and starts the built-in logger) as the parameters say.
         /// Errors only for bad settings; a service that cannot be opened is a warning.
-        pub fn start(p: &NodeParams, node_name: &str) -> Result<FrameOutput, String> {
+        pub fn start(
+            p: &NodeParams,
+            node_name: &str,
+            fq_name: &str,
+        ) -> Result<FrameOutput, String> {
             let mut out = FrameOutput {
                 publisher: None,
                 model: None,
@@ -111,7 +127,7 @@ mod imp {
                 }
                 return Ok(out);
             }
-            let config = resolve_config(p)?;
+            let config = resolve_config(p, fq_name)?;
             out.service = config.ipc.service_name.clone();
             let pid = std::process::id();
             match FramePublisher::new(&config.ipc, &format!("{node_name}_{pid}")) {
@@ -283,7 +299,11 @@ mod stub {
 
     impl FrameOutput {
         /// Warns when the parameters ask for frames.
-        pub fn start(p: &NodeParams, _node_name: &str) -> Result<FrameOutput, String> {
+        pub fn start(
+            p: &NodeParams,
+            _node_name: &str,
+            _fq_name: &str,
+        ) -> Result<FrameOutput, String> {
             if p.ipc.enabled || p.logger.enabled {
                 crate::node_warn!(
                     "built without the `ipc` feature: no iceoryx2 frames, no built-in logger"
@@ -396,7 +416,7 @@ mod tests {
         p.set("ipc.root_path", ParamValue::String("/tmp/axode_x".into()));
         p.set("logger.formats", ParamValue::parse_cli("[mcap, csv]"));
         let np = NodeParams::from_params(&p).unwrap();
-        let c = resolve_config(&np).unwrap();
+        let c = resolve_config(&np, "/robot1/isa").unwrap();
         assert_eq!(c.ipc.service_name, "axode/x");
         assert_eq!(c.ipc.root_path.as_deref(), Some("/tmp/axode_x"));
         assert_eq!(c.ipc.history, 256, "from the file");
@@ -406,9 +426,21 @@ mod tests {
         // Empty parameters: exactly the built-in defaults (axode_logger without --config).
         let np = NodeParams::from_params(&defaults()).unwrap();
         assert_eq!(
-            resolve_config(&np).unwrap(),
+            resolve_config(&np, "/axode").unwrap(),
             crate::logger::Config::default()
         );
+        // ... except the service, named after the node.
+        let c = resolve_config(&np, "/robot1/isa").unwrap();
+        assert_eq!(c.ipc.service_name, "robot1/isa/frames");
+        // With a file, the file's service (both sides read the same file).
+        let mut p = defaults();
+        p.set(
+            "logger_config",
+            ParamValue::String(concat!(env!("CARGO_MANIFEST_DIR"), "/config/logger.yaml").into()),
+        );
+        let np = NodeParams::from_params(&p).unwrap();
+        let c = resolve_config(&np, "/robot1/isa").unwrap();
+        assert_eq!(c.ipc.service_name, "axode/frames");
         // Bad values are named.
         let mut p = defaults();
         p.set("logger.formats", ParamValue::String("rosbag2,bag".into()));
@@ -416,6 +448,8 @@ mod tests {
         let mut p = defaults();
         p.set("logger_config", ParamValue::String("/no/such.yaml".into()));
         let np = NodeParams::from_params(&p).unwrap();
-        assert!(resolve_config(&np).unwrap_err().contains("logger_config"));
+        assert!(resolve_config(&np, "/axode")
+            .unwrap_err()
+            .contains("logger_config"));
     }
 }

@@ -363,9 +363,9 @@ fn run(args: args::NodeArgs) -> Result<(), String> {
         let mut off = p.clone();
         off.ipc.enabled = false;
         off.logger.enabled = false;
-        frames::FrameOutput::start(&off, &names.node)?
+        frames::FrameOutput::start(&off, &names.node, &names.fully_qualified())?
     } else {
-        frames::FrameOutput::start(&p, &names.node)?
+        frames::FrameOutput::start(&p, &names.node, &names.fully_qualified())?
     };
     if let Some(e) = &engine {
         frames.set_model(e);
