@@ -561,3 +561,101 @@ fn the_spherical_eight_bar_with_the_thesis_seeds_reproduces_both_quadratics() {
     let spurious = -0.25 * (97.0 * s3 + 678.0) / den;
     check_thesis_process(f, &pr, ["4", "6"], kept, spurious, ["2", "7"]);
 }
+
+/// A geared five-bar (two cranks on the frame meshing, q3 = k q2, closed by a dyad):
+/// mobility 2 without the gears, 1 with them. The coupling fixes the cranks' relative
+/// centre (the pitch point) as a primary axis; direct Kennedy then resolves every other
+/// pair, in agreement with the velocity analysis, which knows the coupling as a rate row.
+#[test]
+fn a_gear_coupling_gives_a_primary_axis_and_resolves_the_geared_five_bar() {
+    // Links 1 frame, 2 and 3 the geared cranks, 4 and 5 the dyad.
+    let (o2, o3) = ((0.0, 0.0), (3.0, 0.0));
+    let (a, c, d) = ((0.4, 1.2), (3.5, 1.4), (1.8, 2.6));
+    let k = -0.5;
+    let mut b = axode::MechanismBuilder::new("geared five-bar");
+    for l in ["1", "2", "3", "4", "5"] {
+        b.link(l);
+    }
+    let joints = [
+        ("J12", "1", "2", o2),
+        ("J13", "1", "3", o3),
+        ("J24", "2", "4", a),
+        ("J35", "3", "5", c),
+        ("J45", "4", "5", d),
+    ];
+    for (n, x, y, _) in joints {
+        b.joint(n, axode::JointKind::Revolute, x, y);
+    }
+    b.coupling("J13", "J12", k);
+    let mech = b.build().unwrap();
+    let mut ws = axode::Workspace::new(&mech);
+    for (j, (_, _, _, p)) in joints.iter().enumerate() {
+        let s = axode::Twist::rotation_about(
+            axode::math::vec3(0.0, 0.0, 1.0),
+            axode::math::vec3(p.0, p.1, 0.0),
+        );
+        ws.set_joint_screws(&mech, axode::JointId(j), &[s]).unwrap();
+    }
+    let table = locate_axes(&mech, &ws).unwrap();
+    assert!(table.is_complete(), "{:?}", table.unresolved());
+    let id = |n: &str| mech.link_id(n).unwrap();
+    // The pitch point: on the line of centres where the two gears' velocities agree,
+    // w2 (p - o2) = w3 (p - o3) with w3 = k w2: p = (o2 - k o3) / (1 - k).
+    let gear = table.pair(id("2"), id("3"));
+    assert_eq!(gear.class, AxisClass::Primary);
+    assert_eq!((gear.joint, gear.coupling), (None, Some(0)));
+    let px = (o2.0 - k * o3.0) / (1.0 - k);
+    let Some(KennedyAxis::Screw { point, .. }) = gear.axis else {
+        panic!("{gear:?}")
+    };
+    assert!(
+        (point - Vector3::new(px, 0.0, 0.0)).norm() < 1e-12,
+        "{point}"
+    );
+    for (x, y) in [("1", "4"), ("1", "5"), ("2", "5"), ("3", "4")] {
+        assert_eq!(table.pair(id(x), id(y)).class, AxisClass::Direct, "{x}{y}");
+    }
+    // Every axis is the velocity analysis's.
+    let mut w2 = ws.clone();
+    let an = axode::velocity::analyse(&mech, &mut w2, None).unwrap();
+    assert_eq!(an.mobility, 1);
+    axode::velocity::solve_rates(&mech, &mut w2, &[axode::Input::unit(axode::JointId(0))]).unwrap();
+    axode::axis_table::compute_axis_table(&mech, &mut w2);
+    let vel = axode::axis_table::axis_table(&mech, &w2);
+    for p in &table.pairs {
+        let Some(Isa::Screw { point: q, .. }) = vel.axis_between(p.a, p.b).axis() else {
+            panic!("pair {:?} {:?} not a rotation", p.a, p.b)
+        };
+        let Some(KennedyAxis::Screw { point, .. }) = p.axis else {
+            panic!("{p:?}")
+        };
+        assert!((point - q).norm() < 1e-9 * (1.0 + q.norm()), "{p:?} vs {q}");
+    }
+    // The report names the coupling.
+    let report = KennedyReport::new(&mech, &table, None);
+    let g = report
+        .pairs
+        .iter()
+        .find(|p| p.a == "2" && p.b == "3")
+        .unwrap();
+    assert_eq!(g.coupling.as_deref(), Some("J13 = -0.5 * J12"));
+    assert!(report.to_table(&mech).contains("coupling J13 = -0.5 * J12"));
+    // Without the coupling the same linkage has mobility 2 and stays open.
+    let mut b = axode::MechanismBuilder::new("five-bar");
+    for l in ["1", "2", "3", "4", "5"] {
+        b.link(l);
+    }
+    for (n, x, y, _) in joints {
+        b.joint(n, axode::JointKind::Revolute, x, y);
+    }
+    let free = b.build().unwrap();
+    let mut ws = axode::Workspace::new(&free);
+    for (j, (_, _, _, p)) in joints.iter().enumerate() {
+        let s = axode::Twist::rotation_about(
+            axode::math::vec3(0.0, 0.0, 1.0),
+            axode::math::vec3(p.0, p.1, 0.0),
+        );
+        ws.set_joint_screws(&free, axode::JointId(j), &[s]).unwrap();
+    }
+    assert!(!locate_axes(&free, &ws).unwrap().is_complete());
+}

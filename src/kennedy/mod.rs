@@ -62,7 +62,8 @@ use serde::Serialize;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum AxisClass {
-    /// The pair is joined by a joint (thesis mark -1).
+    /// The pair is joined by a joint, or its axis follows from a rate coupling of two
+    /// joints on a common link (a gear mesh) (thesis mark -1).
     Primary,
     /// Direct Aronhold–Kennedy from primary and earlier direct axes (the fixtures'
     /// "secondary"; mark -2 here).
@@ -145,6 +146,9 @@ pub struct KennedyPair {
     /// The parameter process that seeded or fixed it (index into
     /// [`KennedyTable::processes`]).
     pub process: Option<usize>,
+    /// The rate coupling that fixed a primary axis without a joint (index into
+    /// [`Mechanism::couplings`]): two gears, or a mimic joint, on a common link.
+    pub coupling: Option<usize>,
 }
 
 /// Every pair's axis from the geometry, with the certificates.
@@ -299,7 +303,7 @@ pub fn locate_axes_with(
                     })
                 })
             };
-            let class = if s.joint.is_none() && !s.fixed() {
+            let class = if s.joint.is_none() && s.coupling.is_none() && !s.fixed() {
                 AxisClass::Unresolved
             } else {
                 s.class
@@ -319,6 +323,7 @@ pub fn locate_axes_with(
                 joint: s.joint,
                 via: s.via.clone(),
                 process: s.process,
+                coupling: s.coupling,
             }
         })
         .collect();

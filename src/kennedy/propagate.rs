@@ -49,6 +49,9 @@ pub(crate) struct PairState {
     /// The joint's own unit screw, with its sign (one-freedom joints): the parameter
     /// process writes `lambda a + (1 - lambda) b` with the screws as given.
     pub reference: Option<Vec6>,
+    /// The rate coupling (index into [`Mechanism::couplings`]) that fixed this pair's
+    /// axis as a primary one (a gear mesh: the pitch point of two gears on one link).
+    pub coupling: Option<usize>,
 }
 
 impl PairState {
@@ -90,6 +93,7 @@ impl State {
                     rest: false,
                     process: None,
                     reference: None,
+                    coupling: None,
                 });
             }
         }
@@ -117,6 +121,54 @@ impl State {
             p.class = AxisClass::Primary;
             p.mark = Some(-1);
         }
+        // Rate couplings of two one-freedom joints on a common link c (gears on one
+        // carrier, a mimic joint): with q_s = k q_m, the motion of s relative to m is
+        //   V(m -> s) = V(c -> s) - V(c -> m) = qdot_m (k S_s - S_m)
+        // (each S taken as the motion of its other link relative to c), a known screw:
+        // the pair's axis is primary, fixed by the coupling and not by the triangles
+        // (thesis 3.1: the contact of a higher pair is a primary centre).
+        for (ci, cp) in mech.couplings().iter().enumerate() {
+            let (jm, js) = (mech.joint(cp.master), mech.joint(cp.slave));
+            if jm.kind.dof() != 1 || js.kind.dof() != 1 {
+                continue;
+            }
+            let Some(c) = jm.links.iter().copied().find(|l| js.links.contains(l)) else {
+                continue;
+            };
+            // The other link of a joint and the sign that makes its screw the motion of
+            // that link relative to c.
+            let side = |links: [LinkId; 2]| {
+                if links[0] == c {
+                    (links[1], 1.0)
+                } else {
+                    (links[0], -1.0)
+                }
+            };
+            let ((m, sign_m), (sl, sign_s)) = (side(jm.links), side(js.links));
+            if m == sl {
+                continue; // two joints between the same links: no new pair
+            }
+            let s_m = ws.joint_screws(mech, cp.master)[0];
+            let s_s = ws.joint_screws(mech, cp.slave)[0];
+            let rel = s_s * (sign_s * cp.multiplier) - s_m * sign_m;
+            let x = frame.to_unit(&rel);
+            if x.norm() < 0.5 {
+                continue; // no relative motion (equal screws, unit ratio): nothing to add
+            }
+            let sys = Subspace::span(&[x]);
+            let p = &mut pairs[pair_index(n, m, sl)];
+            p.space = if p.class == AxisClass::Primary {
+                p.space.intersect(&sys)
+            } else {
+                sys
+            };
+            p.class = AxisClass::Primary;
+            p.mark = Some(-1);
+            p.coupling = Some(ci);
+            if p.reference.is_none() {
+                p.reference = Some(x);
+            }
+        }
         let dirty = vec![true; pairs.len()];
         State {
             n,
@@ -135,7 +187,7 @@ impl State {
     fn usable(&self, p: usize, inputs: Inputs) -> bool {
         let s = &self.pairs[p];
         match inputs {
-            Inputs::Known => s.joint.is_some() || s.space.dim() == 1,
+            Inputs::Known => s.joint.is_some() || s.coupling.is_some() || s.space.dim() == 1,
             Inputs::All => s.space.dim() < self.g_dim,
         }
     }

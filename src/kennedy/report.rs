@@ -36,6 +36,9 @@ pub struct KennedyPairReport {
     pub joint: Option<String>,
     /// Index of the parameter process that seeded or fixed the axis.
     pub process: Option<usize>,
+    /// The rate coupling that fixed a primary axis without a joint, as
+    /// `SLAVE = K * MASTER`.
+    pub coupling: Option<String>,
 }
 
 /// A rejected root, with link names.
@@ -146,6 +149,15 @@ impl KennedyReport {
                     mark: p.mark,
                     joint: p.joint.map(|j| mech.joint(j).name.clone()),
                     process: p.process,
+                    coupling: p.coupling.map(|c| {
+                        let cp = &mech.couplings()[c];
+                        format!(
+                            "{} = {} * {}",
+                            mech.joint(cp.slave).name,
+                            cp.multiplier,
+                            mech.joint(cp.master).name
+                        )
+                    }),
                 }
             })
             .collect();
@@ -263,6 +275,9 @@ impl KennedyReport {
         for p in &self.pairs {
             let how = match (&p.joint, p.class) {
                 (Some(j), AxisClass::Primary) => format!("joint {j}"),
+                (None, AxisClass::Primary) if p.coupling.is_some() => {
+                    format!("coupling {}", p.coupling.as_deref().unwrap_or(""))
+                }
                 _ if p.via.is_empty() => String::new(),
                 _ => format!("via {}", p.via.join(",")),
             };
