@@ -5,7 +5,9 @@
 # `relay` (`axode_node --relay`: one marker back per JointState, nothing else) and `replay`
 # (`axode_node --replay`: every output of the node — markers, axis array, twists, frame —
 # re-stamped from the first instant, without the position and velocity analysis). The
-# difference node - replay is the cost of the computation. Not a test.
+# difference node - replay is the cost of the computation. The peer takes the markers as
+# CDR bytes and reads only the stamp (AXODE_BENCH_DECODE=1: it deserializes them, and the
+# axis array too, as an rclpy node would; Python then bounds the rate). Not a test.
 #   benches/ros_latency.sh [URDF]        (default urdf/fourbar.urdf; release build)
 # Needs the venv of tests/run (.venv with cyclonedds). Loopback only.
 set -euo pipefail
@@ -20,8 +22,11 @@ fi
 bin="${AXODE_NODE_BIN:-target/release/axode_node}"
 joint="${AXODE_BENCH_JOINT:-crank_joint}"
 
-run() { # domain mode rate count
-  local domain=$1 mode=$2 rate=$3 count=$4 pid out
+results=$(mktemp)
+trap 'rm -f "$results"' EXIT
+
+run() { # domain mode rate count round
+  local domain=$1 mode=$2 rate=$3 count=$4 round=$5 pid out
   if [ "$mode" = relay ]; then
     ROS_DOMAIN_ID=$domain "$bin" --relay --exit-after 120 2>/dev/null &
   elif [ "$mode" = replay ]; then
@@ -38,24 +43,53 @@ run() { # domain mode rate count
         --rate "$rate" --count "$count" --joint "$joint" ${AXODE_BENCH_DECODE:+--decode} || true)
   kill -TERM "$pid" 2>/dev/null || true
   wait "$pid" 2>/dev/null || true
-  "$py" - "$out" "$mode" <<'PY'
+  "$py" - "$out" "$mode" "$round" "$results" <<'PY'
 import json, sys
 r = json.loads(sys.argv[1] or "{}")
+r["mode"], r["round"] = sys.argv[2], int(sys.argv[3])
+with open(sys.argv[4], "a") as f:
+    f.write(json.dumps(r) + "\n")
 f = lambda k: "%7.3f ms" % r[k] if r.get(k) is not None else "    n/a   "
-print("| %-5s | %6.0f Hz | %5d/%-5d | %s | %s | %s |" % (sys.argv[2], r.get("rate", 0),
-      r.get("received", 0), r.get("sent", 0), f("median_ms"), f("p99_ms"), f("max_ms")))
+print("| %-6s | %5d | %6.0f Hz | %5d/%-5d | %s | %s | %s |" % (r["mode"], r["round"],
+      r.get("rate", 0), r.get("received", 0), r.get("sent", 0), f("median_ms"),
+      f("p99_ms"), f("max_ms")))
 PY
 }
 
-echo "axode_node latency ($bin), $urdf, $(nproc) cores, $(date -u +%Y-%m-%dT%H:%MZ)"
-echo "| mode  |   rate    | received    |  median    |   p99      |   max      |"
-echo "|-------|-----------|-------------|------------|------------|------------|"
+rounds="${AXODE_BENCH_ROUNDS:-3}"
+echo "axode_node latency ($bin), $urdf, $(nproc) cores, $(date -u +%Y-%m-%dT%H:%MZ), $rounds rounds"
+echo "| mode   | round |   rate    | received    |  median    |   p99      |   max      |"
+echo "|--------|-------|-----------|-------------|------------|------------|------------|"
 d=150
 # AXODE_BENCH_N100 / AXODE_BENCH_N1000: samples per run (default 1000 and 5000).
+# AXODE_BENCH_ROUNDS: the three modes run in turn this many times (default 3), so that a
+# drift of the machine's load falls on all of them alike.
 for spec in "100 ${AXODE_BENCH_N100:-1000}" "1000 ${AXODE_BENCH_N1000:-5000}"; do
   set -- $spec
-  for mode in relay replay node; do
-    d=$((d + 1))
-    run "$d" "$mode" "$1" "$2"
+  for round in $(seq 1 "$rounds"); do
+    for mode in relay replay node; do
+      d=$((d + 1))
+      run "$d" "$mode" "$1" "$2" "$round"
+    done
   done
 done
+
+# Summary: per rate and mode, the median over the rounds of the median and the p99, and
+# the node's p99 relative to the relay's.
+"$py" - "$results" <<'PY'
+import json, statistics, sys
+rows = [json.loads(l) for l in open(sys.argv[1]) if l.strip()]
+print()
+print("| rate | mode | rounds | median (median of rounds) | p99 (median of rounds) | p99 vs relay |")
+print("|---|---|---|---|---|---|")
+for rate in sorted({r.get("rate") for r in rows if r.get("rate")}):
+    p99 = {}
+    for mode in ("relay", "replay", "node"):
+        rs = [r for r in rows if r.get("rate") == rate and r["mode"] == mode and r.get("p99_ms")]
+        if not rs:
+            continue
+        p99[mode] = statistics.median(r["p99_ms"] for r in rs)
+        med = statistics.median(r["median_ms"] for r in rs)
+        rel = "%+.0f%%" % (100 * (p99[mode] / p99["relay"] - 1)) if "relay" in p99 else "n/a"
+        print("| %.0f Hz | %s | %d | %.3f ms | %.3f ms | %s |" % (rate, mode, len(rs), med, p99[mode], rel))
+PY
