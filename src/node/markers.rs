@@ -26,12 +26,34 @@ const ID_LABEL: i32 = 2;
 /// Largest coordinate drawn (m): an instant centre further than this is not drawn.
 pub const MAX_COORD: Real = 1e5;
 
-/// Builds marker arrays, remembering what the previous one drew.
+/// Builds marker arrays, remembering what the previous one drew. Its own state is
+/// reused from one array to the next (the namespaces of the selected pairs, what each
+/// drew, the markers being assembled); only the array handed to the publisher and the
+/// strings of its markers are new each time.
 #[derive(Debug, Default)]
 pub struct MarkerBuilder {
     style: Option<MarkerStyle>,
-    /// Namespace -> ids drawn in the last array.
-    drawn: BTreeMap<String, Vec<i32>>,
+    /// Namespace -> (bit i set: id i drawn in the last array, the build that drew it).
+    drawn: BTreeMap<String, (u8, u64)>,
+    /// Builds so far.
+    epoch: u64,
+    /// The namespaces `a/b` of the selected pairs, in order.
+    labels: Vec<String>,
+    /// The markers of this build, before the deletions are put in front.
+    adds: Vec<Marker>,
+}
+
+/// Is `label` the namespace `a/b` of `p` (compared without building it)?
+fn is_label_of(label: &str, p: &SelectedPair) -> bool {
+    label
+        .strip_prefix(p.a_name.as_str())
+        .and_then(|rest| rest.strip_prefix('/'))
+        == Some(p.b_name.as_str())
+}
+
+/// The bit of marker `id` in a namespace's mask.
+fn bit(id: i32) -> u8 {
+    1 << id
 }
 
 fn finite(v: &Vec3) -> bool {
@@ -99,8 +121,14 @@ impl MarkerBuilder {
     pub fn new(style: MarkerStyle) -> Self {
         MarkerBuilder {
             style: Some(style),
-            drawn: BTreeMap::new(),
+            ..Default::default()
         }
+    }
+
+    /// A new style from the next array on; markers it no longer draws (labels, centres)
+    /// are deleted then.
+    pub fn set_style(&mut self, style: MarkerStyle) {
+        self.style = Some(style);
     }
 
     /// The array of the engine's last computed instant, stamped `header`.
@@ -124,36 +152,55 @@ impl MarkerBuilder {
             0.01 * l
         };
         let planar = style.instant_centres && planar(engine);
-        let mut adds: Vec<Marker> = Vec::new();
-        let mut now: BTreeMap<String, Vec<i32>> = BTreeMap::new();
-        for p in engine.pairs() {
-            let ns = p.label();
-            let ms = self.pair_markers(engine, p, &ns, header, &style, len, width, planar);
-            if ms.is_empty() {
-                continue;
-            }
-            now.insert(ns, ms.iter().map(|m| m.id).collect());
-            adds.extend(ms);
+        let pairs = engine.pairs();
+        if self.labels.len() != pairs.len()
+            || self
+                .labels
+                .iter()
+                .zip(pairs)
+                .any(|(l, p)| !is_label_of(l, p))
+        {
+            self.labels = pairs.iter().map(SelectedPair::label).collect();
         }
-        let mut out = Vec::with_capacity(adds.len() + self.drawn.len());
-        for (ns, ids) in &self.drawn {
-            match now.get(ns) {
+        self.epoch += 1;
+        let epoch = self.epoch;
+        let mut adds = std::mem::take(&mut self.adds);
+        adds.clear();
+        // Deletions of single ids, then (below) of whole namespaces, go first.
+        let mut out = Vec::new();
+        for (p, ns) in pairs.iter().zip(&self.labels) {
+            let mask =
+                self.pair_markers(engine, p, ns, header, &style, len, width, planar, &mut adds);
+            if mask == 0 {
+                continue; // not drawn now: a namespace drawn before is cleared below
+            }
+            let before = match self.drawn.get_mut(ns.as_str()) {
+                Some(entry) => std::mem::replace(entry, (mask, epoch)).0,
                 None => {
-                    let mut m = base_marker(header, ns, 0, Marker::ARROW);
-                    m.action = Marker::DELETEALL;
+                    self.drawn.insert(ns.clone(), (mask, epoch));
+                    0
+                }
+            };
+            for id in [ID_AXIS, ID_CENTRE, ID_LABEL] {
+                if before & bit(id) != 0 && mask & bit(id) == 0 {
+                    let mut m = base_marker(header, ns, id, Marker::ARROW);
+                    m.action = Marker::DELETE;
                     out.push(m);
                 }
-                Some(cur) => {
-                    for id in ids.iter().filter(|id| !cur.contains(id)) {
-                        let mut m = base_marker(header, ns, *id, Marker::ARROW);
-                        m.action = Marker::DELETE;
-                        out.push(m);
-                    }
-                }
             }
         }
-        out.extend(adds);
-        self.drawn = now;
+        self.drawn.retain(|ns, (_, drawn_at)| {
+            if *drawn_at == epoch {
+                return true;
+            }
+            let mut m = base_marker(header, ns, 0, Marker::ARROW);
+            m.action = Marker::DELETEALL;
+            out.push(m);
+            false
+        });
+        out.reserve_exact(adds.len());
+        out.append(&mut adds);
+        self.adds = adds;
         MarkerArray { markers: out }
     }
 
@@ -183,15 +230,16 @@ impl MarkerBuilder {
         len: Real,
         width: Real,
         planar: bool,
-    ) -> Vec<Marker> {
+        out: &mut Vec<Marker>,
+    ) -> u8 {
         let Some(axis) = engine.axis(p) else {
-            return Vec::new();
+            return 0;
         };
         let moving = engine
             .table()
             .map(|t| t.axis_between(p.a, p.b).isa != Isa::Rest);
         let mid = (engine.link_origin(p.a) + engine.link_origin(p.b)) * 0.5;
-        let mut out = Vec::with_capacity(3);
+        let start = out.len();
         let label_at;
         let text;
         match axis {
@@ -204,7 +252,7 @@ impl MarkerBuilder {
                 let c = point + d * (mid - point).dot(&d);
                 let (p0, p1) = (c - d * (0.5 * len), c + d * (0.5 * len));
                 if !(finite(&p0) && finite(&p1) && pitch.is_finite()) {
-                    return Vec::new();
+                    return 0;
                 }
                 let mut m = base_marker(header, ns, ID_AXIS, Marker::LINE_LIST);
                 m.points = vec![p0.into(), p1.into()];
@@ -242,7 +290,7 @@ impl MarkerBuilder {
             Isa::Translation { direction: d, .. } => {
                 let p1 = mid + d * (0.5 * len);
                 if !(finite(&mid) && finite(&p1)) {
-                    return Vec::new();
+                    return 0;
                 }
                 let mut m = base_marker(header, ns, ID_AXIS, Marker::ARROW);
                 m.points = vec![mid.into(), p1.into()];
@@ -256,7 +304,7 @@ impl MarkerBuilder {
                 label_at = p1;
                 text = format!("{ns} translation");
             }
-            Isa::Rest => return Vec::new(),
+            Isa::Rest => return 0,
         }
         if style.labels {
             let mut t = base_marker(header, ns, ID_LABEL, Marker::TEXT_VIEW_FACING);
@@ -270,7 +318,7 @@ impl MarkerBuilder {
             t.text = text;
             out.push(t);
         }
-        out
+        out[start..].iter().fold(0, |mask, m| mask | bit(m.id))
     }
 }
 

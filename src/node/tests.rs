@@ -2,7 +2,7 @@
 
 use super::engine::{Engine, Rejected};
 use super::markers::{validate, MarkerBuilder};
-use super::params::{defaults, NodeParams, PairSelection};
+use super::params::{defaults, MarkerStyle, NodeParams, PairSelection};
 use crate::msg::sensor::JointState;
 use crate::msg::std::{Header, Time};
 use crate::msg::visualization::Marker;
@@ -229,4 +229,62 @@ fn status_line_has_no_nan_when_nothing_was_computed() {
         "{busy}"
     );
     assert!(busy.contains("mobility 1"), "{busy}");
+}
+
+#[test]
+fn markers_no_longer_drawn_are_deleted_by_id_and_new_names_get_new_namespaces() {
+    let mut e = engine("fourbar.urdf", PairSelection::All);
+    e.ingest(&js(&["crank_joint"], &[0.4], &[])).unwrap();
+    e.compute().unwrap();
+    let style = NodeParams::from_params(&defaults()).unwrap().marker;
+    let mut b = MarkerBuilder::new(style.clone());
+    let first = b.build(&e, &header());
+    let pairs = e.pairs().len();
+    assert_eq!(first.markers.iter().filter(|m| m.id == 2).count(), pairs);
+    // Labels off: each namespace deletes its label (id 2) and keeps the rest.
+    b.set_style(MarkerStyle {
+        labels: false,
+        ..style.clone()
+    });
+    let second = b.build(&e, &header());
+    validate(&second).unwrap();
+    let deletes: Vec<_> = second
+        .markers
+        .iter()
+        .filter(|m| m.action == Marker::DELETE)
+        .collect();
+    assert_eq!(deletes.len(), pairs);
+    assert!(deletes.iter().all(|m| m.id == 2));
+    assert!(second.markers[..pairs]
+        .iter()
+        .all(|m| m.action == Marker::DELETE));
+    assert!(second.markers[pairs..]
+        .iter()
+        .all(|m| m.action == Marker::ADD && m.id != 2));
+    // Unchanged again: nothing deleted.
+    let third = b.build(&e, &header());
+    assert!(third.markers.iter().all(|m| m.action == Marker::ADD));
+    // Another model whose pairs have the same link ids but other names: every old
+    // namespace is cleared and the new ones are drawn under the new names.
+    let mut e2 = engine("slider_crank.urdf", PairSelection::All);
+    e2.ingest(&js(&["crank_joint"], &[0.4], &[])).unwrap();
+    e2.compute().unwrap();
+    let fourth = b.build(&e2, &header());
+    validate(&fourth).unwrap();
+    let labels: Vec<String> = e2.pairs().iter().map(|p| p.label()).collect();
+    for m in fourth.markers.iter().filter(|m| m.action == Marker::ADD) {
+        assert!(
+            labels.contains(&m.ns),
+            "{} is not a slider-crank pair",
+            m.ns
+        );
+    }
+    let old: Vec<String> = e.pairs().iter().map(|p| p.label()).collect();
+    for m in fourth
+        .markers
+        .iter()
+        .filter(|m| m.action == Marker::DELETEALL)
+    {
+        assert!(old.contains(&m.ns) && !labels.contains(&m.ns), "{}", m.ns);
+    }
 }
