@@ -4,7 +4,9 @@
 //! (`rq/<node>/<service>Request`, `rr/.../<service>Reply`, the `client_guid,
 //! sequence_number` header in the payload). The node runs with
 //! `RMW_IMPLEMENTATION=rmw_cyclonedds_cpp`, so it answers with ros2-client's Cyclone
-//! mapping.
+//! mapping. One test runs the node without `RMW_IMPLEMENTATION` (ros2-client's
+//! Enhanced mapping, rmw_fastrtps_cpp's: the plain message in the payload, the request
+//! identity outside it) against the client's `--mapping enhanced`.
 //!
 //! Loopback only (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST for the node, a Cyclone config
 //! on `lo` without multicast for the client); each test on its own ROS_DOMAIN_ID
@@ -58,15 +60,26 @@ const STRING_ARRAY: u64 = 9;
 const ADD: i64 = 0;
 const DELETEALL: i64 = 3;
 
-/// A running axode_node (Cyclone service mapping); killed and reaped on drop.
+/// A running axode_node; killed and reaped on drop.
 struct Node {
     child: Option<Child>,
     stderr: Arc<Mutex<String>>,
 }
 
 impl Node {
+    /// With `RMW_IMPLEMENTATION=rmw_cyclonedds_cpp`: the Cyclone service mapping.
     fn start(domain: u16, ros_args: &[&str]) -> Node {
-        let mut child = Command::new(env!("CARGO_BIN_EXE_axode_node"))
+        Node::start_with(domain, ros_args, Some("rmw_cyclonedds_cpp"))
+    }
+
+    /// With `RMW_IMPLEMENTATION` set to `rmw`, or removed if None.
+    fn start_with(domain: u16, ros_args: &[&str], rmw: Option<&str>) -> Node {
+        let mut cmd = Command::new(env!("CARGO_BIN_EXE_axode_node"));
+        match rmw {
+            Some(rmw) => cmd.env("RMW_IMPLEMENTATION", rmw),
+            None => cmd.env_remove("RMW_IMPLEMENTATION"),
+        };
+        let mut child = cmd
             .args([
                 "--exit-after",
                 "90",
@@ -77,7 +90,6 @@ impl Node {
             .args(ros_args)
             .env("ROS_DOMAIN_ID", domain.to_string())
             .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-            .env("RMW_IMPLEMENTATION", "rmw_cyclonedds_cpp")
             .env_remove("ROS_LOCALHOST_ONLY")
             .current_dir(root())
             .stdin(Stdio::null())
@@ -127,10 +139,16 @@ struct Client {
 }
 
 impl Client {
+    /// With rmw_cyclonedds_cpp's service mapping.
     fn start(domain: u16, node: &str) -> Client {
+        Client::start_with(domain, node, "cyclone")
+    }
+
+    /// With the client's `--mapping` (`cyclone` or `enhanced`).
+    fn start_with(domain: u16, node: &str, mapping: &str) -> Client {
         let mut child = Command::new(python())
             .arg(root().join("tests/python/param_client.py"))
-            .args(["--node", node])
+            .args(["--node", node, "--mapping", mapping])
             .env("ROS_DOMAIN_ID", domain.to_string())
             .stdin(Stdio::piped())
             .stdout(Stdio::piped())
@@ -155,6 +173,7 @@ impl Client {
         };
         let ready = c.read(Duration::from_secs(30));
         assert_eq!(ready["ready"], true, "{ready}");
+        assert_eq!(ready["mapping"], mapping, "{ready}");
         c
     }
 
@@ -602,4 +621,81 @@ fn invalid_sets_change_nothing() {
         err.contains("parameter set: max_rate = 40.0, marker.labels = false"),
         "{err}"
     );
+}
+
+/// The Enhanced mapping (no `RMW_IMPLEMENTATION`, as for rmw_fastrtps_cpp, the Jazzy
+/// default): requests and replies are the plain messages. The client sends no
+/// PID_RELATED_SAMPLE_IDENTITY (nor can it read the one of the reply), so ros2-client's
+/// server takes the request's own sample identity (its writer GUID and sequence number)
+/// for the request id, and the client takes the next reply as the answer, one request
+/// at a time (see tests/python/param_client.py).
+#[test]
+fn enhanced_mapping_answers_a_client_without_related_sample_identity() {
+    let domain = 194;
+    let node = Node::start_with(
+        domain,
+        &[
+            "-p",
+            "urdf_path:=urdf/fourbar.urdf",
+            "-p",
+            "max_rate:=30",
+            "-p",
+            "pairs:=[ground/crank, ground/rocker]",
+            "-p",
+            "marker.labels:=false",
+        ],
+        None,
+    );
+    let mut c = Client::start_with(domain, "/axode", "enhanced");
+    c.wait_services();
+
+    let list = c.call("list_parameters", json!({"prefixes": [], "depth": 0}));
+    assert_eq!(names_of(&list["result"]["names"]), ALL, "{list}");
+    assert_eq!(
+        names_of(&list["result"]["prefixes"]),
+        ["demo", "ipc", "logger", "marker"]
+    );
+
+    let v = c.get(&["max_rate", "pairs", "marker.labels", "urdf_path"]);
+    assert_eq!(typed(&v[0]), (DOUBLE, json!(30.0)));
+    assert_eq!(
+        typed(&v[1]),
+        (STRING_ARRAY, json!(["ground/crank", "ground/rocker"]))
+    );
+    assert_eq!(typed(&v[2]), (BOOL, json!(false)));
+    assert_eq!(typed(&v[3]), (STRING, json!("urdf/fourbar.urdf")));
+    let types = c.call(
+        "get_parameter_types",
+        json!({"names": ["max_rate", "ipc.enabled"]}),
+    );
+    assert_eq!(types["types"], json!([DOUBLE, BOOL]), "{types}");
+
+    let (ok, reason) = c.set("max_rate", json!({"double": 50.0}));
+    assert!(ok, "{reason}");
+    assert_eq!(typed(&c.get(&["max_rate"])[0]), (DOUBLE, json!(50.0)));
+
+    let (ok, reason) = c.set("max_rate", json!({"double": -1.0}));
+    assert!(!ok, "max_rate := -1 accepted");
+    assert!(reason.contains("must be >= 0"), "{reason:?}");
+    assert_eq!(typed(&c.get(&["max_rate"])[0]), (DOUBLE, json!(50.0)));
+
+    let (ok, reason) = c.set_atomically(json!([
+        {"name": "max_rate", "value": {"double": 40.0}},
+        {"name": "marker.labels", "value": {"bool": true}},
+    ]));
+    assert!(ok, "{reason}");
+    let d = c.call("describe_parameters", json!({"names": ["max_rate"]}));
+    assert_eq!(d["descriptors"][0]["name"], "max_rate", "{d}");
+    assert_eq!(d["descriptors"][0]["type"], DOUBLE, "{d}");
+    let after = c.get(&["max_rate", "marker.labels"]);
+    assert_eq!(typed(&after[0]), (DOUBLE, json!(40.0)));
+    assert_eq!(typed(&after[1]), (BOOL, json!(true)));
+
+    let err = node.stderr();
+    assert!(
+        err.contains("parameter services on /axode/* (service mapping Enhanced"),
+        "{err}"
+    );
+    assert!(err.contains("parameter set: max_rate = 50.0"), "{err}");
+    assert!(err.contains("refused to set max_rate: "), "{err}");
 }

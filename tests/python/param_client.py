@@ -13,7 +13,21 @@ plus a subscriber of rt/parameter_events (rcl_interfaces/msg/ParameterEvent, rel
 volatile, keep last 1000) and a JointState publisher with readers of the node's axes,
 markers and twists, to see a parameter take effect. Loopback only.
 
-    param_client.py [--node /axode]     then JSON lines on stdin, one JSON line answer each
+With `--mapping enhanced` it speaks rmw_fastrtps_cpp's mapping instead (ros2-client's
+ServiceMapping::Enhanced, what axode_node uses without RMW_IMPLEMENTATION): the same
+topics, type names and QoS, but the payload is the plain message, no header. The request
+is identified by the writer GUID and sequence number of its DDS sample, and the reply
+names it in the inline QoS parameter PID_RELATED_SAMPLE_IDENTITY, which this client
+sends none of and cannot read (the Python binding exposes no inline QoS). So in that
+mode a reply is matched to its request by order only: one request outstanding at a
+time, the replies already waiting are dropped before it is written, and the next reply
+of that service is taken as its answer; a call is sent once (no resend, whose late
+reply could be taken for the next call's), and a flood counts replies, not
+identities. A reply meant for another client of the same service would be taken too:
+run this client alone against the node.
+
+    param_client.py [--node /axode] [--mapping cyclone|enhanced]
+                                        then JSON lines on stdin, one JSON line answer each
 
 Commands ({"op": ...}):
   {"op": "wait_services", "timeout": S}      until every service's request writer and
@@ -26,7 +40,8 @@ Commands ({"op": ...}):
            {"string_array": [...]} {"double_array": [...]} {"byte_array": [...]} {"not_set": null}
         answer: {"ok": true, "response": {...}, "sequence_number": n}; a value in a
         response is {"type": T, "value": ...}. A request that only reads is re-sent (new
-        sequence number) every 2 s until answered; a set is sent once.
+        sequence number) every 2 s until answered; a set is sent once. Enhanced: every
+        call is sent once, "sequence_number" is null.
   {"op": "flood", "service": NAME, "request": {...}, "count": N, "timeout": S}
                                              N requests back to back (no resend), then
                                              wait for every reply: {"answered": n}
@@ -272,6 +287,93 @@ SERVICES = {
     "list_parameters": (ListParameters_Request, ListParameters_Response),
     "describe_parameters": (DescribeParameters_Request, DescribeParameters_Response),
 }
+
+
+# ---- the same services without the header: rmw_fastrtps's mapping (ros2-client's
+# Enhanced), the request identity outside the payload ----
+
+@dataclass
+@annotate.final
+class GetParameters_RequestE(IdlStruct, typename=_s("GetParameters_Request")):
+    names: t.sequence[str] = field(default_factory=list)
+
+
+@dataclass
+@annotate.final
+class GetParameters_ResponseE(IdlStruct, typename=_s("GetParameters_Response")):
+    values: t.sequence[ParameterValue] = field(default_factory=list)
+
+
+@dataclass
+@annotate.final
+class GetParameterTypes_RequestE(IdlStruct, typename=_s("GetParameterTypes_Request")):
+    names: t.sequence[str] = field(default_factory=list)
+
+
+@dataclass
+@annotate.final
+class GetParameterTypes_ResponseE(IdlStruct, typename=_s("GetParameterTypes_Response")):
+    types: t.sequence[t.uint8] = field(default_factory=list)
+
+
+@dataclass
+@annotate.final
+class SetParameters_RequestE(IdlStruct, typename=_s("SetParameters_Request")):
+    parameters: t.sequence[Parameter] = field(default_factory=list)
+
+
+@dataclass
+@annotate.final
+class SetParameters_ResponseE(IdlStruct, typename=_s("SetParameters_Response")):
+    results: t.sequence[SetParametersResult] = field(default_factory=list)
+
+
+@dataclass
+@annotate.final
+class SetParametersAtomically_RequestE(IdlStruct, typename=_s("SetParametersAtomically_Request")):
+    parameters: t.sequence[Parameter] = field(default_factory=list)
+
+
+@dataclass
+@annotate.final
+class SetParametersAtomically_ResponseE(IdlStruct, typename=_s("SetParametersAtomically_Response")):
+    result: SetParametersResult = field(default_factory=SetParametersResult)
+
+
+@dataclass
+@annotate.final
+class ListParameters_RequestE(IdlStruct, typename=_s("ListParameters_Request")):
+    prefixes: t.sequence[str] = field(default_factory=list)
+    depth: t.uint64 = 0
+
+
+@dataclass
+@annotate.final
+class ListParameters_ResponseE(IdlStruct, typename=_s("ListParameters_Response")):
+    result: ListParametersResult = field(default_factory=ListParametersResult)
+
+
+@dataclass
+@annotate.final
+class DescribeParameters_RequestE(IdlStruct, typename=_s("DescribeParameters_Request")):
+    names: t.sequence[str] = field(default_factory=list)
+
+
+@dataclass
+@annotate.final
+class DescribeParameters_ResponseE(IdlStruct, typename=_s("DescribeParameters_Response")):
+    descriptors: t.sequence[ParameterDescriptor] = field(default_factory=list)
+
+
+SERVICES_ENHANCED = {
+    "get_parameters": (GetParameters_RequestE, GetParameters_ResponseE),
+    "get_parameter_types": (GetParameterTypes_RequestE, GetParameterTypes_ResponseE),
+    "set_parameters": (SetParameters_RequestE, SetParameters_ResponseE),
+    "set_parameters_atomically": (SetParametersAtomically_RequestE, SetParametersAtomically_ResponseE),
+    "list_parameters": (ListParameters_RequestE, ListParameters_ResponseE),
+    "describe_parameters": (DescribeParameters_RequestE, DescribeParameters_ResponseE),
+}
+MAPPINGS = {"cyclone": SERVICES, "enhanced": SERVICES_ENHANCED}
 READ_ONLY_SERVICES = {"get_parameters", "get_parameter_types", "list_parameters", "describe_parameters"}
 
 SERVICE_QOS = Qos(
@@ -336,8 +438,7 @@ def to_json(obj):
     return obj
 
 
-def request_from_json(service, body):
-    req_t, _ = SERVICES[service]
+def request_from_json(req_t, service, body):
     if service in ("set_parameters", "set_parameters_atomically"):
         params = [Parameter(name=p["name"], value=value_from_json(p["value"])) for p in body["parameters"]]
         return req_t(parameters=params)
@@ -347,7 +448,10 @@ def request_from_json(service, body):
 
 
 class Client:
-    def __init__(self, node):
+    def __init__(self, node, mapping="cyclone"):
+        self.mapping = mapping
+        self.enhanced = mapping == "enhanced"
+        self.types = MAPPINGS[mapping]
         domain = int(os.environ.get("ROS_DOMAIN_ID", "0"))
         self.dp = DomainParticipant(domain)
         node = node.rstrip("/")
@@ -357,12 +461,12 @@ class Client:
         self.guid = random.getrandbits(63) | 1
         self.seq = 0
         self.services = {}
-        for name, (req_t, resp_t) in SERVICES.items():
+        for name, (req_t, resp_t) in self.types.items():
             w = DataWriter(self.dp, Topic(self.dp, f"rq{node}/{name}Request", req_t), qos=SERVICE_QOS)
             r = DataReader(self.dp, Topic(self.dp, f"rr{node}/{name}Reply", resp_t), qos=SERVICE_QOS)
             ws = WaitSet(self.dp)
             ws.attach(ReadCondition(r, SampleState.Any | ViewState.Any | InstanceState.Any))
-            self.services[name] = (w, r, ws, resp_t)
+            self.services[name] = (w, r, ws, req_t, resp_t)
         self.matched = set()
         self.events_reader = DataReader(
             self.dp, Topic(self.dp, "rt/parameter_events", ParameterEvent), qos=EVENTS_QOS)
@@ -385,7 +489,7 @@ class Client:
     # ---- services ----
 
     def is_matched(self, name):
-        w, r, _, _ = self.services[name]
+        w, r, _, _, _ = self.services[name]
         return bool(w.get_matched_subscriptions()) and bool(r.get_matched_publications())
 
     def wait_services(self, timeout):
@@ -403,13 +507,15 @@ class Client:
         return {"ok": False, "error": f"services not matched: {missing}"}
 
     def call(self, service, body, timeout):
-        w, r, ws, resp_t = self.services[service]
+        w, r, ws, req_t, resp_t = self.services[service]
         deadline = time.monotonic() + timeout
         if service not in self.matched:
             m = self.wait_services(max(0.1, deadline - time.monotonic()))
             if not m["ok"]:
                 return m
-        req = request_from_json(service, body)
+        req = request_from_json(req_t, service, body)
+        if self.enhanced:
+            return self.call_enhanced(service, w, r, ws, resp_t, req, deadline, timeout)
         resend = service in READ_ONLY_SERVICES
         while time.monotonic() < deadline:
             self.seq += 1
@@ -430,16 +536,39 @@ class Client:
                         return {"ok": True, "response": resp, "sequence_number": seq}
         return {"ok": False, "error": f"no reply to {service} within {timeout} s"}
 
+    def call_enhanced(self, service, w, r, ws, resp_t, req, deadline, timeout):
+        """Enhanced mapping: the reply's identity (PID_RELATED_SAMPLE_IDENTITY) cannot be
+        read here, so the next reply after the request is its answer (see the top)."""
+        r.take(N=256)  # late replies of earlier calls
+        w.write(req)
+        while time.monotonic() < deadline:
+            ws.wait(duration(milliseconds=50))
+            for s in r.take(N=1):
+                if isinstance(s, resp_t):
+                    return {"ok": True, "response": to_json(s), "sequence_number": None}
+        return {"ok": False, "error": f"no reply to {service} within {timeout} s"}
+
     def flood(self, service, body, count, timeout):
         """`count` requests back to back, then every reply (bounded)."""
-        w, r, ws, resp_t = self.services[service]
+        w, r, ws, req_t, resp_t = self.services[service]
         if service not in self.matched:
             m = self.wait_services(timeout)
             if not m["ok"]:
                 return m
-        req = request_from_json(service, body)
-        pending = set()
+        req = request_from_json(req_t, service, body)
         start = time.monotonic()
+        if self.enhanced:
+            # Replies are counted, not matched (see the top).
+            r.take(N=256)
+            for _ in range(count):
+                w.write(req)
+            answered = 0
+            deadline = start + timeout
+            while answered < count and time.monotonic() < deadline:
+                ws.wait(duration(milliseconds=50))
+                answered += sum(isinstance(s, resp_t) for s in r.take(N=64))
+            return {"ok": answered == count, "answered": answered, "elapsed": time.monotonic() - start}
+        pending = set()
         for _ in range(count):
             self.seq += 1
             req.client_guid = self.guid
@@ -542,9 +671,11 @@ def main():
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--node", default="/axode")
+    ap.add_argument("--mapping", choices=sorted(MAPPINGS), default="cyclone",
+                    help="the service wire mapping: rmw_cyclonedds_cpp's or rmw_fastrtps_cpp's")
     a = ap.parse_args()
-    client = Client(a.node)
-    print(json.dumps({"ok": True, "ready": True}), flush=True)
+    client = Client(a.node, a.mapping)
+    print(json.dumps({"ok": True, "ready": True, "mapping": a.mapping}), flush=True)
     for line in sys.stdin:
         line = line.strip()
         if not line:
