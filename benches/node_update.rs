@@ -6,7 +6,6 @@
 //!
 //! Run: `cargo bench --bench node_update` (feature `ros`, on by default).
 
-use axode::msg::axode::ScrewAxisArray;
 use axode::msg::sensor::JointState;
 use axode::msg::std::{Header, Time};
 use axode::msg::to_cdr;
@@ -77,20 +76,7 @@ fn bench(c: &mut Criterion) {
         });
         let computed = engine.computed().unwrap();
         group.bench_function(format!("{name}/axes build+cdr"), |b| {
-            b.iter(|| {
-                let msg = ScrewAxisArray {
-                    header: header.clone(),
-                    mechanism: engine.model().name().to_string(),
-                    mobility: computed.mobility as u32,
-                    unit_rate: computed.unit_rate,
-                    axes: engine
-                        .pairs()
-                        .iter()
-                        .filter_map(|p| engine.screw_axis(p))
-                        .collect(),
-                };
-                black_box(to_cdr(&msg).unwrap());
-            })
+            b.iter(|| black_box(to_cdr(&engine.axis_array(&header, computed)).unwrap()))
         });
         group.bench_function(format!("{name}/full update"), |b| {
             b.iter(|| {
@@ -99,18 +85,7 @@ fn bench(c: &mut Criterion) {
                 let c = engine.compute().unwrap();
                 let arr = builder.build(&engine, &header);
                 black_box(to_cdr(&arr).unwrap());
-                let msg = ScrewAxisArray {
-                    header: header.clone(),
-                    mechanism: engine.model().name().to_string(),
-                    mobility: c.mobility as u32,
-                    unit_rate: c.unit_rate,
-                    axes: engine
-                        .pairs()
-                        .iter()
-                        .filter_map(|p| engine.screw_axis(p))
-                        .collect(),
-                };
-                black_box(to_cdr(&msg).unwrap());
+                black_box(to_cdr(&engine.axis_array(&header, c)).unwrap());
             })
         });
     }

@@ -113,7 +113,13 @@ struct Node {
 
 impl Node {
     fn start(domain: u16, ros_args: &[String]) -> Node {
+        Node::start_with(domain, &[], ros_args)
+    }
+
+    /// With own options (e.g. `--demo`) before `--ros-args`.
+    fn start_with(domain: u16, options: &[&str], ros_args: &[String]) -> Node {
         let mut child = Command::new(env!("CARGO_BIN_EXE_axode_node"))
+            .args(options)
             .args(["--exit-after", "90", "--ros-args"])
             .args(ros_args)
             .env("ROS_DOMAIN_ID", domain.to_string())
@@ -656,23 +662,7 @@ fn two_nodes_on_one_machine_get_their_own_frame_services() {
             "logger.formats:=[csv]".into(),
         ]
         .into();
-        let mut child = Command::new(env!("CARGO_BIN_EXE_axode_node"))
-            .args(["--demo", "--exit-after", "90", "--ros-args"])
-            .args(&args)
-            .env("ROS_DOMAIN_ID", domain.to_string())
-            .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-            .env_remove("ROS_LOCALHOST_ONLY")
-            .current_dir(root())
-            .stdin(Stdio::null())
-            .stdout(Stdio::null())
-            .stderr(Stdio::piped())
-            .spawn()
-            .expect("axode_node starts");
-        let stderr = collect(child.stderr.take().unwrap());
-        Node {
-            child: Some(child),
-            stderr,
-        }
+        Node::start_with(domain, &["--demo"], &args)
     };
     let mut a = start("ipc_a");
     let mut b = start("ipc_b");

@@ -19,8 +19,9 @@ use crate::isa::Isa;
 use crate::kinematics::{rotation_vector, KinematicModel};
 use crate::math::{Iso3, Real, Vec3};
 use crate::mechanism::LinkId;
-use crate::msg::axode::ScrewAxis;
+use crate::msg::axode::{ScrewAxis, ScrewAxisArray};
 use crate::msg::sensor::JointState;
+use crate::msg::std::Header;
 use crate::position::PositionSolver;
 use crate::screw::Twist;
 use crate::velocity::{self, Input, VelocityError};
@@ -478,6 +479,22 @@ impl Engine {
         };
         self.computed = Some(c);
         Ok(c)
+    }
+
+    /// The `~/axes` message of the instant `c`: every selected pair's axis, stamped
+    /// `header`.
+    pub fn axis_array(&self, header: &Header, c: Computed) -> ScrewAxisArray {
+        ScrewAxisArray {
+            header: header.clone(),
+            mechanism: self.model().name().to_string(),
+            mobility: c.mobility as u32,
+            unit_rate: c.unit_rate,
+            axes: self
+                .pairs()
+                .iter()
+                .filter_map(|p| self.screw_axis(p))
+                .collect(),
+        }
     }
 
     /// The last computed instant.

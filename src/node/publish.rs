@@ -290,14 +290,7 @@ impl Dds {
 
     /// Publishes the axis array of the selected pairs.
     pub fn publish_axes(&self, e: &Engine, header: &Header, c: Computed) {
-        let msg = ScrewAxisArray {
-            header: header.clone(),
-            mechanism: e.model().name().to_string(),
-            mobility: c.mobility as u32,
-            unit_rate: c.unit_rate,
-            axes: e.pairs().iter().filter_map(|p| e.screw_axis(p)).collect(),
-        };
-        let _ = self.axes.publish(msg);
+        let _ = self.axes.publish(e.axis_array(header, c));
     }
 
     /// Publishes the twist of every selected pair.
