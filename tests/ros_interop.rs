@@ -16,65 +16,30 @@ use axode::isa::line_distance;
 use axode::position::PositionSolver;
 use axode::velocity::{self, Input};
 use axode::{Isa, Workspace};
-use ros_common::{js, python, root, v3};
+use ros_common::{js, peer, root, v3, NodeProcess};
 use serde_json::{json, Value};
-use std::io::{Read, Write};
-use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
-/// A running node; killed (SIGTERM) and reaped on drop if still running.
-struct Node {
-    child: Option<Child>,
-    stderr: std::sync::Arc<std::sync::Mutex<String>>,
+/// The node as these tests run it: `Node::start` and the memory probe.
+type Node = NodeProcess;
+
+trait InteropNode {
+    fn start(domain: u16, args: &[&str]) -> Node;
+    fn rss_kb(&self) -> u64;
 }
 
-impl Node {
+impl InteropNode for NodeProcess {
+    /// `args`: the node's own options, then `--ros-args` and the ROS arguments.
     fn start(domain: u16, args: &[&str]) -> Node {
+        let (options, ros_args) = match args.iter().position(|a| *a == "--ros-args") {
+            Some(i) => (&args[..i], &args[i + 1..]),
+            None => (args, &[][..]),
+        };
         // These tests cover DDS; the iceoryx2 fan-out has its own (tests/ros_ipc.rs), so
         // it is off here and parallel nodes cannot meet on the default service.
-        let mut args: Vec<&str> = args.to_vec();
-        if !args.contains(&"--ros-args") {
-            args.push("--ros-args");
-        }
-        args.extend(["-p", "ipc.enabled:=false"]);
-        let mut child = Command::new(env!("CARGO_BIN_EXE_axode_node"))
-            .args(["--exit-after", "90"])
-            .args(&args)
-            .env("ROS_DOMAIN_ID", domain.to_string())
-            .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-            .env_remove("ROS_LOCALHOST_ONLY")
-            .current_dir(root())
-            .stdin(Stdio::null())
-            .stdout(Stdio::null())
-            .stderr(Stdio::piped())
-            .spawn()
-            .expect("axode_node starts");
-        let mut err = child.stderr.take().unwrap();
-        let buf = std::sync::Arc::new(std::sync::Mutex::new(String::new()));
-        let b2 = buf.clone();
-        std::thread::spawn(move || {
-            let mut chunk = [0u8; 4096];
-            while let Ok(n) = err.read(&mut chunk) {
-                if n == 0 {
-                    break;
-                }
-                b2.lock()
-                    .unwrap()
-                    .push_str(&String::from_utf8_lossy(&chunk[..n]));
-            }
-        });
-        Node {
-            child: Some(child),
-            stderr: buf,
-        }
-    }
-
-    fn pid(&self) -> u32 {
-        self.child.as_ref().unwrap().id()
-    }
-
-    fn stderr(&self) -> String {
-        self.stderr.lock().unwrap().clone()
+        let mut ros_args = ros_args.to_vec();
+        ros_args.extend(["-p", "ipc.enabled:=false"]);
+        NodeProcess::spawn(domain, options, &ros_args, &[])
     }
 
     /// Resident memory in kB.
@@ -86,74 +51,6 @@ impl Node {
             .and_then(|v| v.parse().ok())
             .unwrap()
     }
-
-    /// Sends `sig` and waits (bounded) for the exit; returns the exit status success.
-    fn stop(&mut self, sig: &str) -> bool {
-        let mut child = self.child.take().unwrap();
-        let _ = Command::new("kill")
-            .args([&format!("-{sig}"), &child.id().to_string()])
-            .status();
-        let t0 = Instant::now();
-        loop {
-            if let Some(st) = child.try_wait().unwrap() {
-                return st.success();
-            }
-            if t0.elapsed() > Duration::from_secs(10) {
-                let _ = child.kill();
-                let _ = child.wait();
-                return false;
-            }
-            std::thread::sleep(Duration::from_millis(20));
-        }
-    }
-}
-
-impl Drop for Node {
-    fn drop(&mut self) {
-        if let Some(mut c) = self.child.take() {
-            let _ = c.kill();
-            let _ = c.wait();
-        }
-    }
-}
-
-/// Runs the peer with `spec`, bounded by `timeout`; returns its JSON report.
-fn peer(domain: u16, spec: &Value, timeout: Duration) -> Value {
-    let mut child = Command::new(python())
-        .arg(root().join("tests/python/axode_peer.py"))
-        .arg("script")
-        .env("ROS_DOMAIN_ID", domain.to_string())
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::inherit())
-        .spawn()
-        .expect("python starts");
-    child
-        .stdin
-        .take()
-        .unwrap()
-        .write_all(spec.to_string().as_bytes())
-        .unwrap();
-    let mut out = child.stdout.take().unwrap();
-    let reader = std::thread::spawn(move || {
-        let mut s = String::new();
-        out.read_to_string(&mut s).unwrap();
-        s
-    });
-    let t0 = Instant::now();
-    loop {
-        if child.try_wait().unwrap().is_some() {
-            break;
-        }
-        if t0.elapsed() > timeout {
-            let _ = child.kill();
-            let _ = child.wait();
-            panic!("the peer did not finish within {timeout:?}");
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    let s = reader.join().unwrap();
-    serde_json::from_str(s.trim()).unwrap_or_else(|e| panic!("peer output {s:?}: {e}"))
 }
 
 /// The library's answer for a sequence of (partial) joint states, the last one being the

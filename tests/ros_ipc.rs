@@ -14,51 +14,14 @@
 #[path = "common/ros.rs"]
 mod ros_common;
 use axode::isa::line_distance;
-use ros_common::{js, python, root, v3};
+use ros_common::{collect, js, peer, python, root, signal_and_wait, v3, NodeProcess};
 use serde_json::{json, Value};
 use std::collections::BTreeMap;
-use std::io::{BufRead, BufReader, Read, Write};
+use std::io::{BufRead, BufReader, Read};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
-
-/// Collects a pipe into a shared string on a thread.
-fn collect(mut r: impl Read + Send + 'static) -> Arc<Mutex<String>> {
-    let buf = Arc::new(Mutex::new(String::new()));
-    let b2 = buf.clone();
-    std::thread::spawn(move || {
-        let mut chunk = [0u8; 4096];
-        while let Ok(n) = r.read(&mut chunk) {
-            if n == 0 {
-                break;
-            }
-            b2.lock()
-                .unwrap()
-                .push_str(&String::from_utf8_lossy(&chunk[..n]));
-        }
-    });
-    buf
-}
-
-/// Sends `sig` to `child` and waits (at most 10 s) for its exit; true on exit status 0.
-fn signal_and_wait(child: &mut Child, sig: &str) -> bool {
-    let _ = Command::new("kill")
-        .args([&format!("-{sig}"), &child.id().to_string()])
-        .status();
-    let t0 = Instant::now();
-    loop {
-        if let Some(st) = child.try_wait().unwrap() {
-            return st.success();
-        }
-        if t0.elapsed() > Duration::from_secs(10) {
-            let _ = child.kill();
-            let _ = child.wait();
-            return false;
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-}
 
 /// A private iceoryx2 root path, prefix and service name, and a scratch directory.
 struct Ipc {
@@ -105,46 +68,26 @@ impl Drop for Ipc {
     }
 }
 
-/// A running axode_node; killed and reaped on drop if still running.
-struct Node {
-    child: Option<Child>,
-    stderr: Arc<Mutex<String>>,
+/// The node as these tests run it (`AXODE_STATUS=1`): `Node::start` and the readers
+/// of its frame counts.
+type Node = NodeProcess;
+
+trait IpcNode {
+    fn start(domain: u16, ros_args: &[String]) -> Node;
+    fn start_with(domain: u16, options: &[&str], ros_args: &[String]) -> Node;
+    fn status_frames(&self) -> u64;
+    fn wait_frames(&self, n: u64);
+    fn frame_totals(&self) -> [u64; 4];
 }
 
-impl Node {
+impl IpcNode for NodeProcess {
     fn start(domain: u16, ros_args: &[String]) -> Node {
         Node::start_with(domain, &[], ros_args)
     }
 
     /// With own options (e.g. `--demo`) before `--ros-args`.
     fn start_with(domain: u16, options: &[&str], ros_args: &[String]) -> Node {
-        let mut child = Command::new(env!("CARGO_BIN_EXE_axode_node"))
-            .args(options)
-            .args(["--exit-after", "90", "--ros-args"])
-            .args(ros_args)
-            .env("ROS_DOMAIN_ID", domain.to_string())
-            .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-            .env_remove("ROS_LOCALHOST_ONLY")
-            .env("AXODE_STATUS", "1")
-            .current_dir(root())
-            .stdin(Stdio::null())
-            .stdout(Stdio::null())
-            .stderr(Stdio::piped())
-            .spawn()
-            .expect("axode_node starts");
-        let stderr = collect(child.stderr.take().unwrap());
-        Node {
-            child: Some(child),
-            stderr,
-        }
-    }
-
-    fn stderr(&self) -> String {
-        self.stderr.lock().unwrap().clone()
-    }
-
-    fn stop(&mut self, sig: &str) -> bool {
-        signal_and_wait(self.child.as_mut().unwrap(), sig)
+        NodeProcess::spawn(domain, options, ros_args, &[("AXODE_STATUS", Some("1"))])
     }
 
     /// The frame count of the newest status line (`frames N published`), 0 before any.
@@ -186,15 +129,6 @@ impl Node {
             .map(|s| s.parse().unwrap())
             .collect();
         [nums[0], nums[1], nums[2], nums[3]]
-    }
-}
-
-impl Drop for Node {
-    fn drop(&mut self) {
-        if let Some(mut c) = self.child.take() {
-            let _ = c.kill();
-            let _ = c.wait();
-        }
     }
 }
 
@@ -261,38 +195,6 @@ impl Logger {
         self.child.kill().unwrap();
         self.child.wait().unwrap();
     }
-}
-
-/// Runs the peer with `spec`, bounded by `timeout`; returns its JSON report.
-fn peer(domain: u16, spec: &Value, timeout: Duration) -> Value {
-    let mut child = Command::new(python())
-        .arg(root().join("tests/python/axode_peer.py"))
-        .arg("script")
-        .env("ROS_DOMAIN_ID", domain.to_string())
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::inherit())
-        .spawn()
-        .expect("python starts");
-    child
-        .stdin
-        .take()
-        .unwrap()
-        .write_all(spec.to_string().as_bytes())
-        .unwrap();
-    let out = collect(child.stdout.take().unwrap());
-    let t0 = Instant::now();
-    while child.try_wait().unwrap().is_none() {
-        if t0.elapsed() > timeout {
-            let _ = child.kill();
-            let _ = child.wait();
-            panic!("the peer did not finish within {timeout:?}");
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    std::thread::sleep(Duration::from_millis(100));
-    let s = out.lock().unwrap().clone();
-    serde_json::from_str(s.trim()).unwrap_or_else(|e| panic!("peer output {s:?}: {e}"))
 }
 
 /// The bag read back by rosbags (tests/python/bag_dump.py).

@@ -16,12 +16,11 @@
 
 #[path = "common/ros.rs"]
 mod ros_common;
-use ros_common::{python, root};
+use ros_common::{python_script, NodeProcess};
 use serde_json::{json, Value};
-use std::io::{BufRead, BufReader, Read, Write};
-use std::process::{Child, ChildStdin, Command, Stdio};
+use std::io::{BufRead, BufReader, Write};
+use std::process::{Child, ChildStdin};
 use std::sync::mpsc::{channel, Receiver};
-use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 /// Every parameter of the node.
@@ -60,13 +59,16 @@ const STRING_ARRAY: u64 = 9;
 const ADD: i64 = 0;
 const DELETEALL: i64 = 3;
 
-/// A running axode_node; killed and reaped on drop.
-struct Node {
-    child: Option<Child>,
-    stderr: Arc<Mutex<String>>,
+/// The node as these tests run it: `ipc.enabled:=false` first, and a chosen
+/// `RMW_IMPLEMENTATION`.
+type Node = NodeProcess;
+
+trait ParamsNode {
+    fn start(domain: u16, ros_args: &[&str]) -> Node;
+    fn start_with(domain: u16, ros_args: &[&str], rmw: Option<&str>) -> Node;
 }
 
-impl Node {
+impl ParamsNode for NodeProcess {
     /// With `RMW_IMPLEMENTATION=rmw_cyclonedds_cpp`: the Cyclone service mapping.
     fn start(domain: u16, ros_args: &[&str]) -> Node {
         Node::start_with(domain, ros_args, Some("rmw_cyclonedds_cpp"))
@@ -74,60 +76,9 @@ impl Node {
 
     /// With `RMW_IMPLEMENTATION` set to `rmw`, or removed if None.
     fn start_with(domain: u16, ros_args: &[&str], rmw: Option<&str>) -> Node {
-        let mut cmd = Command::new(env!("CARGO_BIN_EXE_axode_node"));
-        match rmw {
-            Some(rmw) => cmd.env("RMW_IMPLEMENTATION", rmw),
-            None => cmd.env_remove("RMW_IMPLEMENTATION"),
-        };
-        let mut child = cmd
-            .args([
-                "--exit-after",
-                "90",
-                "--ros-args",
-                "-p",
-                "ipc.enabled:=false",
-            ])
-            .args(ros_args)
-            .env("ROS_DOMAIN_ID", domain.to_string())
-            .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-            .env_remove("ROS_LOCALHOST_ONLY")
-            .current_dir(root())
-            .stdin(Stdio::null())
-            .stdout(Stdio::null())
-            .stderr(Stdio::piped())
-            .spawn()
-            .expect("axode_node starts");
-        let mut err = child.stderr.take().unwrap();
-        let buf = Arc::new(Mutex::new(String::new()));
-        let b2 = buf.clone();
-        std::thread::spawn(move || {
-            let mut chunk = [0u8; 4096];
-            while let Ok(n) = err.read(&mut chunk) {
-                if n == 0 {
-                    break;
-                }
-                b2.lock()
-                    .unwrap()
-                    .push_str(&String::from_utf8_lossy(&chunk[..n]));
-            }
-        });
-        Node {
-            child: Some(child),
-            stderr: buf,
-        }
-    }
-
-    fn stderr(&self) -> String {
-        self.stderr.lock().unwrap().clone()
-    }
-}
-
-impl Drop for Node {
-    fn drop(&mut self) {
-        if let Some(mut c) = self.child.take() {
-            let _ = c.kill();
-            let _ = c.wait();
-        }
+        let mut args = vec!["-p", "ipc.enabled:=false"];
+        args.extend_from_slice(ros_args);
+        NodeProcess::spawn(domain, &[], &args, &[("RMW_IMPLEMENTATION", rmw)])
     }
 }
 
@@ -146,15 +97,11 @@ impl Client {
 
     /// With the client's `--mapping` (`cyclone` or `enhanced`).
     fn start_with(domain: u16, node: &str, mapping: &str) -> Client {
-        let mut child = Command::new(python())
-            .arg(root().join("tests/python/param_client.py"))
-            .args(["--node", node, "--mapping", mapping])
-            .env("ROS_DOMAIN_ID", domain.to_string())
-            .stdin(Stdio::piped())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::inherit())
-            .spawn()
-            .expect("python starts");
+        let mut child = python_script(
+            "param_client.py",
+            &["--node", node, "--mapping", mapping],
+            domain,
+        );
         let stdin = child.stdin.take().unwrap();
         let out = child.stdout.take().unwrap();
         let (tx, lines) = channel();
