@@ -45,10 +45,18 @@ pub fn v3(v: &Value) -> Vec3 {
 }
 
 /// Collects a pipe into a shared string on a thread.
-pub fn collect(mut r: impl Read + Send + 'static) -> Arc<Mutex<String>> {
+pub fn collect(r: impl Read + Send + 'static) -> Arc<Mutex<String>> {
+    collect_joinable(r).0
+}
+
+/// [`collect`], with the thread's handle: it ends at the pipe's end of file, so a caller
+/// that waits for it after the writer exited has every byte.
+pub fn collect_joinable(
+    mut r: impl Read + Send + 'static,
+) -> (Arc<Mutex<String>>, std::thread::JoinHandle<()>) {
     let buf = Arc::new(Mutex::new(String::new()));
     let b2 = buf.clone();
-    std::thread::spawn(move || {
+    let handle = std::thread::spawn(move || {
         let mut chunk = [0u8; 4096];
         while let Ok(n) = r.read(&mut chunk) {
             if n == 0 {
@@ -59,7 +67,7 @@ pub fn collect(mut r: impl Read + Send + 'static) -> Arc<Mutex<String>> {
                 .push_str(&String::from_utf8_lossy(&chunk[..n]));
         }
     });
-    buf
+    (buf, handle)
 }
 
 /// Sends `sig` to `child` and waits (at most 10 s) for its exit, killing and reaping it
@@ -87,6 +95,7 @@ pub fn signal_and_wait(child: &mut Child, sig: &str) -> bool {
 pub struct NodeProcess {
     child: Option<Child>,
     stderr: Arc<Mutex<String>>,
+    reader: Option<std::thread::JoinHandle<()>>,
 }
 
 impl NodeProcess {
@@ -119,10 +128,11 @@ impl NodeProcess {
             .stderr(Stdio::piped())
             .spawn()
             .expect("axode_node starts");
-        let stderr = collect(child.stderr.take().unwrap());
+        let (stderr, reader) = collect_joinable(child.stderr.take().unwrap());
         NodeProcess {
             child: Some(child),
             stderr,
+            reader: Some(reader),
         }
     }
 
@@ -136,8 +146,17 @@ impl NodeProcess {
     }
 
     /// Sends `sig` and waits (bounded) for the exit; returns the exit status success.
+    /// Then waits (at most 5 s) until stderr has been read to its end, so that the last
+    /// lines (the exit summary) are in [`NodeProcess::stderr`].
     pub fn stop(&mut self, sig: &str) -> bool {
-        signal_and_wait(&mut self.child.take().unwrap(), sig)
+        let ok = signal_and_wait(&mut self.child.take().unwrap(), sig);
+        if let Some(reader) = self.reader.take() {
+            let t0 = Instant::now();
+            while !reader.is_finished() && t0.elapsed() < Duration::from_secs(5) {
+                std::thread::sleep(Duration::from_millis(10));
+            }
+        }
+        ok
     }
 }
 
