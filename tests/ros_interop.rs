@@ -656,3 +656,56 @@ fn discovery_info_has_the_gid_layout_of_the_built_distro() {
     assert_eq!(info["decoded"], 0, "{info}");
     assert!(node.stop("TERM"));
 }
+
+/// Outputs nobody subscribes to are not built (rclcpp's `get_subscription_count() > 0`
+/// idiom): a subscriber that appears later gets them from its first update on. A first
+/// peer takes only markers and axes; a second one, started afterwards against the same
+/// node, subscribes to two twists and gets them, with the library's values.
+#[test]
+fn late_subscribers_get_the_outputs_nobody_took_before() {
+    let domain = 178;
+    let mut node = Node::start(
+        domain,
+        &["--ros-args", "-p", "urdf_path:=urdf/fourbar.urdf"],
+    );
+    let first = json!({"steps": [
+        {"publish": js([1, 0], &["crank_joint"], &[0.3], &[]), "until_reply": true},
+        {"expect": [1, 0]},
+    ]});
+    let r = peer(domain, &first, T);
+    assert_ok(&r, &node);
+    let second = json!({"twists": ["ground/rocker", "crank/coupler"], "steps": [
+        {"publish": js([2, 0], &["crank_joint"], &[0.6], &[]), "until_reply": true},
+        {"expect": [2, 0]},
+    ]});
+    let r = peer(domain, &second, T);
+    assert_ok(&r, &node);
+    let e = &r["expect"][0];
+    let exp = expected("urdf/fourbar.urdf", &[(&["crank_joint"], &[0.6])], None);
+    check_axes(&e["axes"], &exp, [2, 0], "ground", true);
+    for pair in ["ground/rocker", "crank/coupler"] {
+        let t = &e[format!("twist:{pair}").as_str()];
+        assert!(t.is_object(), "no twist {pair}: {e}");
+        let (a, b) = pair.split_once('/').unwrap();
+        let want = exp
+            .pairs
+            .iter()
+            .find_map(|(pa, pb, _, tw, _)| {
+                if pa == a && pb == b {
+                    Some(*tw)
+                } else if pa == b && pb == a {
+                    Some(-*tw)
+                } else {
+                    None
+                }
+            })
+            .unwrap();
+        let w = v3(&t["twist"]["angular"]);
+        assert!(
+            (w - want.w).norm() < 1e-9 * (1.0 + want.w.norm()),
+            "{pair}: {w} vs {}",
+            want.w
+        );
+    }
+    assert!(node.stop("TERM"));
+}

@@ -535,8 +535,10 @@ fn run(args: args::NodeArgs) -> Result<(), String> {
                             stamp,
                             frame_id: e.base_frame().to_string(),
                         };
-                        let arr = builder.build(e, &header);
-                        dds.publish_markers(arr);
+                        if dds.markers_wanted() {
+                            let arr = builder.build(e, &header);
+                            dds.publish_markers(arr);
+                        }
                         dds.publish_axes(e, &header, c);
                         dds.publish_twists(e, &header);
                         frames.publish(e, stamp);

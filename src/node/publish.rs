@@ -103,7 +103,12 @@ pub struct Dds {
     twists: Vec<Publisher<TwistStamped>>,
     demo_pub: Option<Publisher<JointState>>,
     demo_gid: Option<Gid>,
-    node: Node,
+    /// The node (None only while dropping: it goes first, which stops the spinner).
+    node: Option<Node>,
+    /// ros2-client's spinner: it keeps the node's record of which remote readers match
+    /// each publisher (`Publisher::get_subscription_count`); it ends when `node` is
+    /// dropped.
+    spinner: Option<std::thread::JoinHandle<()>>,
     // Dropped last.
     _ctx: Context,
 }
@@ -112,14 +117,57 @@ fn err<E: std::fmt::Debug>(what: &str) -> impl FnOnce(E) -> String + '_ {
     move |e| format!("{what}: {e:?}")
 }
 
+impl Drop for Dds {
+    /// The node first (its spinner then ends: wait for it, bounded), then the rest.
+    fn drop(&mut self) {
+        drop(self.node.take());
+        if let Some(spinner) = self.spinner.take() {
+            let t0 = std::time::Instant::now();
+            while !spinner.is_finished() && t0.elapsed() < Duration::from_secs(2) {
+                std::thread::sleep(Duration::from_millis(5));
+            }
+        }
+    }
+}
+
 impl Dds {
+    /// The node; present from `new` until the drop.
+    fn node(&self) -> &Node {
+        self.node
+            .as_ref()
+            .expect("the node lives until Dds is dropped")
+    }
+
+    fn node_mut(&mut self) -> &mut Node {
+        self.node
+            .as_mut()
+            .expect("the node lives until Dds is dropped")
+    }
+
     /// Creates the node, the subscriptions and the fixed publishers.
     pub fn new(names: &Names, p: &NodeParams, demo: bool) -> Result<Dds, String> {
         let (ctx, domain_id, localhost_only) = context(demo)?;
         let node_name = NodeName::new(&names.namespace, &names.node).map_err(err("node name"))?;
         let mut node = ctx
-            .new_node(node_name, NodeOptions::new().enable_rosout(false))
+            .new_node(
+                node_name,
+                NodeOptions::new()
+                    .enable_rosout(false)
+                    // The node serves its parameters itself (param_services.rs).
+                    .start_parameter_services(false),
+            )
             .map_err(err("cannot create the node"))?;
+        let spinner = node
+            .spinner()
+            .map_err(err("cannot create the node's spinner"))?;
+        let spinner = std::thread::Builder::new()
+            .name("axode-spinner".into())
+            .spawn(move || {
+                if let Err(e) = futures::executor::block_on(spinner.spin()) {
+                    crate::node_warn!("the node's spinner stopped: {e:?}");
+                }
+            })
+            .map_err(|e| format!("cannot start the node's spinner: {e}"))?;
         let topic = |node: &mut Node, name: &str, ty: MessageTypeName, q: &QosProfile| {
             let full = names.resolve(name)?;
             let n = Name::parse(&full).map_err(err("topic name"))?;
@@ -192,7 +240,8 @@ impl Dds {
             twists: Vec::new(),
             demo_pub,
             demo_gid,
-            node,
+            node: Some(node),
+            spinner: Some(spinner),
             _ctx: ctx,
         })
     }
@@ -205,15 +254,14 @@ impl Dds {
             let name = format!("~/twist/{}/{}", token(&p.a_name), token(&p.b_name));
             let full = names.resolve(&name)?;
             let n = Name::parse(&full).map_err(err("topic name"))?;
-            let t = self
-                .node
+            let node = self.node_mut();
+            let t = node
                 .create_topic(&n, type_name::<TwistStamped>(), &out)
                 .map_err(err("cannot create a twist topic"))?;
-            self.twists.push(
-                self.node
-                    .create_publisher(&t, Some(out.clone()))
-                    .map_err(err("cannot publish a twist"))?,
-            );
+            let publ = node
+                .create_publisher(&t, Some(out.clone()))
+                .map_err(err("cannot publish a twist"))?;
+            self.twists.push(publ);
         }
         Ok(())
     }
@@ -227,7 +275,7 @@ impl Dds {
     ) -> Result<super::param_services::ParamServers, String> {
         let topic = self._ctx.get_parameter_events_topic();
         let mut s =
-            super::param_services::ParamServers::new(&mut self.node, &topic, names, mapping)?;
+            super::param_services::ParamServers::new(self.node_mut(), &topic, names, mapping)?;
         s.register(self.poll.registry(), PARAMS_FIRST_TOKEN)?;
         Ok(s)
     }
@@ -288,14 +336,27 @@ impl Dds {
         let _ = self.markers.publish(arr);
     }
 
+    /// Does anyone subscribe to `~/markers`? Outputs nobody subscribes to are neither
+    /// built nor sent (the rclcpp idiom `get_subscription_count() > 0`; all output topics
+    /// are volatile, so a later subscriber misses nothing it could have had).
+    pub fn markers_wanted(&self) -> bool {
+        self.markers.get_subscription_count(self.node()) > 0
+    }
+
     /// Publishes the axis array of the selected pairs.
     pub fn publish_axes(&self, e: &Engine, header: &Header, c: Computed) {
+        if self.axes.get_subscription_count(self.node()) == 0 {
+            return;
+        }
         let _ = self.axes.publish(e.axis_array(header, c));
     }
 
     /// Publishes the twist of every selected pair.
     pub fn publish_twists(&self, e: &Engine, header: &Header) {
         for (p, publ) in e.pairs().iter().zip(&self.twists) {
+            if publ.get_subscription_count(self.node()) == 0 {
+                continue;
+            }
             if let Some(t) = e.twist(p) {
                 let _ = publ.publish(TwistStamped {
                     header: header.clone(),
