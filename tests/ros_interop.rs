@@ -60,6 +60,24 @@ struct Expected {
     mobility: usize,
 }
 
+impl Expected {
+    /// The twist of b relative to a (the table holds one order of each pair).
+    fn twist(&self, a: &str, b: &str) -> axode::Twist {
+        self.pairs
+            .iter()
+            .find_map(|(pa, pb, _, tw, _)| {
+                if pa == a && pb == b {
+                    Some(*tw)
+                } else if pa == b && pb == a {
+                    Some(-*tw)
+                } else {
+                    None
+                }
+            })
+            .unwrap_or_else(|| panic!("no pair {a}/{b}"))
+    }
+}
+
 fn expected(urdf: &str, states: &[(&[&str], &[f64])], rates: Option<&[f64]>) -> Expected {
     let model = axode::urdf::load_file(&root().join(urdf)).unwrap();
     let mut solver = PositionSolver::new(&model);
@@ -305,19 +323,7 @@ fn fourbar_axes_markers_and_twists_match_the_library() {
         ("crank/rocker", ("crank", "rocker")),
     ] {
         let t = &e1[format!("twist:{pair}")];
-        let want = exp1
-            .pairs
-            .iter()
-            .find_map(|(pa, pb, _, tw, _)| {
-                if pa == a && pb == b {
-                    Some(*tw)
-                } else if pa == b && pb == a {
-                    Some(-*tw)
-                } else {
-                    None
-                }
-            })
-            .unwrap();
+        let want = exp1.twist(a, b);
         let w = v3(&t["twist"]["angular"]);
         let v = v3(&t["twist"]["linear"]);
         assert!(
@@ -687,19 +693,7 @@ fn late_subscribers_get_the_outputs_nobody_took_before() {
         let t = &e[format!("twist:{pair}").as_str()];
         assert!(t.is_object(), "no twist {pair}: {e}");
         let (a, b) = pair.split_once('/').unwrap();
-        let want = exp
-            .pairs
-            .iter()
-            .find_map(|(pa, pb, _, tw, _)| {
-                if pa == a && pb == b {
-                    Some(*tw)
-                } else if pa == b && pb == a {
-                    Some(-*tw)
-                } else {
-                    None
-                }
-            })
-            .unwrap();
+        let want = exp.twist(a, b);
         let w = v3(&t["twist"]["angular"]);
         assert!(
             (w - want.w).norm() < 1e-9 * (1.0 + want.w.norm()),

@@ -31,21 +31,7 @@ import struct
 import sys
 import time
 
-
-def _cyclone_config():
-    # Loopback only: no multicast, unicast discovery to 127.0.0.1.
-    os.environ["CYCLONEDDS_URI"] = (
-        "<CycloneDDS><Domain id='any'><General><Interfaces>"
-        "<NetworkInterface name='lo'/></Interfaces>"
-        "<AllowMulticast>false</AllowMulticast></General>"
-        "<Discovery><ParticipantIndex>auto</ParticipantIndex>"
-        "<MaxAutoParticipantIndex>40</MaxAutoParticipantIndex>"
-        "<Peers><Peer address='127.0.0.1'/></Peers></Discovery>"
-        "</Domain></CycloneDDS>"
-    )
-
-
-_cyclone_config()
+import cyclone_loopback  # noqa: E402,F401 - before cyclonedds: loopback only
 
 from cyclonedds._clayer import ddspy_take  # noqa: E402
 from cyclonedds.core import Policy, Qos, ReadCondition, SampleState, ViewState, InstanceState, WaitSet  # noqa: E402

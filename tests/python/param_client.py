@@ -63,23 +63,10 @@ import os
 import random
 import sys
 import time
+import types
 from dataclasses import dataclass, field
 
-
-def _cyclone_config():
-    # Loopback only: no multicast, unicast discovery to 127.0.0.1.
-    os.environ["CYCLONEDDS_URI"] = (
-        "<CycloneDDS><Domain id='any'><General><Interfaces>"
-        "<NetworkInterface name='lo'/></Interfaces>"
-        "<AllowMulticast>false</AllowMulticast></General>"
-        "<Discovery><ParticipantIndex>auto</ParticipantIndex>"
-        "<MaxAutoParticipantIndex>40</MaxAutoParticipantIndex>"
-        "<Peers><Peer address='127.0.0.1'/></Peers></Discovery>"
-        "</Domain></CycloneDDS>"
-    )
-
-
-_cyclone_config()
+import cyclone_loopback  # noqa: E402,F401 - before cyclonedds: loopback only
 
 import cyclonedds.idl.annotations as annotate  # noqa: E402
 import cyclonedds.idl.types as t  # noqa: E402
@@ -180,199 +167,57 @@ class ParameterEvent(IdlStruct, typename=_m("ParameterEvent")):
     deleted_parameters: t.sequence[Parameter] = field(default_factory=list)
 
 
-# ---- rcl_interfaces/srv, each with rmw_cyclonedds's request header first ----
+# ---- rcl_interfaces/srv: (request fields, response fields) of each service ----
 
-@dataclass
-@annotate.final
-class GetParameters_Request(IdlStruct, typename=_s("GetParameters_Request")):
-    client_guid: t.uint64 = 0
-    sequence_number: t.int64 = 0
-    names: t.sequence[str] = field(default_factory=list)
-
-
-@dataclass
-@annotate.final
-class GetParameters_Response(IdlStruct, typename=_s("GetParameters_Response")):
-    client_guid: t.uint64 = 0
-    sequence_number: t.int64 = 0
-    values: t.sequence[ParameterValue] = field(default_factory=list)
-
-
-@dataclass
-@annotate.final
-class GetParameterTypes_Request(IdlStruct, typename=_s("GetParameterTypes_Request")):
-    client_guid: t.uint64 = 0
-    sequence_number: t.int64 = 0
-    names: t.sequence[str] = field(default_factory=list)
-
-
-@dataclass
-@annotate.final
-class GetParameterTypes_Response(IdlStruct, typename=_s("GetParameterTypes_Response")):
-    client_guid: t.uint64 = 0
-    sequence_number: t.int64 = 0
-    types: t.sequence[t.uint8] = field(default_factory=list)
-
-
-@dataclass
-@annotate.final
-class SetParameters_Request(IdlStruct, typename=_s("SetParameters_Request")):
-    client_guid: t.uint64 = 0
-    sequence_number: t.int64 = 0
-    parameters: t.sequence[Parameter] = field(default_factory=list)
-
-
-@dataclass
-@annotate.final
-class SetParameters_Response(IdlStruct, typename=_s("SetParameters_Response")):
-    client_guid: t.uint64 = 0
-    sequence_number: t.int64 = 0
-    results: t.sequence[SetParametersResult] = field(default_factory=list)
-
-
-@dataclass
-@annotate.final
-class SetParametersAtomically_Request(IdlStruct, typename=_s("SetParametersAtomically_Request")):
-    client_guid: t.uint64 = 0
-    sequence_number: t.int64 = 0
-    parameters: t.sequence[Parameter] = field(default_factory=list)
-
-
-@dataclass
-@annotate.final
-class SetParametersAtomically_Response(IdlStruct, typename=_s("SetParametersAtomically_Response")):
-    client_guid: t.uint64 = 0
-    sequence_number: t.int64 = 0
-    result: SetParametersResult = field(default_factory=SetParametersResult)
-
-
-@dataclass
-@annotate.final
-class ListParameters_Request(IdlStruct, typename=_s("ListParameters_Request")):
-    client_guid: t.uint64 = 0
-    sequence_number: t.int64 = 0
-    prefixes: t.sequence[str] = field(default_factory=list)
-    depth: t.uint64 = 0
-
-
-@dataclass
-@annotate.final
-class ListParameters_Response(IdlStruct, typename=_s("ListParameters_Response")):
-    client_guid: t.uint64 = 0
-    sequence_number: t.int64 = 0
-    result: ListParametersResult = field(default_factory=ListParametersResult)
-
-
-@dataclass
-@annotate.final
-class DescribeParameters_Request(IdlStruct, typename=_s("DescribeParameters_Request")):
-    client_guid: t.uint64 = 0
-    sequence_number: t.int64 = 0
-    names: t.sequence[str] = field(default_factory=list)
-
-
-@dataclass
-@annotate.final
-class DescribeParameters_Response(IdlStruct, typename=_s("DescribeParameters_Response")):
-    client_guid: t.uint64 = 0
-    sequence_number: t.int64 = 0
-    descriptors: t.sequence[ParameterDescriptor] = field(default_factory=list)
-
-
-SERVICES = {
-    "get_parameters": (GetParameters_Request, GetParameters_Response),
-    "get_parameter_types": (GetParameterTypes_Request, GetParameterTypes_Response),
-    "set_parameters": (SetParameters_Request, SetParameters_Response),
-    "set_parameters_atomically": (SetParametersAtomically_Request, SetParametersAtomically_Response),
-    "list_parameters": (ListParameters_Request, ListParameters_Response),
-    "describe_parameters": (DescribeParameters_Request, DescribeParameters_Response),
+_SERVICE_FIELDS = {
+    "get_parameters": ("GetParameters",
+                       [("names", t.sequence[str], list)],
+                       [("values", t.sequence[ParameterValue], list)]),
+    "get_parameter_types": ("GetParameterTypes",
+                            [("names", t.sequence[str], list)],
+                            [("types", t.sequence[t.uint8], list)]),
+    "set_parameters": ("SetParameters",
+                       [("parameters", t.sequence[Parameter], list)],
+                       [("results", t.sequence[SetParametersResult], list)]),
+    "set_parameters_atomically": ("SetParametersAtomically",
+                                  [("parameters", t.sequence[Parameter], list)],
+                                  [("result", SetParametersResult, SetParametersResult)]),
+    "list_parameters": ("ListParameters",
+                        [("prefixes", t.sequence[str], list), ("depth", t.uint64, 0)],
+                        [("result", ListParametersResult, ListParametersResult)]),
+    "describe_parameters": ("DescribeParameters",
+                            [("names", t.sequence[str], list)],
+                            [("descriptors", t.sequence[ParameterDescriptor], list)]),
 }
 
-
-# ---- the same services without the header: rmw_fastrtps's mapping (ros2-client's
-# Enhanced), the request identity outside the payload ----
-
-@dataclass
-@annotate.final
-class GetParameters_RequestE(IdlStruct, typename=_s("GetParameters_Request")):
-    names: t.sequence[str] = field(default_factory=list)
+# rmw_cyclonedds_cpp puts its request header (cdds_request_header_t) first in the payload
+# of every request and reply; rmw_fastrtps (ros2-client's Enhanced mapping) keeps the
+# request identity outside the payload.
+_CYCLONE_HEADER = [("client_guid", t.uint64, 0), ("sequence_number", t.int64, 0)]
 
 
-@dataclass
-@annotate.final
-class GetParameters_ResponseE(IdlStruct, typename=_s("GetParameters_Response")):
-    values: t.sequence[ParameterValue] = field(default_factory=list)
+def _struct(name, typename, fields):
+    """A @final IdlStruct dataclass `name` with DDS type name `typename` and `fields`
+    (name, type, default: a value, or a callable giving it)."""
+    body = {"__annotations__": {f: ty for f, ty, _ in fields}}
+    for f, _, default in fields:
+        body[f] = field(default_factory=default) if callable(default) else default
+    cls = types.new_class(name, (IdlStruct,), {"typename": typename},
+                          lambda ns: ns.update(body))
+    return annotate.final(dataclass(cls))
 
 
-@dataclass
-@annotate.final
-class GetParameterTypes_RequestE(IdlStruct, typename=_s("GetParameterTypes_Request")):
-    names: t.sequence[str] = field(default_factory=list)
+def _services(header, suffix):
+    return {
+        service: tuple(
+            _struct(f"{base}_{part}{suffix}", _s(f"{base}_{part}"), header + fields)
+            for part, fields in (("Request", req), ("Response", resp)))
+        for service, (base, req, resp) in _SERVICE_FIELDS.items()
+    }
 
 
-@dataclass
-@annotate.final
-class GetParameterTypes_ResponseE(IdlStruct, typename=_s("GetParameterTypes_Response")):
-    types: t.sequence[t.uint8] = field(default_factory=list)
-
-
-@dataclass
-@annotate.final
-class SetParameters_RequestE(IdlStruct, typename=_s("SetParameters_Request")):
-    parameters: t.sequence[Parameter] = field(default_factory=list)
-
-
-@dataclass
-@annotate.final
-class SetParameters_ResponseE(IdlStruct, typename=_s("SetParameters_Response")):
-    results: t.sequence[SetParametersResult] = field(default_factory=list)
-
-
-@dataclass
-@annotate.final
-class SetParametersAtomically_RequestE(IdlStruct, typename=_s("SetParametersAtomically_Request")):
-    parameters: t.sequence[Parameter] = field(default_factory=list)
-
-
-@dataclass
-@annotate.final
-class SetParametersAtomically_ResponseE(IdlStruct, typename=_s("SetParametersAtomically_Response")):
-    result: SetParametersResult = field(default_factory=SetParametersResult)
-
-
-@dataclass
-@annotate.final
-class ListParameters_RequestE(IdlStruct, typename=_s("ListParameters_Request")):
-    prefixes: t.sequence[str] = field(default_factory=list)
-    depth: t.uint64 = 0
-
-
-@dataclass
-@annotate.final
-class ListParameters_ResponseE(IdlStruct, typename=_s("ListParameters_Response")):
-    result: ListParametersResult = field(default_factory=ListParametersResult)
-
-
-@dataclass
-@annotate.final
-class DescribeParameters_RequestE(IdlStruct, typename=_s("DescribeParameters_Request")):
-    names: t.sequence[str] = field(default_factory=list)
-
-
-@dataclass
-@annotate.final
-class DescribeParameters_ResponseE(IdlStruct, typename=_s("DescribeParameters_Response")):
-    descriptors: t.sequence[ParameterDescriptor] = field(default_factory=list)
-
-
-SERVICES_ENHANCED = {
-    "get_parameters": (GetParameters_RequestE, GetParameters_ResponseE),
-    "get_parameter_types": (GetParameterTypes_RequestE, GetParameterTypes_ResponseE),
-    "set_parameters": (SetParameters_RequestE, SetParameters_ResponseE),
-    "set_parameters_atomically": (SetParametersAtomically_RequestE, SetParametersAtomically_ResponseE),
-    "list_parameters": (ListParameters_RequestE, ListParameters_ResponseE),
-    "describe_parameters": (DescribeParameters_RequestE, DescribeParameters_ResponseE),
-}
+SERVICES = _services(_CYCLONE_HEADER, "")
+SERVICES_ENHANCED = _services([], "E")
 MAPPINGS = {"cyclone": SERVICES, "enhanced": SERVICES_ENHANCED}
 READ_ONLY_SERVICES = {"get_parameters", "get_parameter_types", "list_parameters", "describe_parameters"}
 
