@@ -34,7 +34,7 @@ import time
 import cyclone_loopback  # noqa: E402,F401 - before cyclonedds: loopback only
 
 from cyclonedds._clayer import ddspy_take  # noqa: E402
-from cyclonedds.core import Policy, Qos, ReadCondition, SampleState, ViewState, InstanceState, WaitSet  # noqa: E402
+from cyclonedds.core import ReadCondition, SampleState, ViewState, InstanceState, WaitSet  # noqa: E402
 from cyclonedds.domain import DomainParticipant  # noqa: E402
 from cyclonedds.pub import DataWriter  # noqa: E402
 from cyclonedds.sub import DataReader  # noqa: E402
@@ -55,21 +55,10 @@ def to_dict(obj):
     return obj
 
 
-RELIABLE = Qos(
-    Policy.Reliability.Reliable(duration(seconds=1)),
-    Policy.Durability.Volatile,
-    Policy.History.KeepLast(10),
-)
-READER = Qos(
-    Policy.Reliability.Reliable(duration(seconds=1)),
-    Policy.Durability.Volatile,
-    Policy.History.KeepLast(1000),
-)
-LATCHED = Qos(
-    Policy.Reliability.Reliable(duration(seconds=1)),
-    Policy.Durability.TransientLocal,
-    Policy.History.KeepLast(1),
-)
+# rclpy's default publisher; the readers; a latched topic.
+RELIABLE = R.reliable(10)
+READER = R.reliable(1000)
+LATCHED = R.reliable(1, latched=True)
 
 
 def cdr_marker_array_stamp(data):

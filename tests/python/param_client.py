@@ -70,7 +70,7 @@ import cyclone_loopback  # noqa: E402,F401 - before cyclonedds: loopback only
 
 import cyclonedds.idl.annotations as annotate  # noqa: E402
 import cyclonedds.idl.types as t  # noqa: E402
-from cyclonedds.core import InstanceState, Policy, Qos, ReadCondition, SampleState, ViewState, WaitSet  # noqa: E402
+from cyclonedds.core import InstanceState, ReadCondition, SampleState, ViewState, WaitSet  # noqa: E402
 from cyclonedds.domain import DomainParticipant  # noqa: E402
 from cyclonedds.idl import IdlStruct  # noqa: E402
 from cyclonedds.pub import DataWriter  # noqa: E402
@@ -221,21 +221,10 @@ SERVICES_ENHANCED = _services([], "E")
 MAPPINGS = {"cyclone": SERVICES, "enhanced": SERVICES_ENHANCED}
 READ_ONLY_SERVICES = {"get_parameters", "get_parameter_types", "list_parameters", "describe_parameters"}
 
-SERVICE_QOS = Qos(
-    Policy.Reliability.Reliable(duration(seconds=1)),
-    Policy.Durability.Volatile,
-    Policy.History.KeepLast(10),
-)
-EVENTS_QOS = Qos(
-    Policy.Reliability.Reliable(duration(seconds=1)),
-    Policy.Durability.Volatile,
-    Policy.History.KeepLast(1000),
-)
-READER_QOS = Qos(
-    Policy.Reliability.Reliable(duration(seconds=1)),
-    Policy.Durability.Volatile,
-    Policy.History.KeepLast(1000),
-)
+# rclcpp's service QoS (keep last 10); /parameter_events and the readers (keep last 1000).
+SERVICE_QOS = R.reliable(10)
+EVENTS_QOS = R.reliable(1000)
+READER_QOS = R.reliable(1000)
 
 # ParameterType constants and the field of ParameterValue each uses.
 TYPES = {

@@ -6,7 +6,19 @@ from dataclasses import dataclass, field
 
 import cyclonedds.idl.annotations as annotate
 import cyclonedds.idl.types as t
+from cyclonedds.core import Policy, Qos
 from cyclonedds.idl import IdlStruct
+from cyclonedds.util import duration
+
+
+def reliable(depth, latched=False):
+    """Reliable QoS keeping the last `depth` samples; volatile, or transient local when
+    `latched` (as robot_state_publisher's /robot_description)."""
+    return Qos(
+        Policy.Reliability.Reliable(duration(seconds=1)),
+        Policy.Durability.TransientLocal if latched else Policy.Durability.Volatile,
+        Policy.History.KeepLast(depth),
+    )
 
 
 def _n(pkg, name):
