@@ -22,8 +22,9 @@ fi
 bin="${AXODE_NODE_BIN:-target/release/axode_node}"
 joint="${AXODE_BENCH_JOINT:-crank_joint}"
 
-results=$(mktemp)
-trap 'rm -f "$results"' EXIT
+work=$(mktemp -d)
+results="$work/results.jsonl"
+trap 'rm -rf "$work"' EXIT
 
 run() { # domain mode rate count round
   local domain=$1 mode=$2 rate=$3 count=$4 round=$5 pid out
@@ -39,14 +40,16 @@ run() { # domain mode rate count round
   fi
   pid=$!
   # AXODE_BENCH_DECODE=1: the peer deserializes every MarkerArray and takes ~/axes too.
+  local samples="$work/$mode-$rate-$round.json"
   out=$(ROS_DOMAIN_ID=$domain timeout 120 "$py" tests/python/axode_peer.py bench \
-        --rate "$rate" --count "$count" --joint "$joint" ${AXODE_BENCH_DECODE:+--decode} || true)
+        --rate "$rate" --count "$count" --joint "$joint" --samples-out "$samples" \
+        ${AXODE_BENCH_DECODE:+--decode} || true)
   kill -TERM "$pid" 2>/dev/null || true
   wait "$pid" 2>/dev/null || true
-  "$py" - "$out" "$mode" "$round" "$results" <<'PY'
+  "$py" - "$out" "$mode" "$round" "$results" "$samples" <<'PY'
 import json, sys
 r = json.loads(sys.argv[1] or "{}")
-r["mode"], r["round"] = sys.argv[2], int(sys.argv[3])
+r["mode"], r["round"], r["samples"] = sys.argv[2], int(sys.argv[3]), sys.argv[5]
 with open(sys.argv[4], "a") as f:
     f.write(json.dumps(r) + "\n")
 f = lambda k: "%7.3f ms" % r[k] if r.get(k) is not None else "    n/a   "
@@ -63,7 +66,8 @@ echo "|--------|-------|-----------|-------------|------------|------------|----
 d=150
 # AXODE_BENCH_N100 / AXODE_BENCH_N1000: samples per run (default 1000 and 5000).
 # AXODE_BENCH_ROUNDS: the three modes run in turn this many times (default 3), so that a
-# drift of the machine's load falls on all of them alike.
+# drift of the machine's load falls on all of them alike. AXODE_BENCH_BOOTSTRAP: bootstrap
+# replicates of the summary's intervals (default 400).
 for spec in "100 ${AXODE_BENCH_N100:-1000}" "1000 ${AXODE_BENCH_N1000:-5000}"; do
   set -- $spec
   for round in $(seq 1 "$rounds"); do
@@ -74,22 +78,48 @@ for spec in "100 ${AXODE_BENCH_N100:-1000}" "1000 ${AXODE_BENCH_N1000:-5000}"; d
   done
 done
 
-# Summary: per rate and mode, the median over the rounds of the median and the p99, and
-# the node's p99 relative to the relay's.
-"$py" - "$results" <<'PY'
-import json, statistics, sys
+# Summary, per rate and mode: the median and the p99 of all samples of all rounds pooled,
+# and the p99 relative to the relay's with a 90% bootstrap interval (each round resampled
+# on its own, so that every bootstrap replicate keeps the interleaving of the rounds).
+"$py" - "$results" "${AXODE_BENCH_BOOTSTRAP:-400}" <<'PY'
+import json, sys
+import numpy as np
 rows = [json.loads(l) for l in open(sys.argv[1]) if l.strip()]
+reps = int(sys.argv[2])
+rng = np.random.default_rng(1)
+def samples(r):
+    try:
+        return np.array(json.load(open(r["samples"])), dtype=float)
+    except (OSError, ValueError):
+        return np.array([])
+def boot_p99(rounds):
+    """p99 of `reps` replicates, each pooling every round resampled with replacement."""
+    out = np.empty(reps)
+    for k in range(reps):
+        pooled = np.concatenate([x[rng.integers(0, len(x), len(x))] for x in rounds])
+        out[k] = np.quantile(pooled, 0.99)
+    return out
 print()
-print("| rate | mode | rounds | median (median of rounds) | p99 (median of rounds) | p99 vs relay |")
-print("|---|---|---|---|---|---|")
+print("| rate | mode | rounds | samples | median (pooled) | p99 (pooled) | p99 vs relay | 90% interval |")
+print("|---|---|---|---|---|---|---|---|")
 for rate in sorted({r.get("rate") for r in rows if r.get("rate")}):
-    p99 = {}
+    base = None
     for mode in ("relay", "replay", "node"):
-        rs = [r for r in rows if r.get("rate") == rate and r["mode"] == mode and r.get("p99_ms")]
-        if not rs:
+        rounds = [samples(r) for r in rows if r.get("rate") == rate and r["mode"] == mode]
+        rounds = [x for x in rounds if len(x)]
+        if not rounds:
             continue
-        p99[mode] = statistics.median(r["p99_ms"] for r in rs)
-        med = statistics.median(r["median_ms"] for r in rs)
-        rel = "%+.0f%%" % (100 * (p99[mode] / p99["relay"] - 1)) if "relay" in p99 else "n/a"
-        print("| %.0f Hz | %s | %d | %.3f ms | %.3f ms | %s |" % (rate, mode, len(rs), med, p99[mode], rel))
+        pooled = np.concatenate(rounds)
+        p99 = np.quantile(pooled, 0.99)
+        boot = boot_p99(rounds)
+        if base is None:
+            base = (p99, boot)
+            rel, ci = "+0%", ""
+        else:
+            ratio = boot / base[1]
+            lo, hi = np.quantile(ratio, [0.05, 0.95])
+            rel = "%+.1f%%" % (100 * (p99 / base[0] - 1))
+            ci = "%+.1f%% .. %+.1f%%" % (100 * (lo - 1), 100 * (hi - 1))
+        print("| %.0f Hz | %s | %d | %d | %.3f ms | %.3f ms | %s | %s |" % (
+            rate, mode, len(rounds), len(pooled), np.median(pooled), p99, rel, ci))
 PY

@@ -70,3 +70,68 @@ fn axis_table_evaluation_does_not_allocate() {
         assert_eq!(n, 0, "{}: {n} allocations in 100 evaluations", fx.name);
     }
 }
+
+/// The node's update, as axode_node runs it per JointState: ingest, compute, and the
+/// MarkerArray refilled in place (`MarkerBuilder::build_into` on the array the publisher
+/// has let go of) allocate nothing once the first instants have sized the buffers.
+#[cfg(feature = "ros")]
+#[test]
+fn node_update_with_markers_refilled_in_place_does_not_allocate() {
+    use axode::msg::sensor::JointState;
+    use axode::msg::std::{Header, Time};
+    use axode::msg::visualization::MarkerArray;
+    use axode::msg::Shared;
+    use axode::node::engine::Engine;
+    use axode::node::markers::{validate, MarkerBuilder};
+    use axode::node::params::{defaults, NodeParams};
+
+    let p = NodeParams::from_params(&defaults()).unwrap();
+    for (file, joint) in [
+        ("fourbar.urdf", "crank_joint"),
+        ("slider_crank.urdf", "crank_joint"),
+        ("planar_single_flyer.urdf", "J12"),
+    ] {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("urdf")
+            .join(file);
+        let model = axode::urdf::load_file(&path).unwrap();
+        let mut engine = Engine::new(model, &p.base_frame, &p.pairs).unwrap();
+        let mut builder = MarkerBuilder::new(p.marker.clone());
+        let mut out = Shared::<MarkerArray>::default();
+        let mut js = JointState {
+            name: vec![joint.to_string()],
+            position: vec![0.0],
+            ..Default::default()
+        };
+        let header = Header {
+            stamp: Time { sec: 1, nanosec: 0 },
+            frame_id: engine.base_frame().to_string(),
+        };
+        let mut step = |i: usize, engine: &mut Engine, out: &mut Shared<MarkerArray>| {
+            // Small steps on one branch, back and forth.
+            js.position[0] = -0.05 + 0.01 * (i % 10) as f64;
+            engine.ingest(&js).unwrap();
+            engine.compute().unwrap();
+            builder.build_into(engine, &header, out.reuse());
+            // What the publisher does with its clone: serialise it, then drop it.
+            drop(std::hint::black_box(out.clone()));
+        };
+        for i in 0..20 {
+            step(i, &mut engine, &mut out);
+        }
+        validate(&out.0).unwrap();
+        assert!(!out.0.markers.is_empty(), "{file}: nothing drawn");
+        let before = std::sync::Arc::as_ptr(&out.0);
+        let n = allocations_during(|| {
+            for i in 20..60 {
+                step(i, &mut engine, &mut out);
+            }
+        });
+        assert_eq!(n, 0, "{file}: {n} allocations in 40 updates");
+        assert_eq!(
+            std::sync::Arc::as_ptr(&out.0),
+            before,
+            "{file}: array not reused"
+        );
+    }
+}

@@ -62,6 +62,36 @@ pub fn name_token(link: &str) -> String {
     s
 }
 
+/// A message handed to a publisher by reference count: it serialises as `M`, and since
+/// a publisher drops its clone once it has serialised it, the owner gets the message back
+/// ([`Shared::reuse`]) and refills its strings and vectors in place for the next one: a
+/// steady state with no allocation on the owner's side.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Shared<M>(pub ::std::sync::Arc<M>);
+
+impl<M: Default> Shared<M> {
+    /// The message, to fill in again: the same one if no publisher still holds a clone,
+    /// else a new default one (which costs the allocations reuse saves).
+    pub fn reuse(&mut self) -> &mut M {
+        if ::std::sync::Arc::get_mut(&mut self.0).is_none() {
+            self.0 = ::std::sync::Arc::new(M::default());
+        }
+        ::std::sync::Arc::get_mut(&mut self.0).expect("a new Arc has no other owner")
+    }
+}
+
+impl<M> From<M> for Shared<M> {
+    fn from(m: M) -> Self {
+        Shared(::std::sync::Arc::new(m))
+    }
+}
+
+impl<M: serde::Serialize> serde::Serialize for Shared<M> {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        self.0.serialize(s)
+    }
+}
+
 /// Serialises `msg` as a ROS 2 CDR payload: the encapsulation header `00 01 00 00`
 /// (CDR, little endian) followed by the body, as rosbag2 stores it.
 pub fn to_cdr<M: serde::Serialize>(msg: &M) -> Result<Vec<u8>, CdrError> {

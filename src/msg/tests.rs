@@ -252,3 +252,74 @@ fn time_from_nanos() {
     );
     assert_eq!(Time::from_nanos(1_500_000_000).as_secs_f64(), 1.5);
 }
+
+#[test]
+fn a_reset_marker_is_a_default_one_with_its_buffers_kept() {
+    let mut m = Marker {
+        header: header(),
+        ns: "a/b".into(),
+        id: 7,
+        type_: Marker::TEXT_VIEW_FACING,
+        action: Marker::DELETE,
+        pose: Pose {
+            position: Point {
+                x: 1.0,
+                y: 2.0,
+                z: 3.0,
+            },
+            orientation: Quaternion {
+                x: 0.0,
+                y: 0.0,
+                z: 1.0,
+                w: 0.0,
+            },
+        },
+        scale: Vector3 {
+            x: 1.0,
+            y: 1.0,
+            z: 1.0,
+        },
+        color: ColorRGBA::new(1.0, 0.0, 0.0, 1.0),
+        frame_locked: true,
+        points: vec![Point::default(); 3],
+        colors: vec![ColorRGBA::new(0.0, 1.0, 0.0, 1.0)],
+        texture_resource: "package://t.png".into(),
+        uv_coordinates: vec![UVCoordinate { u: 0.5, v: 0.5 }],
+        text: "label".into(),
+        mesh_resource: "package://m.stl".into(),
+        mesh_use_embedded_materials: true,
+        ..Default::default()
+    };
+    m.lifetime.sec = 3;
+    m.texture.format.push_str("png");
+    m.texture.data.extend([1, 2, 3]);
+    m.mesh_file.filename.push_str("m.stl");
+    m.mesh_file.data.extend([4, 5]);
+    let (points, text) = (m.points.capacity(), m.text.capacity());
+    m.reset();
+    assert_eq!(m, Marker::default());
+    assert_eq!((m.points.capacity(), m.text.capacity()), (points, text));
+}
+
+#[test]
+fn shared_messages_serialise_as_the_message_and_are_reused_once_released() {
+    let arr = MarkerArray {
+        markers: vec![Marker {
+            header: header(),
+            ns: "x".into(),
+            ..Default::default()
+        }],
+    };
+    let mut shared = Shared::from(arr.clone());
+    assert_eq!(to_cdr(&shared).unwrap(), to_cdr(&arr).unwrap());
+    let first = ::std::sync::Arc::as_ptr(&shared.0);
+    // A clone still held elsewhere: reuse gives a new, empty message.
+    let held = shared.clone();
+    assert!(shared.reuse().markers.is_empty());
+    assert_ne!(::std::sync::Arc::as_ptr(&shared.0), first);
+    drop(held);
+    // Released: the same message comes back.
+    let second = ::std::sync::Arc::as_ptr(&shared.0);
+    shared.reuse().markers.push(Marker::default());
+    assert_eq!(::std::sync::Arc::as_ptr(&shared.0), second);
+}

@@ -187,6 +187,58 @@ impl Marker {
     pub const DELETE: i32 = 2;
     /// Delete every object (of `ns`, if not empty).
     pub const DELETEALL: i32 = 3;
+
+    /// Resets every field to its default (`*self == Marker::default()` afterwards) but
+    /// keeps the buffers of the strings and vectors, so that a marker reused for the next
+    /// array allocates nothing. The destructuring names every field: a field added to the
+    /// message cannot be forgotten here.
+    pub fn reset(&mut self) {
+        let Marker {
+            header,
+            ns,
+            id,
+            type_,
+            action,
+            pose,
+            scale,
+            color,
+            lifetime,
+            frame_locked,
+            points,
+            colors,
+            texture_resource,
+            texture,
+            uv_coordinates,
+            text,
+            mesh_resource,
+            mesh_file,
+            mesh_use_embedded_materials,
+        } = self;
+        header.stamp = Default::default();
+        header.frame_id.clear();
+        ns.clear();
+        *id = 0;
+        *type_ = 0;
+        *action = 0;
+        *pose = Default::default();
+        *scale = Default::default();
+        *color = Default::default();
+        *lifetime = Default::default();
+        *frame_locked = false;
+        points.clear();
+        colors.clear();
+        texture_resource.clear();
+        texture.header.stamp = Default::default();
+        texture.header.frame_id.clear();
+        texture.format.clear();
+        texture.data.clear();
+        uv_coordinates.clear();
+        text.clear();
+        mesh_resource.clear();
+        mesh_file.filename.clear();
+        mesh_file.data.clear();
+        *mesh_use_embedded_materials = false;
+    }
 }
 
 /// `visualization_msgs/msg/MarkerArray`.

@@ -19,6 +19,7 @@ use crate::msg::geometry::{Point, Pose, Quaternion, Vector3};
 use crate::msg::std::{ColorRGBA, Header};
 use crate::msg::visualization::{Marker, MarkerArray};
 use std::collections::BTreeMap;
+use std::fmt::Write;
 
 const ID_AXIS: i32 = 0;
 const ID_CENTRE: i32 = 1;
@@ -41,6 +42,10 @@ pub struct MarkerBuilder {
     labels: Vec<String>,
     /// The markers of this build, before the deletions are put in front.
     adds: Vec<Marker>,
+    /// Markers of the previous array, reset and refilled by the next build: with
+    /// [`MarkerBuilder::build_into`] on the same array, a build allocates nothing once the
+    /// buffers have grown to the size of the instant's strings and points.
+    pool: Vec<Marker>,
 }
 
 /// Is `label` the namespace `a/b` of `p` (compared without building it)?
@@ -60,19 +65,22 @@ fn finite(v: &Vec3) -> bool {
     v.iter().all(|x| x.is_finite() && x.abs() <= MAX_COORD)
 }
 
-fn base_marker(header: &Header, ns: &str, id: i32, type_: i32) -> Marker {
-    Marker {
-        header: header.clone(),
-        ns: ns.to_string(),
-        id,
-        type_,
-        action: Marker::ADD,
-        pose: Pose {
-            position: Point::default(),
-            orientation: Quaternion::default(),
-        },
-        ..Default::default()
-    }
+/// A marker `(ns, id)` of this type, ADD, at the identity pose, every other field at its
+/// default: one of `pool` (its buffers reused) if there is one, else a new one.
+fn base_marker(pool: &mut Vec<Marker>, header: &Header, ns: &str, id: i32, type_: i32) -> Marker {
+    let mut m = pool.pop().unwrap_or_default();
+    m.reset();
+    m.header.stamp = header.stamp;
+    m.header.frame_id.push_str(&header.frame_id);
+    m.ns.push_str(ns);
+    m.id = id;
+    m.type_ = type_;
+    m.action = Marker::ADD;
+    m.pose = Pose {
+        position: Point::default(),
+        orientation: Quaternion::default(),
+    };
+    m
 }
 
 /// Colour of an axis of pitch `h` on the length scale `l`: blue for a rotation, towards
@@ -133,6 +141,16 @@ impl MarkerBuilder {
 
     /// The array of the engine's last computed instant, stamped `header`.
     pub fn build(&mut self, engine: &Engine, header: &Header) -> MarkerArray {
+        let mut arr = MarkerArray::default();
+        self.build_into(engine, header, &mut arr);
+        arr
+    }
+
+    /// [`MarkerBuilder::build`] into `arr`, whose markers (the previous array, once its
+    /// publisher has let go of it: [`crate::msg::Shared::reuse`]) are reused: their
+    /// strings and point vectors keep their buffers.
+    pub fn build_into(&mut self, engine: &Engine, header: &Header, arr: &mut MarkerArray) {
+        self.pool.append(&mut arr.markers);
         let style = self.style.clone().unwrap_or(MarkerStyle {
             axis_length: 0.0,
             line_width: 0.0,
@@ -165,12 +183,19 @@ impl MarkerBuilder {
         self.epoch += 1;
         let epoch = self.epoch;
         let mut adds = std::mem::take(&mut self.adds);
-        adds.clear();
+        self.pool.append(&mut adds);
+        let pool = &mut self.pool;
         // Deletions of single ids, then (below) of whole namespaces, go first.
-        let mut out = Vec::new();
+        let out = &mut arr.markers;
         for (p, ns) in pairs.iter().zip(&self.labels) {
-            let mask =
-                self.pair_markers(engine, p, ns, header, &style, len, width, planar, &mut adds);
+            let draw = Draw {
+                header,
+                style: &style,
+                len,
+                width,
+                planar,
+            };
+            let mask = pair_markers(engine, p, ns, &draw, pool, &mut adds);
             if mask == 0 {
                 continue; // not drawn now: a namespace drawn before is cleared below
             }
@@ -183,7 +208,7 @@ impl MarkerBuilder {
             };
             for id in [ID_AXIS, ID_CENTRE, ID_LABEL] {
                 if before & bit(id) != 0 && mask & bit(id) == 0 {
-                    let mut m = base_marker(header, ns, id, Marker::ARROW);
+                    let mut m = base_marker(pool, header, ns, id, Marker::ARROW);
                     m.action = Marker::DELETE;
                     out.push(m);
                 }
@@ -193,15 +218,13 @@ impl MarkerBuilder {
             if *drawn_at == epoch {
                 return true;
             }
-            let mut m = base_marker(header, ns, 0, Marker::ARROW);
+            let mut m = base_marker(pool, header, ns, 0, Marker::ARROW);
             m.action = Marker::DELETEALL;
             out.push(m);
             false
         });
-        out.reserve_exact(adds.len());
         out.append(&mut adds);
         self.adds = adds;
-        MarkerArray { markers: out }
     }
 
     /// DELETEALL for every namespace drawn so far (on shutdown or a model change).
@@ -210,7 +233,7 @@ impl MarkerBuilder {
             .drawn
             .keys()
             .map(|ns| {
-                let mut m = base_marker(header, ns, 0, Marker::ARROW);
+                let mut m = base_marker(&mut Vec::new(), header, ns, 0, Marker::ARROW);
                 m.action = Marker::DELETEALL;
                 m
             })
@@ -218,108 +241,134 @@ impl MarkerBuilder {
         self.drawn.clear();
         MarkerArray { markers }
     }
+}
 
-    #[allow(clippy::too_many_arguments)]
-    fn pair_markers(
-        &self,
-        engine: &Engine,
-        p: &SelectedPair,
-        ns: &str,
-        header: &Header,
-        style: &MarkerStyle,
-        len: Real,
-        width: Real,
-        planar: bool,
-        out: &mut Vec<Marker>,
-    ) -> u8 {
-        let Some(axis) = engine.axis(p) else {
-            return 0;
-        };
-        let moving = engine
-            .table()
-            .map(|t| t.axis_between(p.a, p.b).isa != Isa::Rest);
-        let mid = (engine.link_origin(p.a) + engine.link_origin(p.b)) * 0.5;
-        let start = out.len();
-        let label_at;
-        let text;
-        match axis {
-            Isa::Screw {
-                direction: d,
-                point,
-                pitch,
-                ..
-            } => {
-                let c = point + d * (mid - point).dot(&d);
-                let (p0, p1) = (c - d * (0.5 * len), c + d * (0.5 * len));
-                if !(finite(&p0) && finite(&p1) && pitch.is_finite()) {
-                    return 0;
-                }
-                let mut m = base_marker(header, ns, ID_AXIS, Marker::LINE_LIST);
-                m.points = vec![p0.into(), p1.into()];
-                m.scale = Vector3 {
-                    x: width,
-                    y: 0.0,
-                    z: 0.0,
-                };
-                m.color = if moving != Some(true) {
-                    AT_REST
-                } else if style.color_by_pitch {
-                    pitch_colour(pitch, engine.model().length())
-                } else {
-                    ColorRGBA::new(0.2, 0.4, 1.0, 1.0)
-                };
-                out.push(m);
-                if planar {
-                    let mut s = base_marker(header, ns, ID_CENTRE, Marker::SPHERE);
-                    s.pose.position = c.into();
-                    s.scale = Vector3 {
-                        x: 4.0 * width,
-                        y: 4.0 * width,
-                        z: 4.0 * width,
-                    };
-                    s.color = CENTRE;
-                    out.push(s);
-                }
-                label_at = p1;
-                text = if moving == Some(true) {
-                    format!("{ns} h={pitch:.4}")
-                } else {
-                    format!("{ns} (joint axis, at rest)")
-                };
+/// What a pair's label says after its name.
+enum Label {
+    Pitch(Real),
+    AtRest,
+    Translation,
+}
+
+/// How a build draws: its stamp and frame, the style, the axis length and line width
+/// (m), and whether the instant is planar (instant centres drawn).
+struct Draw<'a> {
+    header: &'a Header,
+    style: &'a MarkerStyle,
+    len: Real,
+    width: Real,
+    planar: bool,
+}
+
+/// Appends the markers of pair `p` (namespace `ns`) to `out`, taking them from `pool`;
+/// returns the mask of the ids drawn (0: nothing drawable).
+fn pair_markers(
+    engine: &Engine,
+    p: &SelectedPair,
+    ns: &str,
+    draw: &Draw,
+    pool: &mut Vec<Marker>,
+    out: &mut Vec<Marker>,
+) -> u8 {
+    let Draw {
+        header,
+        style,
+        len,
+        width,
+        planar,
+    } = *draw;
+    let Some(axis) = engine.axis(p) else {
+        return 0;
+    };
+    let moving = engine
+        .table()
+        .map(|t| t.axis_between(p.a, p.b).isa != Isa::Rest);
+    let mid = (engine.link_origin(p.a) + engine.link_origin(p.b)) * 0.5;
+    let start = out.len();
+    let label_at;
+    let label: Label;
+    match axis {
+        Isa::Screw {
+            direction: d,
+            point,
+            pitch,
+            ..
+        } => {
+            let c = point + d * (mid - point).dot(&d);
+            let (p0, p1) = (c - d * (0.5 * len), c + d * (0.5 * len));
+            if !(finite(&p0) && finite(&p1) && pitch.is_finite()) {
+                return 0;
             }
-            Isa::Translation { direction: d, .. } => {
-                let p1 = mid + d * (0.5 * len);
-                if !(finite(&mid) && finite(&p1)) {
-                    return 0;
-                }
-                let mut m = base_marker(header, ns, ID_AXIS, Marker::ARROW);
-                m.points = vec![mid.into(), p1.into()];
-                m.scale = Vector3 {
-                    x: width,
-                    y: 3.0 * width,
-                    z: 6.0 * width,
-                };
-                m.color = TRANSLATION;
-                out.push(m);
-                label_at = p1;
-                text = format!("{ns} translation");
-            }
-            Isa::Rest => return 0,
-        }
-        if style.labels {
-            let mut t = base_marker(header, ns, ID_LABEL, Marker::TEXT_VIEW_FACING);
-            t.pose.position = (label_at + Vec3::new(0.0, 0.0, 2.0 * width)).into();
-            t.scale = Vector3 {
-                x: 0.0,
+            let mut m = base_marker(pool, header, ns, ID_AXIS, Marker::LINE_LIST);
+            m.points.extend([Point::from(p0), Point::from(p1)]);
+            m.scale = Vector3 {
+                x: width,
                 y: 0.0,
-                z: (0.05 * len).max(3.0 * width),
+                z: 0.0,
             };
-            t.color = LABEL;
-            t.text = text;
-            out.push(t);
+            m.color = if moving != Some(true) {
+                AT_REST
+            } else if style.color_by_pitch {
+                pitch_colour(pitch, engine.model().length())
+            } else {
+                ColorRGBA::new(0.2, 0.4, 1.0, 1.0)
+            };
+            out.push(m);
+            if planar {
+                let mut s = base_marker(pool, header, ns, ID_CENTRE, Marker::SPHERE);
+                s.pose.position = c.into();
+                s.scale = Vector3 {
+                    x: 4.0 * width,
+                    y: 4.0 * width,
+                    z: 4.0 * width,
+                };
+                s.color = CENTRE;
+                out.push(s);
+            }
+            label_at = p1;
+            label = if moving == Some(true) {
+                Label::Pitch(pitch)
+            } else {
+                Label::AtRest
+            };
         }
-        out[start..].iter().fold(0, |mask, m| mask | bit(m.id))
+        Isa::Translation { direction: d, .. } => {
+            let p1 = mid + d * (0.5 * len);
+            if !(finite(&mid) && finite(&p1)) {
+                return 0;
+            }
+            let mut m = base_marker(pool, header, ns, ID_AXIS, Marker::ARROW);
+            m.points.extend([Point::from(mid), Point::from(p1)]);
+            m.scale = Vector3 {
+                x: width,
+                y: 3.0 * width,
+                z: 6.0 * width,
+            };
+            m.color = TRANSLATION;
+            out.push(m);
+            label_at = p1;
+            label = Label::Translation;
+        }
+        Isa::Rest => return 0,
     }
+    if style.labels {
+        let mut t = base_marker(pool, header, ns, ID_LABEL, Marker::TEXT_VIEW_FACING);
+        t.pose.position = (label_at + Vec3::new(0.0, 0.0, 2.0 * width)).into();
+        t.scale = Vector3 {
+            x: 0.0,
+            y: 0.0,
+            z: (0.05 * len).max(3.0 * width),
+        };
+        t.color = LABEL;
+        // Written into the recycled string (no new allocation once it is long enough).
+        let _ = match label {
+            Label::Pitch(h) => write!(t.text, "{ns} h={h:.4}"),
+            Label::AtRest => write!(t.text, "{ns} (joint axis, at rest)"),
+            Label::Translation => write!(t.text, "{ns} translation"),
+        };
+        out.push(t);
+    }
+    out[start..].iter().fold(0, |mask, m| mask | bit(m.id))
 }
 
 /// Checks what rviz checks: every number finite, no (ns, id) twice. Returns the first

@@ -371,6 +371,8 @@ fn run(args: args::NodeArgs) -> Result<(), String> {
         frames.set_model(e);
     }
     let mut builder = markers::MarkerBuilder::new(p.marker.clone());
+    // The array the builder refills for every update (see `Shared`).
+    let mut markers_out = crate::msg::Shared::<crate::msg::visualization::MarkerArray>::default();
     let mut demo = if args.demo {
         let e = engine.as_ref().ok_or("--demo needs a model")?;
         Some(demo::Demo::new(e, &p)?)
@@ -536,8 +538,8 @@ fn run(args: args::NodeArgs) -> Result<(), String> {
                             frame_id: e.base_frame().to_string(),
                         };
                         if dds.markers_wanted() {
-                            let arr = builder.build(e, &header);
-                            dds.publish_markers(arr);
+                            builder.build_into(e, &header, markers_out.reuse());
+                            dds.publish_shared_markers(&markers_out);
                         }
                         dds.publish_axes(e, &header, c);
                         dds.publish_twists(e, &header);

@@ -11,7 +11,7 @@ use crate::msg::geometry::TwistStamped;
 use crate::msg::sensor::JointState;
 use crate::msg::std::{Header, RosString};
 use crate::msg::visualization::{Marker, MarkerArray};
-use crate::msg::RosMessage;
+use crate::msg::{RosMessage, Shared};
 use ros2_client::dds::rustdds::mio1::{Events, Interest, Poll, Token};
 use ros2_client::dds::rustdds::DomainParticipantBuilder;
 use ros2_client::{
@@ -98,7 +98,7 @@ pub struct Dds {
     events: Events,
     js_sub: Subscription<JointState>,
     desc_sub: Option<Subscription<RosString>>,
-    markers: Publisher<MarkerArray>,
+    markers: Publisher<Shared<MarkerArray>>,
     axes: Publisher<ScrewAxisArray>,
     twists: Vec<Publisher<TwistStamped>>,
     demo_pub: Option<Publisher<JointState>>,
@@ -333,7 +333,13 @@ impl Dds {
 
     /// Publishes a marker array (a full send window drops it).
     pub fn publish_markers(&self, arr: MarkerArray) {
-        let _ = self.markers.publish(arr);
+        let _ = self.markers.publish(arr.into());
+    }
+
+    /// Publishes a marker array the caller keeps: the writer serialises it and drops its
+    /// clone, so the caller's next [`Shared::reuse`] refills the same buffers.
+    pub fn publish_shared_markers(&self, arr: &Shared<MarkerArray>) {
+        let _ = self.markers.publish(arr.clone());
     }
 
     /// Does anyone subscribe to `~/markers`? Outputs nobody subscribes to are neither
@@ -373,6 +379,8 @@ impl Dds {
             ns: "relay".into(),
             ..Default::default()
         };
-        let _ = self.markers.publish(MarkerArray { markers: vec![m] });
+        let _ = self
+            .markers
+            .publish(MarkerArray { markers: vec![m] }.into());
     }
 }

@@ -288,3 +288,37 @@ fn markers_no_longer_drawn_are_deleted_by_id_and_new_names_get_new_namespaces() 
         assert!(old.contains(&m.ns) && !labels.contains(&m.ns), "{}", m.ns);
     }
 }
+
+#[test]
+fn arrays_refilled_in_place_equal_fresh_ones() {
+    // Two builders through the same sequence (motion, a style change that deletes
+    // labels, a model change that clears namespaces): one builds new arrays, the other
+    // refills one array; every array must be the same.
+    let style = NodeParams::from_params(&defaults()).unwrap().marker;
+    let (mut fresh, mut reused) = (
+        MarkerBuilder::new(style.clone()),
+        MarkerBuilder::new(style.clone()),
+    );
+    let mut out = crate::msg::Shared::<crate::msg::visualization::MarkerArray>::default();
+    let mut e = engine("fourbar.urdf", PairSelection::All);
+    let mut e2 = engine("slider_crank.urdf", PairSelection::All);
+    for step in 0..8 {
+        let model = if step < 6 { &mut e } else { &mut e2 };
+        model
+            .ingest(&js(&["crank_joint"], &[0.3 + 0.05 * step as f64], &[]))
+            .unwrap();
+        model.compute().unwrap();
+        if step == 3 {
+            let no_labels = MarkerStyle {
+                labels: false,
+                ..style.clone()
+            };
+            fresh.set_style(no_labels.clone());
+            reused.set_style(no_labels);
+        }
+        let want = fresh.build(model, &header());
+        reused.build_into(model, &header(), out.reuse());
+        assert_eq!(out.0.as_ref(), &want, "step {step}");
+        validate(&out.0).unwrap();
+    }
+}

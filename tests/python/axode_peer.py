@@ -5,7 +5,7 @@ names, reliable/volatile/keep-last-10 like rclpy's default publisher) and record
 node publishes (markers, axes, twists). Loopback only.
 
     axode_peer.py script < SPEC.json        run steps, print a JSON report
-    axode_peer.py bench --rate HZ --count N [--decode]   latency, JSON report
+    axode_peer.py bench --rate HZ --count N [--decode] [--samples-out FILE]   latency, JSON report
 
 SPEC: {"node": "/axode", "twists": ["ground/crank"], "record_all": ["axes"], "steps": [...]}
 ("record_all": every message of those keys goes into report["all"][key], by stamp) with steps
@@ -310,6 +310,8 @@ def run_bench(args):
     ap.add_argument("--node", default="/axode")
     ap.add_argument("--joint", default="crank_joint")
     ap.add_argument("--warmup", type=int, default=50)
+    ap.add_argument("--samples-out", metavar="FILE",
+                    help="also write every latency (ms, in the order sent) as a JSON list")
     ap.add_argument("--decode", action="store_true",
                     help="deserialize every MarkerArray and subscribe to ~/axes too, as an "
                          "rclpy node listening to both would (Python-bound at 1 kHz)")
@@ -347,6 +349,9 @@ def run_bench(args):
         st = (2, i)
         if st in peer.arrival["markers"]:
             lat.append((peer.arrival["markers"][st] - sent[st]) * 1e3)
+    if a.samples_out:
+        with open(a.samples_out, "w") as f:
+            json.dump(lat, f)
     lat.sort()
 
     def q(f):
