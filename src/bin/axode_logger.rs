@@ -5,11 +5,17 @@
 //! axode_logger [record] [--config config/logger.yaml] [--output-dir DIR] [--format rosbag2|mcap|csv]...
 //!              [--service NAME] [--root PATH] [--prefix P] [--max-frames N]
 //! axode_logger publish --fixture FILE [--rate HZ] [--count N] [--expect OUT.jsonl]   (test source)
+//! axode_logger recover INPUT.mcap [-o OUTPUT.mcap] [--json]   (default OUTPUT: <stem>.recovered.mcap)
+//! axode_logger recover BAGDIR [--json]                         (a rosbag2 directory, in place)
 //! ```
 //! SIGINT/SIGTERM finish the files (summary, footer, metadata.yaml) and exit 0.
+//! `recover` repairs what a kill -9 leaves (no summary, no footer, a stale
+//! metadata.yaml): every record readable up to the cut is rewritten into a complete
+//! MCAP (`axode::logger::recover`); it exits 0, or 1 with a one-line error.
 
 use axode::frame::{AxisFrame, FrameStamp};
 use axode::ipc::FramePublisher;
+use axode::logger::recover::{self, BagFileAction, RecoverOptions};
 use axode::logger::source::FixtureSource;
 use axode::logger::{self, Config, Format, RunOptions};
 use clap::{Args, Parser, Subcommand};
@@ -59,6 +65,21 @@ enum Cmd {
     Record(RecordArgs),
     /// Publish frames of a fixture (a test source for the logger, the soak and the benchmark).
     Publish(PublishArgs),
+    /// Recover an MCAP file or a rosbag2 directory cut short (kill -9): complete files
+    /// with summary and footer, and a fresh metadata.yaml.
+    Recover(RecoverArgs),
+}
+
+#[derive(Args)]
+struct RecoverArgs {
+    /// An .mcap file, or a rosbag2 directory (recovered in place).
+    input: PathBuf,
+    /// Output file for an .mcap input (default `<stem>.recovered.mcap` beside it).
+    #[arg(short, long)]
+    output: Option<PathBuf>,
+    /// Print the report as JSON.
+    #[arg(long)]
+    json: bool,
 }
 
 #[derive(Args, Default)]
@@ -236,6 +257,122 @@ fn publish(c: Config, a: PublishArgs) -> Result<(), String> {
     Ok(())
 }
 
+fn recover(c: Config, a: RecoverArgs) -> Result<(), String> {
+    // The recovered files get the configured chunk size, as the logger's own.
+    let opts = RecoverOptions {
+        chunk_bytes: c.logger.chunk_bytes,
+    };
+    if a.input.is_dir() {
+        if a.output.is_some() {
+            return Err(format!(
+                "`{}` is a rosbag2 directory, recovered in place: -o is for an .mcap file",
+                a.input.display()
+            ));
+        }
+        let r = recover::recover_bag_dir_with(&a.input, &opts).map_err(|e| e.to_string())?;
+        if a.json {
+            println!("{}", to_json(&r)?);
+            return Ok(());
+        }
+        println!(
+            "axode_logger recover: rosbag2 directory {}",
+            r.dir.display()
+        );
+        for f in &r.files {
+            match (&f.report, &f.skipped) {
+                (Some(rep), _) => println!(
+                    "  {}: {}, {} messages{}",
+                    f.file,
+                    match f.action {
+                        BagFileAction::Complete => "complete, left as it was",
+                        _ => "recovered in place",
+                    },
+                    rep.messages,
+                    tail_note(rep)
+                ),
+                (None, reason) => println!(
+                    "  {}: skipped, not listed ({})",
+                    f.file,
+                    reason.as_deref().unwrap_or("unreadable")
+                ),
+            }
+        }
+        for l in &r.removed_leftovers {
+            println!("  {l}: leftover of an interrupted recovery, removed");
+        }
+        println!(
+            "  {}: {} messages on {} topics, {} files",
+            r.metadata_yaml.display(),
+            r.messages,
+            r.topics.len(),
+            r.files.iter().filter(|f| f.report.is_some()).count()
+        );
+        print_topics(&r.topics);
+        return Ok(());
+    }
+    let output = a
+        .output
+        .clone()
+        .unwrap_or_else(|| recover::default_output(&a.input));
+    let r = recover::recover_mcap_with(&a.input, &output, &opts).map_err(|e| e.to_string())?;
+    if a.json {
+        println!("{}", to_json(&r)?);
+        return Ok(());
+    }
+    println!(
+        "axode_logger recover: {} -> {}",
+        r.input.display(),
+        output.display()
+    );
+    println!(
+        "  input {}: {} of {} bytes readable{}",
+        if r.complete {
+            "was already complete (summary and footer), rewritten"
+        } else {
+            "had no footer"
+        },
+        r.readable_bytes,
+        r.input_bytes,
+        tail_note(&r)
+    );
+    println!(
+        "  recovered {} messages on {} topics ({} schemas, {} channels, {} metadata, {} attachments)",
+        r.messages,
+        r.topics.len(),
+        r.schemas,
+        r.channels,
+        r.metadata,
+        r.attachments
+    );
+    print_topics(&r.topics);
+    Ok(())
+}
+
+/// ", N bytes unreadable at the end (why)" when the input was cut.
+fn tail_note(r: &recover::RecoverReport) -> String {
+    match &r.stopped {
+        Some(why) if r.unreadable_bytes > 0 => {
+            format!(
+                ", {} bytes unreadable at the end ({why})",
+                r.unreadable_bytes
+            )
+        }
+        Some(why) => format!(" ({why})"),
+        None => String::new(),
+    }
+}
+
+fn print_topics(topics: &std::collections::BTreeMap<String, recover::TopicCount>) {
+    for (name, t) in topics {
+        println!("    {name}  {}  {}", t.type_name, t.messages);
+    }
+}
+
+fn to_json<T: serde::Serialize>(v: &T) -> Result<String, String> {
+    // Fails only on a path that is not UTF-8.
+    serde_json::to_string_pretty(v).map_err(|e| format!("the JSON report: {e}"))
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let c = match config(&cli.common) {
@@ -249,6 +386,7 @@ fn main() -> ExitCode {
         None => record(c, RecordArgs::default()),
         Some(Cmd::Record(a)) => record(c, a),
         Some(Cmd::Publish(a)) => publish(c, a),
+        Some(Cmd::Recover(a)) => recover(c, a),
     };
     match r {
         Ok(()) => ExitCode::SUCCESS,

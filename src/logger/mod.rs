@@ -11,6 +11,7 @@
 //! first receives the frames the publisher still holds).
 
 pub mod convert;
+pub mod recover;
 pub mod sink;
 pub mod source;
 

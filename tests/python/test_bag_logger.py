@@ -178,3 +178,88 @@ def test_kill9_leaves_flushed_chunks_readable_and_restart_resumes(tmp_path):
     # Nothing lost across the crash: the two files together hold every frame.
     assert set(seq1) | set(seq2) == set(range(750)), sorted(set(range(750)) - set(seq1) - set(seq2))[:10]
     assert "0 missing" in summary2, summary2
+
+
+def test_recover_makes_a_kill9_rosbag2_directory_readable(tmp_path):
+    import yaml
+    from mcap.reader import make_reader
+    from mcap.records import Channel, Message
+    from mcap.stream_reader import StreamReader
+    from rosbags.rosbag2 import Reader
+
+    ipc = ipc_args(tmp_path)
+    out = tmp_path / "out"
+    logger = start_logger(tmp_path, ipc, out, "--format", "rosbag2", "--flush-ms", "50")
+    pub = subprocess.Popen(
+        [str(BIN), "publish", "--config", str(ROOT / "config" / "logger.yaml"), *ipc,
+         "--fixture", str(FLYER), "--count", "750", "--rate", "500"],
+        stdout=subprocess.PIPE, text=True)
+    time.sleep(0.7)
+    logger.send_signal(signal.SIGKILL)
+    logger.wait(timeout=TIMEOUT)
+    pub.communicate(timeout=TIMEOUT)
+    bags = [d for d in out.iterdir() if d.is_dir()]
+    assert len(bags) == 1
+    bag = bags[0]
+    killed = sorted(bag.glob("*.mcap"))
+    assert len(killed) == 1
+    # What a streaming reader gets out of the killed file, read before the in-place recovery.
+    counts, log_times, axes_seq, topic_of = {}, [], [], {}
+    with open(killed[0], "rb") as f:
+        try:
+            for record in StreamReader(f, skip_magic=False).records:
+                if isinstance(record, Channel):
+                    topic_of[record.id] = record.topic
+                elif isinstance(record, Message):
+                    topic = topic_of[record.channel_id]
+                    counts[topic] = counts.get(topic, 0) + 1
+                    log_times.append(record.log_time)
+                    if topic == "/axode/axes":
+                        axes_seq.append(record.sequence)
+        except Exception as exc:  # the unfinished tail
+            print("killed file ends with", type(exc).__name__, exc)
+    total = sum(counts.values())
+    assert len(axes_seq) > 100, len(axes_seq)
+    assert axes_seq == list(range(axes_seq[0], axes_seq[0] + len(axes_seq)))
+    # The killed logger never rewrote metadata.yaml after creating the bag.
+    stale = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert stale["message_count"] < total, stale
+
+    r = subprocess.run([str(BIN), "recover", str(bag), "--json"],
+                       capture_output=True, text=True, timeout=TIMEOUT)
+    assert r.returncode == 0, r.stderr
+    report = json.loads(r.stdout)
+    assert [(f["file"], f["action"]) for f in report["files"]] == [(killed[0].name, "recovered")]
+    assert report["messages"] == total
+    assert {t: c["messages"] for t, c in report["topics"].items()} == counts
+    assert sorted(p.name for p in bag.iterdir()) == sorted([killed[0].name, "metadata.yaml"])
+
+    # metadata.yaml agrees with the content.
+    meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert meta["storage_identifier"] == "mcap"
+    assert meta["message_count"] == total
+    assert meta["relative_file_paths"] == [killed[0].name]
+    assert [(f["path"], f["message_count"]) for f in meta["files"]] == [(killed[0].name, total)]
+    assert meta["starting_time"]["nanoseconds_since_epoch"] == min(log_times)
+    assert meta["duration"]["nanoseconds"] == max(log_times) - min(log_times)
+    assert {t["topic_metadata"]["name"]: t["message_count"]
+            for t in meta["topics_with_message_count"]} == counts
+
+    # The independent reader opens the bag and reads every message.
+    with Reader(bag) as reader:
+        assert reader.message_count == total
+        assert (reader.start_time, reader.end_time) == (min(log_times), max(log_times) + 1)
+        assert {c.topic: c.msgcount for c in reader.connections} == counts
+        got = {}
+        for conn, _t, _raw in reader.messages():
+            got[conn.topic] = got.get(conn.topic, 0) + 1
+    assert got == counts
+    topics, msgs = read_axes(bag)
+    assert topics["/axode/axes"] == "axode_msgs/msg/ScrewAxisArray"
+    assert len(msgs) == len(axes_seq) and all(len(m.axes) == 28 for m in msgs)
+    # ... and so does mcap's indexed reader, with the same sequence numbers.
+    with open(killed[0], "rb") as f:
+        reader = make_reader(f)
+        assert reader.get_summary() is not None
+        seq = [m.sequence for _s, c, m in reader.iter_messages() if c.topic == "/axode/axes"]
+    assert seq == axes_seq

@@ -1,0 +1,274 @@
+//! `axode_logger recover` on what a real kill -9 leaves: the killed logger's MCAP file
+//! has no summary or footer; the recovered one opens with mcap's indexed reader and
+//! holds exactly the messages a linear read of the killed file yields.
+#![cfg(feature = "ipc")]
+
+use axode::frame::{AxisFrame, FrameStamp};
+use axode::ipc::{FramePublisher, IpcConfig};
+use axode::logger::source::FixtureSource;
+use std::collections::BTreeMap;
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+const BIN: &str = env!("CARGO_BIN_EXE_axode_logger");
+
+/// A private iceoryx2 service, root and prefix per test (tests run in parallel).
+fn ipc_config(dir: &Path, tag: &str) -> IpcConfig {
+    let pid = std::process::id();
+    IpcConfig {
+        service_name: format!("axode/test/recover_{tag}/{pid}"),
+        root_path: Some(dir.join("iox").display().to_string()),
+        prefix: format!("r{tag}{pid}_"),
+        subscriber_buffer: 1024,
+        history: 0,
+        ..IpcConfig::default()
+    }
+}
+
+fn start_logger(cfg: &IpcConfig, out: &Path) -> Child {
+    let mut child = Command::new(BIN)
+        .args(["record", "--format", "mcap", "--flush-ms", "50"])
+        .args(["--service", &cfg.service_name])
+        .args(["--root", cfg.root_path.as_deref().unwrap()])
+        .args(["--prefix", &cfg.prefix])
+        .args(["--buffer", &cfg.subscriber_buffer.to_string()])
+        .args(["--history", &cfg.history.to_string()])
+        .arg("--output-dir")
+        .arg(out)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    // The first line is printed once subscribed; read it on a thread so that a logger
+    // that never gets there fails the test instead of hanging it.
+    let stdout = child.stdout.take().unwrap();
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let mut line = String::new();
+        let _ = BufReader::new(stdout).read_line(&mut line);
+        let _ = tx.send(line);
+    });
+    match rx.recv_timeout(Duration::from_secs(30)) {
+        Ok(line) if line.contains("recording") => child,
+        other => {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("the logger did not start: {other:?}");
+        }
+    }
+}
+
+/// Runs `axode_logger recover ARGS`, killed after 60 s.
+fn recover(args: &[&std::ffi::OsStr]) -> Output {
+    let mut child = Command::new(BIN)
+        .arg("recover")
+        .args(args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let deadline = Instant::now() + Duration::from_secs(60);
+    while child.try_wait().unwrap().is_none() {
+        if Instant::now() > deadline {
+            let _ = child.kill();
+            panic!("axode_logger recover did not finish in 60 s");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child.wait_with_output().unwrap()
+}
+
+fn mcap_files(dir: &Path) -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "mcap"))
+        .collect();
+    v.sort();
+    v
+}
+
+/// Per-topic counts and `/axode/axes` sequence numbers of a (possibly cut) MCAP file,
+/// by a linear read that stops at the first unreadable record, as tests/logger_kill.rs.
+fn linear_read(data: &[u8]) -> (BTreeMap<String, u64>, Vec<u32>) {
+    let mut topics: BTreeMap<u16, String> = BTreeMap::new();
+    let mut counts = BTreeMap::new();
+    let mut seqs = Vec::new();
+    for rec in mcap::read::LinearReader::new(data).unwrap() {
+        let Ok(rec) = rec else { break }; // the unfinished tail
+        let records: Vec<mcap::records::Record> = match rec {
+            mcap::records::Record::Chunk { header, data } => {
+                match mcap::read::ChunkReader::new(header, &data) {
+                    Ok(r) => r.filter_map(Result::ok).map(|r| r.into_owned()).collect(),
+                    Err(_) => break,
+                }
+            }
+            mcap::records::Record::DataEnd(_) => break, // the summary repeats channels
+            other => vec![other.into_owned()],
+        };
+        for r in records {
+            match r {
+                mcap::records::Record::Channel(c) => {
+                    topics.insert(c.id, c.topic);
+                }
+                mcap::records::Record::Message { header, .. } => {
+                    let topic = topics[&header.channel_id].clone();
+                    if topic == "/axode/axes" {
+                        seqs.push(header.sequence);
+                    }
+                    *counts.entry(topic).or_insert(0) += 1;
+                }
+                _ => {}
+            }
+        }
+    }
+    (counts, seqs)
+}
+
+#[test]
+fn recover_after_kill9_gives_an_indexed_file_with_every_flushed_message() {
+    let dir = std::env::temp_dir().join(format!("axode_recover_kill9_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let cfg = ipc_config(&dir, "k");
+    let fixtures = std::env::var_os("AXODE_FIXTURES")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/fixtures"));
+    let mut src = FixtureSource::load(&fixtures.join("planar_single_flyer.json"), "world").unwrap();
+    let out = dir.join("out");
+    let mut logger = start_logger(&cfg, &out);
+    let mut publisher = FramePublisher::new(&cfg, "pub").unwrap();
+    let deadline = Instant::now() + Duration::from_secs(20);
+    while publisher.subscriber_count() == 0 {
+        assert!(Instant::now() < deadline, "the logger never subscribed");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let mut frame = AxisFrame::zeroed();
+    let mut send = |publisher: &mut FramePublisher, i: u64| {
+        src.fill(
+            i,
+            FrameStamp::from_nanos(1_000_000_000 + i * 2_000_000),
+            &mut frame,
+        )
+        .unwrap();
+        publisher.publish(&frame).unwrap();
+        std::thread::sleep(Duration::from_millis(2));
+    };
+    for i in 0..300 {
+        send(&mut publisher, i);
+    }
+    // Mid-stream: the frames of the last flush interval die with it.
+    logger.kill().unwrap(); // SIGKILL
+    logger.wait().unwrap();
+    for i in 300..400 {
+        send(&mut publisher, i);
+    }
+    // Gone before the directory with its iceoryx2 files is removed.
+    drop(publisher);
+    let killed = mcap_files(&out);
+    assert_eq!(killed.len(), 1, "{killed:?}");
+    let killed = &killed[0];
+    let killed_bytes = std::fs::read(killed).unwrap();
+    // The problem being solved: no footer, so no summary for an indexed reader.
+    assert!(mcap::read::footer(&killed_bytes).is_err());
+    assert!(!matches!(mcap::Summary::read(&killed_bytes), Ok(Some(_))));
+    let (counts, seqs) = linear_read(&killed_bytes);
+    assert!(seqs.len() > 100, "only {} frames readable", seqs.len());
+    assert_eq!(seqs, (0..seqs.len() as u32).collect::<Vec<_>>());
+
+    let o = recover(&[killed.as_os_str(), "--json".as_ref()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let recovered = killed.with_file_name(format!(
+        "{}.recovered.mcap",
+        killed.file_stem().unwrap().to_str().unwrap()
+    ));
+    assert_eq!(report["output"], recovered.to_str().unwrap());
+    assert_eq!(report["complete"], false);
+    assert_eq!(report["had_footer"], false);
+    // The killed file is left as it was.
+    assert_eq!(std::fs::read(killed).unwrap(), killed_bytes);
+
+    // The recovered file: a summary, and every message through the indexed reader.
+    let data = std::fs::read(&recovered).unwrap();
+    let summary = mcap::Summary::read(&data).unwrap().expect("a summary");
+    let mut got_counts: BTreeMap<String, u64> = BTreeMap::new();
+    let mut got_seqs = Vec::new();
+    for m in mcap::MessageStream::new(&data).unwrap() {
+        let m = m.unwrap();
+        if m.channel.topic == "/axode/axes" {
+            got_seqs.push(m.sequence);
+        }
+        *got_counts.entry(m.channel.topic.clone()).or_insert(0) += 1;
+    }
+    assert_eq!(got_seqs, seqs);
+    assert_eq!(got_counts, counts);
+    let total: u64 = counts.values().sum();
+    assert_eq!(summary.stats.as_ref().unwrap().message_count, total);
+    assert_eq!(report["messages"], total);
+    let json_counts: BTreeMap<String, u64> = report["topics"]
+        .as_object()
+        .unwrap()
+        .iter()
+        .map(|(k, v)| (k.clone(), v["messages"].as_u64().unwrap()))
+        .collect();
+    assert_eq!(json_counts, counts);
+    assert_eq!(
+        report["topics"]["/axode/axes"]["type_name"],
+        "axode_msgs/msg/ScrewAxisArray"
+    );
+    let (input_bytes, readable, unreadable) = (
+        report["input_bytes"].as_u64().unwrap(),
+        report["readable_bytes"].as_u64().unwrap(),
+        report["unreadable_bytes"].as_u64().unwrap(),
+    );
+    assert_eq!(input_bytes, killed_bytes.len() as u64);
+    assert_eq!(readable + unreadable, input_bytes);
+
+    // The human report, and an explicit output; a complete input is still rewritten.
+    let again = dir.join("again.mcap");
+    let o = recover(&[recovered.as_os_str(), "-o".as_ref(), again.as_os_str()]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{text}");
+    assert!(text.contains("already complete"), "{text}");
+    assert!(
+        text.contains(&format!("recovered {total} messages")),
+        "{text}"
+    );
+    assert!(mcap::Summary::read(&std::fs::read(&again).unwrap())
+        .unwrap()
+        .is_some());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn recover_refuses_what_is_not_mcap_with_one_line() {
+    let dir = std::env::temp_dir().join(format!("axode_recover_bad_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad = dir.join("notes.mcap");
+    std::fs::write(&bad, "not an mcap file\n").unwrap();
+    let missing = dir.join("missing.mcap");
+    for (args, what) in [
+        (vec![bad.as_os_str()], "not an MCAP file"),
+        (vec![missing.as_os_str()], "missing.mcap"),
+        (vec![dir.as_os_str()], "no .mcap file"),
+        (
+            vec![dir.as_os_str(), "-o".as_ref(), bad.as_os_str()],
+            "recovered in place",
+        ),
+    ] {
+        let o = recover(&args);
+        assert_eq!(o.status.code(), Some(1), "{args:?}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert!(
+            err.starts_with("axode_logger: error: ") && err.contains(what),
+            "{err}"
+        );
+    }
+    assert!(!dir.join("notes.recovered.mcap").exists());
+    assert!(!dir.join("notes.recovered.mcap.recovering").exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
