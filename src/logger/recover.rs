@@ -14,6 +14,7 @@
 //! the readers of `mcap` over a byte slice need it, and a recovery tool runs rarely.
 //! No input makes it panic: every length read from the file is checked before use.
 
+use super::sink::{bag_metadata_yaml, BagFile, BagTopic};
 use super::LoggerConfig;
 use mcap::records::{self, op, Record};
 use serde::Serialize;
@@ -783,7 +784,24 @@ pub fn recover_bag_dir_with(
     let start_ns = with_msgs().map(|(_, r)| r.start_ns).min().unwrap_or(0);
     let end_ns = with_msgs().map(|(_, r)| r.end_ns).max().unwrap_or(0);
     let messages = listed.iter().map(|(_, r)| r.messages).sum();
-    let yaml = metadata_yaml(&listed, &topics, start_ns, end_ns, messages);
+    let bag_files: Vec<BagFile> = listed
+        .iter()
+        .map(|(name, r)| BagFile {
+            name,
+            start_ns: r.start_ns,
+            end_ns: r.end_ns,
+            messages: r.messages,
+        })
+        .collect();
+    let bag_topics: Vec<BagTopic> = topics
+        .iter()
+        .map(|(name, t)| BagTopic {
+            name,
+            type_name: &t.type_name,
+            messages: t.messages,
+        })
+        .collect();
+    let yaml = bag_metadata_yaml(&bag_files, &bag_topics);
     let path = dir.join("metadata.yaml");
     // As the sink: written beside, then renamed, so a reader never sees half of it.
     let tmp = dir.join(".metadata.yaml.tmp");
@@ -799,50 +817,6 @@ pub fn recover_bag_dir_with(
         metadata_yaml: path,
         removed_leftovers,
     })
-}
-
-/// `metadata.yaml` of a rosbag2 directory, byte for byte the format of the sink's
-/// (private) `McapSink::write_metadata` (version 5, storage `mcap`); the unit test
-/// `bag_metadata_is_the_sinks` holds the two together.
-fn metadata_yaml(
-    files: &[(&str, &RecoverReport)],
-    topics: &BTreeMap<String, TopicCount>,
-    start: u64,
-    end: u64,
-    total: u64,
-) -> String {
-    let mut y = String::new();
-    y.push_str("rosbag2_bagfile_information:\n  version: 5\n  storage_identifier: mcap\n");
-    y.push_str(&format!(
-        "  duration:\n    nanoseconds: {}\n  starting_time:\n    nanoseconds_since_epoch: {}\n  message_count: {}\n",
-        end.saturating_sub(start),
-        start,
-        total
-    ));
-    y.push_str("  topics_with_message_count:\n");
-    for (name, t) in topics {
-        y.push_str(&format!(
-            "    - topic_metadata:\n        name: {name}\n        type: {}\n        serialization_format: cdr\n        offered_qos_profiles: \"\"\n      message_count: {}\n",
-            t.type_name, t.messages
-        ));
-    }
-    if topics.is_empty() {
-        y.push_str("    []\n");
-    }
-    y.push_str("  compression_format: \"\"\n  compression_mode: \"\"\n  relative_file_paths:\n");
-    for (name, _) in files {
-        y.push_str(&format!("    - {name}\n"));
-    }
-    y.push_str("  files:\n");
-    for (name, r) in files {
-        y.push_str(&format!(
-            "    - path: {name}\n      starting_time:\n        nanoseconds_since_epoch: {}\n      duration:\n        nanoseconds: {}\n      message_count: {}\n",
-            r.start_ns,
-            r.end_ns.saturating_sub(r.start_ns),
-            r.messages
-        ));
-    }
-    y
 }
 
 #[cfg(test)]

@@ -51,7 +51,6 @@ pub struct Policy {
 
 struct Topic {
     type_name: &'static str,
-    schema: &'static str,
     count: u64,
 }
 
@@ -216,7 +215,6 @@ impl McapSink {
             .entry(topic.to_string())
             .or_insert(Topic {
                 type_name,
-                schema,
                 count: 0,
             })
             .count += 1;
@@ -304,52 +302,95 @@ impl McapSink {
                 end_ns: f.end_ns,
             });
         }
-        let with_msgs: Vec<&FileInfo> = files.iter().filter(|f| f.messages > 0).collect();
-        let start = with_msgs.iter().map(|f| f.start_ns).min().unwrap_or(0);
-        let end = with_msgs.iter().map(|f| f.end_ns).max().unwrap_or(0);
-        let total: u64 = files.iter().map(|f| f.messages).sum();
-        let mut y = String::new();
-        y.push_str("rosbag2_bagfile_information:\n  version: 5\n  storage_identifier: mcap\n");
-        y.push_str(&format!(
-            "  duration:\n    nanoseconds: {}\n  starting_time:\n    nanoseconds_since_epoch: {}\n  message_count: {}\n",
-            end.saturating_sub(start),
-            start,
-            total
-        ));
-        y.push_str("  topics_with_message_count:\n");
-        for (name, t) in &self.topics {
-            let _ = t.schema;
-            y.push_str(&format!(
-                "    - topic_metadata:\n        name: {name}\n        type: {}\n        serialization_format: cdr\n        offered_qos_profiles: \"\"\n      message_count: {}\n",
-                t.type_name, t.count
-            ));
-        }
-        if self.topics.is_empty() {
-            y.push_str("    []\n");
-        }
-        y.push_str(
-            "  compression_format: \"\"\n  compression_mode: \"\"\n  relative_file_paths:\n",
-        );
         let fname = |p: &Path| p.file_name().unwrap().to_string_lossy().to_string();
-        for f in &files {
-            y.push_str(&format!("    - {}\n", fname(&f.path)));
-        }
-        y.push_str("  files:\n");
-        for f in &files {
-            y.push_str(&format!(
-                "    - path: {}\n      starting_time:\n        nanoseconds_since_epoch: {}\n      duration:\n        nanoseconds: {}\n      message_count: {}\n",
-                fname(&f.path),
-                f.start_ns,
-                f.end_ns.saturating_sub(f.start_ns),
-                f.messages
-            ));
-        }
+        let names: Vec<String> = files.iter().map(|f| fname(&f.path)).collect();
+        let listed: Vec<BagFile> = files
+            .iter()
+            .zip(&names)
+            .map(|(f, name)| BagFile {
+                name,
+                start_ns: f.start_ns,
+                end_ns: f.end_ns,
+                messages: f.messages,
+            })
+            .collect();
+        let topics: Vec<BagTopic> = self
+            .topics
+            .iter()
+            .map(|(name, t)| BagTopic {
+                name,
+                type_name: t.type_name,
+                messages: t.count,
+            })
+            .collect();
+        let y = bag_metadata_yaml(&listed, &topics);
         let path = self.dir.join("metadata.yaml");
         let tmp = self.dir.join(".metadata.yaml.tmp");
         std::fs::write(&tmp, y).map_err(io(&tmp))?;
         std::fs::rename(&tmp, &path).map_err(io(&path))?;
         Ok(())
     }
+}
+
+/// One file of a rosbag2 directory, as `metadata.yaml` lists it.
+pub(crate) struct BagFile<'a> {
+    /// File name, relative to the directory.
+    pub name: &'a str,
+    /// Log time of its first and last message (ns).
+    pub start_ns: u64,
+    pub end_ns: u64,
+    /// Messages in it.
+    pub messages: u64,
+}
+
+/// One topic of a rosbag2 directory: name, type, messages over all files.
+pub(crate) struct BagTopic<'a> {
+    pub name: &'a str,
+    pub type_name: &'a str,
+    pub messages: u64,
+}
+
+/// `metadata.yaml` of a rosbag2 directory (version 5, storage `mcap`), as the sink writes
+/// it at every rotation and `axode_logger recover` rebuilds it: the bag's time span is
+/// that of the files holding messages.
+pub(crate) fn bag_metadata_yaml(files: &[BagFile], topics: &[BagTopic]) -> String {
+    let with_msgs = || files.iter().filter(|f| f.messages > 0);
+    let start = with_msgs().map(|f| f.start_ns).min().unwrap_or(0);
+    let end = with_msgs().map(|f| f.end_ns).max().unwrap_or(0);
+    let total: u64 = files.iter().map(|f| f.messages).sum();
+    let mut y = String::new();
+    y.push_str("rosbag2_bagfile_information:\n  version: 5\n  storage_identifier: mcap\n");
+    y.push_str(&format!(
+        "  duration:\n    nanoseconds: {}\n  starting_time:\n    nanoseconds_since_epoch: {}\n  message_count: {}\n",
+        end.saturating_sub(start),
+        start,
+        total
+    ));
+    y.push_str("  topics_with_message_count:\n");
+    for t in topics {
+        y.push_str(&format!(
+            "    - topic_metadata:\n        name: {}\n        type: {}\n        serialization_format: cdr\n        offered_qos_profiles: \"\"\n      message_count: {}\n",
+            t.name, t.type_name, t.messages
+        ));
+    }
+    if topics.is_empty() {
+        y.push_str("    []\n");
+    }
+    y.push_str("  compression_format: \"\"\n  compression_mode: \"\"\n  relative_file_paths:\n");
+    for f in files {
+        y.push_str(&format!("    - {}\n", f.name));
+    }
+    y.push_str("  files:\n");
+    for f in files {
+        y.push_str(&format!(
+            "    - path: {}\n      starting_time:\n        nanoseconds_since_epoch: {}\n      duration:\n        nanoseconds: {}\n      message_count: {}\n",
+            f.name,
+            f.start_ns,
+            f.end_ns.saturating_sub(f.start_ns),
+            f.messages
+        ));
+    }
+    y
 }
 
 fn mcap_err(path: &Path, e: mcap::McapError) -> SinkError {
