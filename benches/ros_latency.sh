@@ -7,7 +7,9 @@
 # re-stamped from the first instant, without the position and velocity analysis). The
 # difference node - replay is the cost of the computation. The peer takes the markers as
 # CDR bytes and reads only the stamp (AXODE_BENCH_DECODE=1: it deserializes them, and the
-# axis array too, as an rclpy node would; Python then bounds the rate). Not a test.
+# axis array too, as an rclpy node would; Python then bounds the rate). "node work" is
+# the node's own share, from its exit summary: JointState taken from the reader -> every
+# output published (the DDS receive before and the send after are not in it). Not a test.
 #   benches/ros_latency.sh [URDF]        (default urdf/fourbar.urdf; release build)
 # Needs the venv of tests/run (.venv with cyclonedds). Loopback only.
 set -euo pipefail
@@ -29,14 +31,14 @@ trap 'rm -rf "$work"' EXIT
 run() { # domain mode rate count round
   local domain=$1 mode=$2 rate=$3 count=$4 round=$5 pid out
   if [ "$mode" = relay ]; then
-    ROS_DOMAIN_ID=$domain "$bin" --relay --exit-after 120 2>/dev/null &
+    ROS_DOMAIN_ID=$domain "$bin" --relay --exit-after 120 2>"$work/node.log" &
   elif [ "$mode" = replay ]; then
     # shellcheck disable=SC2086
-    ROS_DOMAIN_ID=$domain "$bin" --replay --exit-after 120 --ros-args -p "urdf_path:=$urdf" -p max_rate:=0 ${AXODE_NODE_ARGS:-} 2>/dev/null &
+    ROS_DOMAIN_ID=$domain "$bin" --replay --exit-after 120 --ros-args -p "urdf_path:=$urdf" -p max_rate:=0 ${AXODE_NODE_ARGS:-} 2>"$work/node.log" &
   else
     # AXODE_NODE_ARGS: extra node parameters, e.g. "-p ipc.enabled:=false".
     # shellcheck disable=SC2086
-    ROS_DOMAIN_ID=$domain "$bin" --exit-after 120 --ros-args -p "urdf_path:=$urdf" -p max_rate:=0 ${AXODE_NODE_ARGS:-} 2>/dev/null &
+    ROS_DOMAIN_ID=$domain "$bin" --exit-after 120 --ros-args -p "urdf_path:=$urdf" -p max_rate:=0 ${AXODE_NODE_ARGS:-} 2>"$work/node.log" &
   fi
   pid=$!
   # AXODE_BENCH_DECODE=1: the peer deserializes every MarkerArray and takes ~/axes too.
@@ -46,23 +48,27 @@ run() { # domain mode rate count round
         ${AXODE_BENCH_DECODE:+--decode} || true)
   kill -TERM "$pid" 2>/dev/null || true
   wait "$pid" 2>/dev/null || true
-  "$py" - "$out" "$mode" "$round" "$results" "$samples" <<'PY'
-import json, sys
+  "$py" - "$out" "$mode" "$round" "$results" "$samples" "$work/node.log" <<'PY'
+import json, re, sys
 r = json.loads(sys.argv[1] or "{}")
 r["mode"], r["round"], r["samples"] = sys.argv[2], int(sys.argv[3]), sys.argv[5]
+# The node's own share (its exit summary): JointState taken -> outputs published.
+m = re.search(r"outputs published: median ([0-9.]+) µs, p99 ([0-9.]+) µs", open(sys.argv[6]).read())
+r["work_median_us"], r["work_p99_us"] = (float(m[1]), float(m[2])) if m else (None, None)
 with open(sys.argv[4], "a") as f:
     f.write(json.dumps(r) + "\n")
 f = lambda k: "%7.3f ms" % r[k] if r.get(k) is not None else "    n/a   "
-print("| %-6s | %5d | %6.0f Hz | %5d/%-5d | %s | %s | %s |" % (r["mode"], r["round"],
+w = lambda k: "%6.1f µs" % r[k] if r.get(k) is not None else "   n/a   "
+print("| %-6s | %5d | %6.0f Hz | %5d/%-5d | %s | %s | %s | %s | %s |" % (r["mode"], r["round"],
       r.get("rate", 0), r.get("received", 0), r.get("sent", 0), f("median_ms"),
-      f("p99_ms"), f("max_ms")))
+      f("p99_ms"), f("max_ms"), w("work_median_us"), w("work_p99_us")))
 PY
 }
 
 rounds="${AXODE_BENCH_ROUNDS:-3}"
 echo "axode_node latency ($bin), $urdf, $(nproc) cores, $(date -u +%Y-%m-%dT%H:%MZ), $rounds rounds"
-echo "| mode   | round |   rate    | received    |  median    |   p99      |   max      |"
-echo "|--------|-------|-----------|-------------|------------|------------|------------|"
+echo "| mode   | round |   rate    | received    |  median    |   p99      |   max      | node work median | node work p99 |"
+echo "|--------|-------|-----------|-------------|------------|------------|------------|-----------|-----------|"
 d=150
 # AXODE_BENCH_N100 / AXODE_BENCH_N1000: samples per run (default 1000 and 5000).
 # AXODE_BENCH_ROUNDS: the three modes run in turn this many times (default 3), so that a
@@ -100,8 +106,8 @@ def boot_p99(rounds):
         out[k] = np.quantile(pooled, 0.99)
     return out
 print()
-print("| rate | mode | rounds | samples | median (pooled) | p99 (pooled) | p99 vs relay | 90% interval |")
-print("|---|---|---|---|---|---|---|---|")
+print("| rate | mode | rounds | samples | median (pooled) | p99 (pooled) | p99 vs relay | 90% interval | node work median / p99 |")
+print("|---|---|---|---|---|---|---|---|---|")
 for rate in sorted({r.get("rate") for r in rows if r.get("rate")}):
     base = None
     for mode in ("relay", "replay", "node"):
@@ -120,6 +126,11 @@ for rate in sorted({r.get("rate") for r in rows if r.get("rate")}):
             lo, hi = np.quantile(ratio, [0.05, 0.95])
             rel = "%+.1f%%" % (100 * (p99 / base[0] - 1))
             ci = "%+.1f%% .. %+.1f%%" % (100 * (lo - 1), 100 * (hi - 1))
-        print("| %.0f Hz | %s | %d | %d | %.3f ms | %.3f ms | %s | %s |" % (
-            rate, mode, len(rounds), len(pooled), np.median(pooled), p99, rel, ci))
+        work = [r for r in rows if r.get("rate") == rate and r["mode"] == mode
+                and r.get("work_median_us") is not None]
+        work_s = ("%.1f / %.1f µs" % (np.median([r["work_median_us"] for r in work]),
+                                       np.median([r["work_p99_us"] for r in work]))
+                  if work else "n/a")
+        print("| %.0f Hz | %s | %d | %d | %.3f ms | %.3f ms | %s | %s | %s |" % (
+            rate, mode, len(rounds), len(pooled), np.median(pooled), p99, rel, ci, work_s))
 PY

@@ -26,6 +26,7 @@ pub mod args;
 pub mod demo;
 pub mod engine;
 pub mod frames;
+pub mod latency;
 pub mod log;
 pub mod markers;
 pub mod names;
@@ -37,6 +38,7 @@ pub mod qos;
 use crate::msg::sensor::JointState;
 use crate::msg::std::{Header, Time};
 use engine::{ComputeError, Engine, UnknownNames};
+use latency::LatencyHistogram;
 use params::NodeParams;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -91,8 +93,13 @@ pub struct Stats {
     pub published: u64,
     /// Messages rejected in total.
     pub rejected: u64,
-    /// Receive-to-publish latencies in the window (s).
-    pub latencies: Vec<f64>,
+    /// Receive-to-publish latencies in the window: from taking the JointState to having
+    /// published every output (a coalesced burst counts from its newest message).
+    pub window: LatencyHistogram,
+    /// The same since the start, for the exit summary.
+    pub total: LatencyHistogram,
+    /// Updates published since the start.
+    pub published_total: u64,
     /// Window start.
     pub since: Option<Instant>,
 }
@@ -103,15 +110,11 @@ impl Stats {
         let dt = self
             .since
             .map_or(1.0, |t| t.elapsed().as_secs_f64().max(1e-3));
-        self.latencies.sort_by(|a, b| a.total_cmp(b));
         // No update in the window: "-" rather than a NaN.
         let q = |f: f64| {
-            if self.latencies.is_empty() {
-                "-".to_string()
-            } else {
-                let i = ((self.latencies.len() - 1) as f64 * f).round() as usize;
-                format!("{:.3}", self.latencies[i] * 1e3)
-            }
+            self.window
+                .quantile(f)
+                .map_or("-".to_string(), |d| format!("{:.3}", d.as_secs_f64() * 1e3))
         };
         let s = format!(
             "in {:.1} Hz, out {:.1} Hz, latency median {} ms p99 {} ms, {} pairs, mobility {}, rejected {}",
@@ -125,9 +128,36 @@ impl Stats {
         );
         self.received = 0;
         self.published = 0;
-        self.latencies.clear();
+        self.window.clear();
         self.since = Some(Instant::now());
         s
+    }
+
+    /// Counts one published update that took `d` from its JointState.
+    pub fn record(&mut self, d: Duration) {
+        self.published += 1;
+        self.published_total += 1;
+        self.window.record(d);
+        self.total.record(d);
+    }
+
+    /// The exit summary: updates, and the node's own share of their latency.
+    pub fn summary(&self) -> String {
+        let us = |q: f64| {
+            self.total
+                .quantile(q)
+                .map_or("-".to_string(), |d| format!("{:.1}", d.as_secs_f64() * 1e6))
+        };
+        format!(
+            "{} updates published; JointState taken -> outputs published: median {} µs, p99 {} µs, max {} µs; {} rejected",
+            self.published_total,
+            us(0.5),
+            us(0.99),
+            self.total
+                .max()
+                .map_or("-".to_string(), |d| format!("{:.1}", d.as_secs_f64() * 1e6)),
+            self.rejected
+        )
     }
 }
 
@@ -482,11 +512,12 @@ fn run(args: args::NodeArgs) -> Result<(), String> {
                 }
             }
         }
+        let taken_at = Instant::now();
         for js in js_buf.drain(..) {
             stats.received += 1;
             if args.relay {
                 dds.relay(&js);
-                stats.published += 1;
+                stats.record(taken_at.elapsed());
                 continue;
             }
             if args.replay && engine.as_ref().is_some_and(|e| e.computed().is_some()) {
@@ -544,8 +575,7 @@ fn run(args: args::NodeArgs) -> Result<(), String> {
                         dds.publish_axes(e, &header, c);
                         dds.publish_twists(e, &header);
                         frames.publish(e, stamp);
-                        stats.published += 1;
-                        stats.latencies.push(received_at.elapsed().as_secs_f64());
+                        stats.record(received_at.elapsed());
                     }
                     Err(ComputeError::NoInput) => {}
                     Err(err) => {
@@ -578,6 +608,7 @@ fn run(args: args::NodeArgs) -> Result<(), String> {
     if show_status {
         eprintln!();
     }
+    node_info!("{}", stats.summary());
     node_info!("shutting down");
     if let Some(e) = &engine {
         let header = Header {

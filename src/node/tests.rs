@@ -221,14 +221,26 @@ fn status_line_has_no_nan_when_nothing_was_computed() {
     let idle = stats.line(6, None);
     assert!(idle.contains("latency median - ms p99 - ms"), "{idle}");
     assert!(!idle.contains("NaN"), "{idle}");
-    stats.latencies.extend([0.001, 0.002, 0.003]);
-    stats.published = 3;
+    for ms in [1, 2, 3] {
+        stats.record(std::time::Duration::from_millis(ms));
+    }
     let busy = stats.line(6, Some(1));
+    // The histogram's buckets are 1/32 of an octave: quantiles within 3.2%.
+    let ms_after = |key: &str| -> f64 {
+        let rest = &busy[busy.find(key).unwrap() + key.len()..];
+        rest.split_whitespace().next().unwrap().parse().unwrap()
+    };
     assert!(
-        busy.contains("latency median 2.000 ms p99 3.000 ms"),
+        (ms_after("latency median ") - 2.0).abs() <= 2.0 / 32.0,
         "{busy}"
     );
+    assert!((ms_after("p99 ") - 3.0).abs() <= 3.0 / 32.0, "{busy}");
     assert!(busy.contains("mobility 1"), "{busy}");
+    // The window is reset; the total is kept for the exit summary.
+    assert!(stats.line(6, Some(1)).contains("median - ms"));
+    let summary = stats.summary();
+    assert!(summary.starts_with("3 updates published"), "{summary}");
+    assert!(summary.contains("max 3000.0 µs"), "{summary}");
 }
 
 #[test]
