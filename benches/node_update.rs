@@ -8,7 +8,8 @@
 
 use axode::msg::sensor::JointState;
 use axode::msg::std::{Header, Time};
-use axode::msg::to_cdr;
+use axode::msg::visualization::MarkerArray;
+use axode::msg::{to_cdr, Shared};
 use axode::node::engine::Engine;
 use axode::node::markers::MarkerBuilder;
 use axode::node::params::{defaults, NodeParams};
@@ -64,6 +65,14 @@ fn bench(c: &mut Criterion) {
         group.bench_function(format!("{name}/markers build"), |b| {
             b.iter(|| black_box(builder.build(&engine, black_box(&header))))
         });
+        // As the node does it: the previous array refilled in place (no allocation).
+        let mut out = Shared::<MarkerArray>::default();
+        group.bench_function(format!("{name}/markers build_into"), |b| {
+            b.iter(|| {
+                builder.build_into(&engine, black_box(&header), out.reuse());
+                black_box(&out);
+            })
+        });
         let arr = builder.build(&engine, &header);
         group.bench_function(format!("{name}/markers cdr"), |b| {
             b.iter(|| black_box(to_cdr(black_box(&arr)).unwrap()))
@@ -83,8 +92,8 @@ fn bench(c: &mut Criterion) {
                 next(&mut js);
                 engine.ingest(&js).unwrap();
                 let c = engine.compute().unwrap();
-                let arr = builder.build(&engine, &header);
-                black_box(to_cdr(&arr).unwrap());
+                builder.build_into(&engine, &header, out.reuse());
+                black_box(to_cdr(&out).unwrap());
                 black_box(to_cdr(&engine.axis_array(&header, c)).unwrap());
             })
         });
