@@ -703,3 +703,43 @@ fn late_subscribers_get_the_outputs_nobody_took_before() {
     }
     assert!(node.stop("TERM"));
 }
+
+/// SIGINT/SIGTERM reach the main thread only: every other thread of the node (RustDDS's
+/// event loop and discovery, the spinner) keeps them blocked, so a signal never
+/// interrupts a middleware thread and the shutdown runs where it is written.
+#[test]
+fn stop_signals_are_blocked_on_every_thread_but_the_main_one() {
+    use axode::node::signals::{blocked_mask, STOP_SIGNAL_BITS};
+    let mut node = Node::start(179, &["--ros-args", "-p", "urdf_path:=urdf/fourbar.urdf"]);
+    let pid = node.pid();
+    let t0 = Instant::now();
+    while !node.stderr().contains("parameter services") && t0.elapsed() < Duration::from_secs(20) {
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    std::thread::sleep(Duration::from_millis(300));
+    let mut threads = Vec::new();
+    for entry in std::fs::read_dir(format!("/proc/{pid}/task")).unwrap() {
+        let tid: u32 = entry
+            .unwrap()
+            .file_name()
+            .to_str()
+            .unwrap()
+            .parse()
+            .unwrap();
+        let name =
+            std::fs::read_to_string(format!("/proc/{pid}/task/{tid}/comm")).unwrap_or_default();
+        let mask = blocked_mask(pid, tid).unwrap();
+        threads.push((tid, name.trim().to_string(), mask & STOP_SIGNAL_BITS));
+    }
+    assert!(threads.len() >= 3, "{threads:?}");
+    assert!(
+        threads.iter().any(|(_, n, _)| n.starts_with("RustDDS")),
+        "{threads:?}"
+    );
+    for (tid, name, blocked) in &threads {
+        let want = if *tid == pid { 0 } else { STOP_SIGNAL_BITS };
+        assert_eq!(*blocked, want, "thread {tid} `{name}`: {threads:?}");
+    }
+    assert!(node.stop("INT"), "clean exit on SIGINT\n{}", node.stderr());
+    assert!(node.stderr().contains("shutting down"), "{}", node.stderr());
+}

@@ -34,6 +34,7 @@ pub mod param_services;
 pub mod params;
 pub mod publish;
 pub mod qos;
+pub mod signals;
 
 use crate::msg::sensor::JointState;
 use crate::msg::std::{Header, Time};
@@ -350,6 +351,9 @@ fn run(args: args::NodeArgs) -> Result<(), String> {
     for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
         signal_hook::flag::register(sig, Arc::clone(&stop)).map_err(|e| e.to_string())?;
     }
+    // Until the loop: every thread created meanwhile keeps them blocked (see `signals`).
+    let signals_blocked =
+        signals::block_stop_signals().map_err(|e| format!("cannot block signals: {e}"))?;
 
     let mut engine = match initial_urdf(&p, args.demo)? {
         Some((text, origin)) if !args.relay => {
@@ -430,6 +434,7 @@ fn run(args: args::NodeArgs) -> Result<(), String> {
     let mut js_buf: Vec<JointState> = Vec::with_capacity(64);
     let mut params_pending = false;
 
+    signals_blocked.unblock();
     while !stop.load(Ordering::Relaxed) && deadline.map_or(true, |d| Instant::now() < d) {
         let now = Instant::now();
         let mut timeout = Duration::from_millis(50);
