@@ -3,77 +3,20 @@
 //! resumes, with the publisher's history covering the frames it missed.
 #![cfg(feature = "ipc")]
 
+mod common;
+#[path = "common/logger.rs"]
+mod logger_common;
+
 use axode::frame::{AxisFrame, FrameStamp};
 use axode::ipc::{FramePublisher, IpcConfig};
 use axode::logger::source::FixtureSource;
-use std::io::{BufRead, BufReader};
-use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
+use logger_common::{linear_read, mcap_files, start_logger};
+use std::path::Path;
 use std::time::{Duration, Instant};
-
-fn start_logger(cfg: &IpcConfig, out: &Path) -> Child {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_axode_logger"))
-        .args(["record", "--format", "mcap", "--flush-ms", "50"])
-        .args(["--service", &cfg.service_name])
-        .args(["--root", cfg.root_path.as_deref().unwrap()])
-        .args(["--prefix", &cfg.prefix])
-        .args(["--buffer", &cfg.subscriber_buffer.to_string()])
-        .args(["--history", &cfg.history.to_string()])
-        .arg("--output-dir")
-        .arg(out)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let mut line = String::new();
-    BufReader::new(child.stdout.as_mut().unwrap())
-        .read_line(&mut line)
-        .unwrap();
-    assert!(line.contains("recording"), "{line}");
-    child
-}
-
-fn mcap_files(dir: &Path) -> Vec<PathBuf> {
-    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|x| x == "mcap"))
-        .collect();
-    v.sort();
-    v
-}
 
 /// Sequence numbers of `/axode/axes` readable from a (possibly truncated) MCAP file.
 fn axes_sequences(path: &Path) -> Vec<u32> {
-    let data = std::fs::read(path).unwrap();
-    let mut seqs = Vec::new();
-    let mut axes_channel = None;
-    for rec in mcap::read::LinearReader::new(&data).unwrap() {
-        let Ok(rec) = rec else { break }; // the unfinished tail
-        let chunk_records: Vec<mcap::records::Record> = match rec {
-            mcap::records::Record::Chunk { header, data } => {
-                match mcap::read::ChunkReader::new(header, &data) {
-                    Ok(r) => r.filter_map(Result::ok).map(|r| r.into_owned()).collect(),
-                    Err(_) => break,
-                }
-            }
-            other => vec![other.into_owned()],
-        };
-        for r in chunk_records {
-            match r {
-                mcap::records::Record::Channel(c) if c.topic == "/axode/axes" => {
-                    axes_channel = Some(c.id)
-                }
-                mcap::records::Record::Message { header, .. }
-                    if Some(header.channel_id) == axes_channel =>
-                {
-                    seqs.push(header.sequence)
-                }
-                _ => {}
-            }
-        }
-    }
-    seqs
+    linear_read(&std::fs::read(path).unwrap()).1
 }
 
 #[test]
@@ -88,10 +31,11 @@ fn kill9_then_restart_loses_nothing() {
         history: 1000,
         ..IpcConfig::default()
     };
-    let fixtures = std::env::var_os("AXODE_FIXTURES")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/fixtures"));
-    let mut src = FixtureSource::load(&fixtures.join("planar_single_flyer.json"), "world").unwrap();
+    let mut src = FixtureSource::load(
+        &common::fixtures_dir().join("planar_single_flyer.json"),
+        "world",
+    )
+    .unwrap();
     let (out1, out2) = (dir.join("out1"), dir.join("out2"));
     let mut first = start_logger(&cfg, &out1);
     let mut publisher = FramePublisher::new(&cfg, "pub").unwrap();

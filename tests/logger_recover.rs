@@ -3,13 +3,17 @@
 //! holds exactly the messages a linear read of the killed file yields.
 #![cfg(feature = "ipc")]
 
+mod common;
+#[path = "common/logger.rs"]
+mod logger_common;
+
 use axode::frame::{AxisFrame, FrameStamp};
 use axode::ipc::{FramePublisher, IpcConfig};
 use axode::logger::source::FixtureSource;
+use logger_common::{linear_read, mcap_files, start_logger};
 use std::collections::BTreeMap;
-use std::io::{BufRead, BufReader};
-use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Output, Stdio};
+use std::path::Path;
+use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
 const BIN: &str = env!("CARGO_BIN_EXE_axode_logger");
@@ -24,39 +28,6 @@ fn ipc_config(dir: &Path, tag: &str) -> IpcConfig {
         subscriber_buffer: 1024,
         history: 0,
         ..IpcConfig::default()
-    }
-}
-
-fn start_logger(cfg: &IpcConfig, out: &Path) -> Child {
-    let mut child = Command::new(BIN)
-        .args(["record", "--format", "mcap", "--flush-ms", "50"])
-        .args(["--service", &cfg.service_name])
-        .args(["--root", cfg.root_path.as_deref().unwrap()])
-        .args(["--prefix", &cfg.prefix])
-        .args(["--buffer", &cfg.subscriber_buffer.to_string()])
-        .args(["--history", &cfg.history.to_string()])
-        .arg("--output-dir")
-        .arg(out)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    // The first line is printed once subscribed; read it on a thread so that a logger
-    // that never gets there fails the test instead of hanging it.
-    let stdout = child.stdout.take().unwrap();
-    let (tx, rx) = std::sync::mpsc::channel();
-    std::thread::spawn(move || {
-        let mut line = String::new();
-        let _ = BufReader::new(stdout).read_line(&mut line);
-        let _ = tx.send(line);
-    });
-    match rx.recv_timeout(Duration::from_secs(30)) {
-        Ok(line) if line.contains("recording") => child,
-        other => {
-            let _ = child.kill();
-            let _ = child.wait();
-            panic!("the logger did not start: {other:?}");
-        }
     }
 }
 
@@ -80,62 +51,16 @@ fn recover(args: &[&std::ffi::OsStr]) -> Output {
     child.wait_with_output().unwrap()
 }
 
-fn mcap_files(dir: &Path) -> Vec<PathBuf> {
-    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|x| x == "mcap"))
-        .collect();
-    v.sort();
-    v
-}
-
-/// Per-topic counts and `/axode/axes` sequence numbers of a (possibly cut) MCAP file,
-/// by a linear read that stops at the first unreadable record, as tests/logger_kill.rs.
-fn linear_read(data: &[u8]) -> (BTreeMap<String, u64>, Vec<u32>) {
-    let mut topics: BTreeMap<u16, String> = BTreeMap::new();
-    let mut counts = BTreeMap::new();
-    let mut seqs = Vec::new();
-    for rec in mcap::read::LinearReader::new(data).unwrap() {
-        let Ok(rec) = rec else { break }; // the unfinished tail
-        let records: Vec<mcap::records::Record> = match rec {
-            mcap::records::Record::Chunk { header, data } => {
-                match mcap::read::ChunkReader::new(header, &data) {
-                    Ok(r) => r.filter_map(Result::ok).map(|r| r.into_owned()).collect(),
-                    Err(_) => break,
-                }
-            }
-            mcap::records::Record::DataEnd(_) => break, // the summary repeats channels
-            other => vec![other.into_owned()],
-        };
-        for r in records {
-            match r {
-                mcap::records::Record::Channel(c) => {
-                    topics.insert(c.id, c.topic);
-                }
-                mcap::records::Record::Message { header, .. } => {
-                    let topic = topics[&header.channel_id].clone();
-                    if topic == "/axode/axes" {
-                        seqs.push(header.sequence);
-                    }
-                    *counts.entry(topic).or_insert(0) += 1;
-                }
-                _ => {}
-            }
-        }
-    }
-    (counts, seqs)
-}
-
 #[test]
 fn recover_after_kill9_gives_an_indexed_file_with_every_flushed_message() {
     let dir = std::env::temp_dir().join(format!("axode_recover_kill9_{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let cfg = ipc_config(&dir, "k");
-    let fixtures = std::env::var_os("AXODE_FIXTURES")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/fixtures"));
-    let mut src = FixtureSource::load(&fixtures.join("planar_single_flyer.json"), "world").unwrap();
+    let mut src = FixtureSource::load(
+        &common::fixtures_dir().join("planar_single_flyer.json"),
+        "world",
+    )
+    .unwrap();
     let out = dir.join("out");
     let mut logger = start_logger(&cfg, &out);
     let mut publisher = FramePublisher::new(&cfg, "pub").unwrap();
