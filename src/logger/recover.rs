@@ -356,6 +356,22 @@ struct State<'w, W: Write + Seek> {
     report: RecoverReport,
 }
 
+/// Is `key` the first definition of schema or channel `id`? The summary section repeats
+/// the data section's schemas and channels: the same definition again is skipped, a
+/// different one under the same ID is invalid.
+fn first_definition<K: PartialEq>(
+    seen: &BTreeMap<u16, K>,
+    id: u16,
+    key: &K,
+    what: &str,
+) -> Result<bool, Stop> {
+    match seen.get(&id) {
+        Some(k) if k == key => Ok(false),
+        Some(_) => Err(Stop::invalid(format!("{what} {id} redefined differently"))),
+        None => Ok(true),
+    }
+}
+
 impl<W: Write + Seek> State<'_, W> {
     fn apply(&mut self, rec: Record<'_>) -> Result<(), Stop> {
         match rec {
@@ -368,16 +384,8 @@ impl<W: Write + Seek> State<'_, W> {
                     encoding: header.encoding,
                     data: data.into_owned(),
                 };
-                // The summary section repeats the data section's schemas and channels.
-                match self.schemas.get(&header.id) {
-                    Some(k) if *k == key => return Ok(()),
-                    Some(_) => {
-                        return Err(Stop::invalid(format!(
-                            "schema {} redefined differently",
-                            header.id
-                        )))
-                    }
-                    None => {}
+                if !first_definition(&self.schemas, header.id, &key, "schema")? {
+                    return Ok(());
                 }
                 if let Some(w) = self.out.as_mut() {
                     w.add_schema_with_id(header.id, &key.name, &key.encoding, &key.data)
@@ -392,15 +400,8 @@ impl<W: Write + Seek> State<'_, W> {
                         c.id, c.topic, c.schema_id
                     )));
                 }
-                match self.channels.get(&c.id) {
-                    Some(k) if *k == c => return Ok(()),
-                    Some(_) => {
-                        return Err(Stop::invalid(format!(
-                            "channel {} redefined differently",
-                            c.id
-                        )))
-                    }
-                    None => {}
+                if !first_definition(&self.channels, c.id, &c, "channel")? {
+                    return Ok(());
                 }
                 if let Some(w) = self.out.as_mut() {
                     w.add_channel_with_id(
