@@ -90,17 +90,14 @@ impl Throttle {
 pub struct Stats {
     /// Messages received in the window.
     pub received: u64,
-    /// Updates published in the window.
-    pub published: u64,
     /// Messages rejected in total.
     pub rejected: u64,
-    /// Receive-to-publish latencies in the window: from taking the JointState to having
-    /// published every output (a coalesced burst counts from its newest message).
+    /// Receive-to-publish latencies in the window, one per update published: from taking
+    /// the JointState to having published every output (a coalesced burst counts from its
+    /// newest message).
     pub window: LatencyHistogram,
     /// The same since the start, for the exit summary.
     pub total: LatencyHistogram,
-    /// Updates published since the start.
-    pub published_total: u64,
     /// Window start.
     pub since: Option<Instant>,
 }
@@ -120,7 +117,7 @@ impl Stats {
         let s = format!(
             "in {:.1} Hz, out {:.1} Hz, latency median {} ms p99 {} ms, {} pairs, mobility {}, rejected {}",
             self.received as f64 / dt,
-            self.published as f64 / dt,
+            self.window.count() as f64 / dt,
             q(0.5),
             q(0.99),
             pairs,
@@ -128,7 +125,6 @@ impl Stats {
             self.rejected
         );
         self.received = 0;
-        self.published = 0;
         self.window.clear();
         self.since = Some(Instant::now());
         s
@@ -136,8 +132,6 @@ impl Stats {
 
     /// Counts one published update that took `d` from its JointState.
     pub fn record(&mut self, d: Duration) {
-        self.published += 1;
-        self.published_total += 1;
         self.window.record(d);
         self.total.record(d);
     }
@@ -151,7 +145,7 @@ impl Stats {
         };
         format!(
             "{} updates published; JointState taken -> outputs published: median {} µs, p99 {} µs, max {} µs; {} rejected",
-            self.published_total,
+            self.total.count(),
             us(0.5),
             us(0.99),
             self.total
