@@ -187,14 +187,14 @@ impl MarkerBuilder {
         let pool = &mut self.pool;
         // Deletions of single ids, then (below) of whole namespaces, go first.
         let out = &mut arr.markers;
+        let draw = Draw {
+            header,
+            style: &style,
+            len,
+            width,
+            planar,
+        };
         for (p, ns) in pairs.iter().zip(&self.labels) {
-            let draw = Draw {
-                header,
-                style: &style,
-                len,
-                width,
-                planar,
-            };
             let mask = pair_markers(engine, p, ns, &draw, pool, &mut adds);
             if mask == 0 {
                 continue; // not drawn now: a namespace drawn before is cleared below
