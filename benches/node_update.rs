@@ -6,6 +6,7 @@
 //!
 //! Run: `cargo bench --bench node_update` (feature `ros`, on by default).
 
+use axode::msg::cdr::Encoded;
 use axode::msg::sensor::JointState;
 use axode::msg::std::{Header, Time};
 use axode::msg::visualization::MarkerArray;
@@ -51,6 +52,10 @@ fn bench(c: &mut Criterion) {
             js.header.stamp.nanosec = (js.header.stamp.nanosec + 1) % 1_000_000_000;
         };
         let name = file.trim_end_matches(".urdf");
+        // A computed instant, whichever cases a filter selects.
+        next(&mut js);
+        engine.ingest(&js).unwrap();
+        engine.compute().unwrap();
         group.bench_function(format!("{name}/ingest+compute"), |b| {
             b.iter(|| {
                 next(&mut js);
@@ -66,16 +71,31 @@ fn bench(c: &mut Criterion) {
             b.iter(|| black_box(builder.build(&engine, black_box(&header))))
         });
         // As the node does it: the previous array refilled in place (no allocation).
-        let mut out = Shared::<MarkerArray>::default();
+        let mut out = MarkerArray::default();
         group.bench_function(format!("{name}/markers build_into"), |b| {
             b.iter(|| {
-                builder.build_into(&engine, black_box(&header), out.reuse());
+                builder.build_into(&engine, black_box(&header), &mut out);
                 black_box(&out);
             })
         });
         let arr = builder.build(&engine, &header);
         group.bench_function(format!("{name}/markers cdr"), |b| {
             b.iter(|| black_box(to_cdr(black_box(&arr)).unwrap()))
+        });
+        // As the node does it: encoded directly into a kept buffer, then copied word by
+        // word by the publisher's serializer.
+        let mut cdr = Shared::<Encoded<MarkerArray>>::default();
+        group.bench_function(format!("{name}/markers encode"), |b| {
+            b.iter(|| {
+                cdr.reuse().encode(black_box(&arr));
+                black_box(&cdr);
+            })
+        });
+        group.bench_function(format!("{name}/markers encode+cdr"), |b| {
+            b.iter(|| {
+                cdr.reuse().encode(black_box(&arr));
+                black_box(to_cdr(&cdr).unwrap());
+            })
         });
         group.bench_function(format!("{name}/markers build+cdr"), |b| {
             b.iter(|| {
@@ -92,8 +112,9 @@ fn bench(c: &mut Criterion) {
                 next(&mut js);
                 engine.ingest(&js).unwrap();
                 let c = engine.compute().unwrap();
-                builder.build_into(&engine, &header, out.reuse());
-                black_box(to_cdr(&out).unwrap());
+                builder.build_into(&engine, &header, &mut out);
+                cdr.reuse().encode(&out);
+                black_box(to_cdr(&cdr).unwrap());
                 black_box(to_cdr(&engine.axis_array(&header, c)).unwrap());
             })
         });

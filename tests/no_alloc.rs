@@ -72,11 +72,13 @@ fn axis_table_evaluation_does_not_allocate() {
 }
 
 /// The node's update, as axode_node runs it per JointState: ingest, compute, and the
-/// MarkerArray refilled in place (`MarkerBuilder::build_into` on the array the publisher
-/// has let go of) allocate nothing once the first instants have sized the buffers.
+/// MarkerArray refilled in place (`MarkerBuilder::build_into` on the previous array) and
+/// encoded into the CDR buffer the publisher has let go of, allocate nothing once the
+/// first instants have sized the buffers: the node's steady state.
 #[cfg(feature = "ros")]
 #[test]
 fn node_update_with_markers_refilled_in_place_does_not_allocate() {
+    use axode::msg::cdr::Encoded;
     use axode::msg::sensor::JointState;
     use axode::msg::std::{Header, Time};
     use axode::msg::visualization::MarkerArray;
@@ -97,7 +99,8 @@ fn node_update_with_markers_refilled_in_place_does_not_allocate() {
         let model = axode::urdf::load_file(&path).unwrap();
         let mut engine = Engine::new(model, &p.base_frame, &p.pairs).unwrap();
         let mut builder = MarkerBuilder::new(p.marker.clone());
-        let mut out = Shared::<MarkerArray>::default();
+        let mut out = MarkerArray::default();
+        let mut cdr = Shared::<Encoded<MarkerArray>>::default();
         let mut js = JointState {
             name: vec![joint.to_string()],
             position: vec![0.0],
@@ -107,31 +110,36 @@ fn node_update_with_markers_refilled_in_place_does_not_allocate() {
             stamp: Time { sec: 1, nanosec: 0 },
             frame_id: engine.base_frame().to_string(),
         };
-        let mut step = |i: usize, engine: &mut Engine, out: &mut Shared<MarkerArray>| {
+        let mut step = |i: usize,
+                        engine: &mut Engine,
+                        out: &mut MarkerArray,
+                        cdr: &mut Shared<Encoded<MarkerArray>>| {
             // Small steps on one branch, back and forth.
             js.position[0] = -0.05 + 0.01 * (i % 10) as f64;
             engine.ingest(&js).unwrap();
             engine.compute().unwrap();
-            builder.build_into(engine, &header, out.reuse());
-            // What the publisher does with its clone: serialise it, then drop it.
-            drop(std::hint::black_box(out.clone()));
+            builder.build_into(engine, &header, out);
+            cdr.reuse().encode(out);
+            // What the publisher does with its clone: copy its bytes, then drop it.
+            drop(std::hint::black_box(cdr.clone()));
         };
         for i in 0..20 {
-            step(i, &mut engine, &mut out);
+            step(i, &mut engine, &mut out, &mut cdr);
         }
-        validate(&out.0).unwrap();
-        assert!(!out.0.markers.is_empty(), "{file}: nothing drawn");
-        let before = std::sync::Arc::as_ptr(&out.0);
+        validate(&out).unwrap();
+        assert!(!out.markers.is_empty(), "{file}: nothing drawn");
+        assert_eq!(cdr.0.body(), &axode::msg::to_cdr(&out).unwrap()[4..]);
+        let before = std::sync::Arc::as_ptr(&cdr.0);
         let n = allocations_during(|| {
             for i in 20..60 {
-                step(i, &mut engine, &mut out);
+                step(i, &mut engine, &mut out, &mut cdr);
             }
         });
         assert_eq!(n, 0, "{file}: {n} allocations in 40 updates");
         assert_eq!(
-            std::sync::Arc::as_ptr(&out.0),
+            std::sync::Arc::as_ptr(&cdr.0),
             before,
-            "{file}: array not reused"
+            "{file}: encoding buffer not reused"
         );
     }
 }

@@ -14,6 +14,7 @@
 //! ```
 
 pub mod axode;
+pub mod cdr;
 pub mod geometry;
 pub mod sensor;
 pub mod std;

@@ -323,3 +323,149 @@ fn shared_messages_serialise_as_the_message_and_are_reused_once_released() {
     shared.reuse().markers.push(Marker::default());
     assert_eq!(::std::sync::Arc::as_ptr(&shared.0), second);
 }
+
+/// A small xorshift generator: the random markers below are the same on every run.
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        self.0
+    }
+    fn below(&mut self, n: u64) -> usize {
+        (self.next() % n) as usize
+    }
+    fn f64(&mut self) -> f64 {
+        (self.next() >> 11) as f64 / (1u64 << 53) as f64 * 20.0 - 10.0
+    }
+    fn f32(&mut self) -> f32 {
+        self.f64() as f32
+    }
+    /// 0..=max characters, some of them multi-byte (odd byte counts shift the alignment
+    /// of every later field).
+    fn string(&mut self, max: u64) -> String {
+        let n = self.below(max + 1);
+        (0..n)
+            .map(|_| ['a', 'Z', '/', 'é', '軸', '_'][self.below(6)])
+            .collect()
+    }
+    fn header(&mut self) -> Header {
+        Header {
+            stamp: Time {
+                sec: self.next() as i32,
+                nanosec: self.next() as u32,
+            },
+            frame_id: self.string(12),
+        }
+    }
+    fn point(&mut self) -> Point {
+        Point {
+            x: self.f64(),
+            y: self.f64(),
+            z: self.f64(),
+        }
+    }
+    fn colour(&mut self) -> ColorRGBA {
+        ColorRGBA::new(self.f32(), self.f32(), self.f32(), self.f32())
+    }
+    fn marker(&mut self) -> Marker {
+        let mut m = Marker {
+            header: self.header(),
+            ns: self.string(20),
+            id: self.next() as i32,
+            type_: self.below(13) as i32,
+            action: [0, 2, 3][self.below(3)],
+            pose: Pose {
+                position: self.point(),
+                orientation: Quaternion {
+                    x: self.f64(),
+                    y: self.f64(),
+                    z: self.f64(),
+                    w: self.f64(),
+                },
+            },
+            scale: Vector3 {
+                x: self.f64(),
+                y: self.f64(),
+                z: self.f64(),
+            },
+            color: self.colour(),
+            frame_locked: self.below(2) == 1,
+            text: self.string(30),
+            texture_resource: self.string(5),
+            mesh_resource: self.string(5),
+            mesh_use_embedded_materials: self.below(2) == 1,
+            ..Default::default()
+        };
+        m.lifetime.sec = self.next() as i32;
+        m.lifetime.nanosec = self.next() as u32;
+        m.points = (0..self.below(5)).map(|_| self.point()).collect();
+        m.colors = (0..self.below(4)).map(|_| self.colour()).collect();
+        m.uv_coordinates = (0..self.below(3))
+            .map(|_| UVCoordinate {
+                u: self.f32(),
+                v: self.f32(),
+            })
+            .collect();
+        m.texture.header = self.header();
+        m.texture.format = self.string(4);
+        m.texture.data = (0..self.below(9)).map(|_| self.next() as u8).collect();
+        m.mesh_file.filename = self.string(7);
+        m.mesh_file.data = (0..self.below(9)).map(|_| self.next() as u8).collect();
+        m
+    }
+}
+
+#[test]
+fn the_direct_encoder_writes_the_bytes_of_cdr_encoding() {
+    use super::cdr::Encoded;
+    let serde_body = |arr: &MarkerArray| to_cdr(arr).unwrap()[4..].to_vec();
+    let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+    let mut enc = Encoded::<MarkerArray>::default();
+    let mut lengths = ::std::collections::BTreeSet::new();
+    for case in 0..300 {
+        let arr = MarkerArray {
+            markers: (0..rng.below(6)).map(|_| rng.marker()).collect(),
+        };
+        enc.encode(&arr);
+        let want = serde_body(&arr);
+        assert_eq!(enc.body(), &want[..], "case {case}: {arr:?}");
+        lengths.insert(want.len() % 16);
+        // Through the serializer RustDDS uses, the words give the same bytes again,
+        // whatever the body's length modulo 16.
+        assert_eq!(to_cdr(&enc).unwrap()[4..], want[..], "case {case}");
+        // And they decode as the message.
+        let back: MarkerArray = from_cdr(&to_cdr(&enc).unwrap()).unwrap();
+        assert_eq!(back, arr);
+    }
+    assert_eq!(
+        lengths.len(),
+        16,
+        "every tail length was exercised: {lengths:?}"
+    );
+}
+
+#[test]
+fn an_encoded_message_reuses_its_buffer_and_refuses_text_formats() {
+    use super::cdr::Encoded;
+    let mut rng = Rng(7);
+    let big = MarkerArray {
+        markers: (0..8).map(|_| rng.marker()).collect(),
+    };
+    let mut enc = Encoded::of(&big);
+    let ptr = enc.body().as_ptr();
+    enc.encode(&MarkerArray {
+        markers: vec![rng.marker()],
+    });
+    assert_eq!(
+        enc.body().as_ptr(),
+        ptr,
+        "a smaller message reuses the buffer"
+    );
+    assert_eq!(to_cdr(&enc).unwrap()[4..], enc.body()[..]);
+    let err = serde_json::to_string(&enc).unwrap_err().to_string();
+    assert!(err.contains("only a CDR serializer"), "{err}");
+    assert_eq!(Encoded::<MarkerArray>::default().body(), &[] as &[u8]);
+}

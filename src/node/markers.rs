@@ -146,9 +146,8 @@ impl MarkerBuilder {
         arr
     }
 
-    /// [`MarkerBuilder::build`] into `arr`, whose markers (the previous array, once its
-    /// publisher has let go of it: [`crate::msg::Shared::reuse`]) are reused: their
-    /// strings and point vectors keep their buffers.
+    /// [`MarkerBuilder::build`] into `arr`, whose markers (the previous array) are
+    /// reused: their strings and point vectors keep their buffers.
     pub fn build_into(&mut self, engine: &Engine, header: &Header, arr: &mut MarkerArray) {
         self.pool.append(&mut arr.markers);
         let style = self.style.clone().unwrap_or(MarkerStyle {

@@ -230,7 +230,7 @@ impl Live<'_> {
         };
         let cleared = self.builder.clear(&header);
         if !cleared.markers.is_empty() {
-            self.dds.publish_markers(cleared);
+            self.dds.publish_markers(&cleared);
         }
     }
 }
@@ -399,8 +399,10 @@ fn run(args: args::NodeArgs) -> Result<(), String> {
         frames.set_model(e);
     }
     let mut builder = markers::MarkerBuilder::new(p.marker.clone());
-    // The array the builder refills for every update (see `Shared`).
-    let mut markers_out = crate::msg::Shared::<crate::msg::visualization::MarkerArray>::default();
+    // The array the builder refills for every update, and its encoding, which the
+    // publisher hands back once it has copied it (see `Shared`).
+    let mut markers_out = crate::msg::visualization::MarkerArray::default();
+    let mut markers_cdr = crate::msg::Shared::<crate::msg::cdr::Encoded<_>>::default();
     let mut demo = if args.demo {
         let e = engine.as_ref().ok_or("--demo needs a model")?;
         Some(demo::Demo::new(e, &p)?)
@@ -464,7 +466,7 @@ fn run(args: args::NodeArgs) -> Result<(), String> {
                         };
                         let cleared = builder.clear(&header);
                         if !cleared.markers.is_empty() {
-                            dds.publish_markers(cleared);
+                            dds.publish_markers(&cleared);
                         }
                         dds.set_pairs(&names, &e)?;
                         frames.set_model(&e);
@@ -568,8 +570,9 @@ fn run(args: args::NodeArgs) -> Result<(), String> {
                             frame_id: e.base_frame().to_string(),
                         };
                         if dds.markers_wanted() {
-                            builder.build_into(e, &header, markers_out.reuse());
-                            dds.publish_shared_markers(&markers_out);
+                            builder.build_into(e, &header, &mut markers_out);
+                            markers_cdr.reuse().encode(&markers_out);
+                            dds.publish_encoded_markers(&markers_cdr);
                         }
                         dds.publish_axes(e, &header, c);
                         dds.publish_twists(e, &header);
@@ -616,7 +619,7 @@ fn run(args: args::NodeArgs) -> Result<(), String> {
         };
         let cleared = builder.clear(&header);
         if !cleared.markers.is_empty() {
-            dds.publish_markers(cleared);
+            dds.publish_markers(&cleared);
         }
     }
     frames.finish();

@@ -7,6 +7,7 @@ use super::names::{token, Names};
 use super::params::NodeParams;
 use super::qos;
 use crate::msg::axode::ScrewAxisArray;
+use crate::msg::cdr::Encoded;
 use crate::msg::geometry::TwistStamped;
 use crate::msg::sensor::JointState;
 use crate::msg::std::{Header, RosString};
@@ -98,7 +99,8 @@ pub struct Dds {
     events: Events,
     js_sub: Subscription<JointState>,
     desc_sub: Option<Subscription<RosString>>,
-    markers: Publisher<Shared<MarkerArray>>,
+    /// MarkerArrays, encoded by the node ([`Encoded`]): the hot path of every update.
+    markers: Publisher<Shared<Encoded<MarkerArray>>>,
     axes: Publisher<ScrewAxisArray>,
     twists: Vec<Publisher<TwistStamped>>,
     demo_pub: Option<Publisher<JointState>>,
@@ -332,13 +334,14 @@ impl Dds {
     }
 
     /// Publishes a marker array (a full send window drops it).
-    pub fn publish_markers(&self, arr: MarkerArray) {
-        let _ = self.markers.publish(arr.into());
+    pub fn publish_markers(&self, arr: &MarkerArray) {
+        let _ = self.markers.publish(Encoded::of(arr).into());
     }
 
-    /// Publishes a marker array the caller keeps: the writer serialises it and drops its
-    /// clone, so the caller's next [`Shared::reuse`] refills the same buffers.
-    pub fn publish_shared_markers(&self, arr: &Shared<MarkerArray>) {
+    /// Publishes an encoded marker array the caller keeps: the writer copies its bytes
+    /// and drops its clone, so the caller's next [`Shared::reuse`] encodes the next array
+    /// into the same buffer.
+    pub fn publish_encoded_markers(&self, arr: &Shared<Encoded<MarkerArray>>) {
         let _ = self.markers.publish(arr.clone());
     }
 
@@ -379,8 +382,6 @@ impl Dds {
             ns: "relay".into(),
             ..Default::default()
         };
-        let _ = self
-            .markers
-            .publish(MarkerArray { markers: vec![m] }.into());
+        self.publish_markers(&MarkerArray { markers: vec![m] });
     }
 }

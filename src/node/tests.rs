@@ -311,7 +311,7 @@ fn arrays_refilled_in_place_equal_fresh_ones() {
         MarkerBuilder::new(style.clone()),
         MarkerBuilder::new(style.clone()),
     );
-    let mut out = crate::msg::Shared::<crate::msg::visualization::MarkerArray>::default();
+    let mut out = crate::msg::visualization::MarkerArray::default();
     let mut e = engine("fourbar.urdf", PairSelection::All);
     let mut e2 = engine("slider_crank.urdf", PairSelection::All);
     for step in 0..8 {
@@ -329,8 +329,8 @@ fn arrays_refilled_in_place_equal_fresh_ones() {
             reused.set_style(no_labels);
         }
         let want = fresh.build(model, &header());
-        reused.build_into(model, &header(), out.reuse());
-        assert_eq!(out.0.as_ref(), &want, "step {step}");
-        validate(&out.0).unwrap();
+        reused.build_into(model, &header(), &mut out);
+        assert_eq!(out, want, "step {step}");
+        validate(&out).unwrap();
     }
 }

@@ -1,0 +1,353 @@
+//! A direct CDR encoder for the message the node sends on every update (the
+//! MarkerArray and its parts), and [`Encoded`]: a message already encoded, which a
+//! publisher then copies word by word instead of walking the message through serde.
+//!
+//! The encoding is the one `cdr_encoding` (ros2-client, RustDDS) and every ROS 2 rmw
+//! write: OMG CDR version 1 (XCDR1), little endian; a primitive of size n starts at an
+//! offset from the start of the body that is a multiple of n (padding zeros before it); a
+//! string is a `u32` byte count including a terminating NUL, the bytes, the NUL; a sequence
+//! is a `u32` element count and the elements; a struct is its fields in order, with no
+//! padding of its own. The tests check the bytes against `cdr_encoding` for every field.
+//!
+//! Why: serialising the node's 18-marker array through serde and `cdr_encoding` walks
+//! about a thousand fields through generic code, the largest share of the node's work per
+//! update after taking the JointState (perf, 1 kHz: about a fifth of the main thread).
+//! Encoding it here writes the same bytes in a fraction of that, into a buffer kept from
+//! one update to the next; the publisher's serializer then sees one `u128` per 16 bytes.
+
+use super::geometry::{Point, Pose, Quaternion, Vector3};
+use super::sensor::CompressedImage;
+use super::std::{ColorRGBA, Duration, Header, Time};
+use super::visualization::{Marker, MarkerArray, MeshFile, UVCoordinate};
+use std::marker::PhantomData;
+
+/// Appends little-endian CDR to a byte buffer; offsets (for alignment) count from the
+/// buffer's length when the writer was made, the start of the body.
+pub struct CdrWriter<'a> {
+    buf: &'a mut Vec<u8>,
+    origin: usize,
+}
+
+impl<'a> CdrWriter<'a> {
+    /// A writer appending to `buf`; the body starts at its current end.
+    pub fn new(buf: &'a mut Vec<u8>) -> Self {
+        let origin = buf.len();
+        CdrWriter { buf, origin }
+    }
+
+    /// Pads with zeros to a multiple of `n` (a power of two) from the body's start.
+    #[inline]
+    fn align(&mut self, n: usize) {
+        let pad = (n - (self.buf.len() - self.origin) % n) % n;
+        self.buf.resize(self.buf.len() + pad, 0);
+    }
+
+    /// An octet (also `bool`, `char` and `byte` of IDL).
+    #[inline]
+    pub fn u8(&mut self, v: u8) {
+        self.buf.push(v);
+    }
+
+    /// A boolean, one octet 0 or 1.
+    #[inline]
+    pub fn bool(&mut self, v: bool) {
+        self.buf.push(u8::from(v));
+    }
+
+    /// An `int32`.
+    #[inline]
+    pub fn i32(&mut self, v: i32) {
+        self.align(4);
+        self.buf.extend_from_slice(&v.to_le_bytes());
+    }
+
+    /// A `uint32`.
+    #[inline]
+    pub fn u32(&mut self, v: u32) {
+        self.align(4);
+        self.buf.extend_from_slice(&v.to_le_bytes());
+    }
+
+    /// A `float32`.
+    #[inline]
+    pub fn f32(&mut self, v: f32) {
+        self.align(4);
+        self.buf.extend_from_slice(&v.to_le_bytes());
+    }
+
+    /// A `float64`.
+    #[inline]
+    pub fn f64(&mut self, v: f64) {
+        self.align(8);
+        self.buf.extend_from_slice(&v.to_le_bytes());
+    }
+
+    /// A sequence or string length.
+    #[inline]
+    fn len(&mut self, n: usize) {
+        // Beyond u32 nothing can be sent anyway (a DDS sample is at most 4 GiB); the
+        // cast matches cdr_encoding's.
+        self.u32(n as u32);
+    }
+
+    /// A `string`: byte count with the NUL, the bytes, the NUL.
+    #[inline]
+    pub fn str(&mut self, s: &str) {
+        self.len(s.len() + 1);
+        self.buf.extend_from_slice(s.as_bytes());
+        self.buf.push(0);
+    }
+
+    /// A `uint8[]` (or `byte[]`): count, then the octets.
+    #[inline]
+    pub fn bytes(&mut self, b: &[u8]) {
+        self.len(b.len());
+        self.buf.extend_from_slice(b);
+    }
+
+    /// A sequence of structs: count, then each.
+    #[inline]
+    pub fn seq<T: CdrEncode>(&mut self, items: &[T]) {
+        self.len(items.len());
+        for it in items {
+            it.encode(self);
+        }
+    }
+}
+
+/// A message (or part of one) this module encodes.
+pub trait CdrEncode {
+    /// Appends its fields, in `.msg` order.
+    fn encode(&self, w: &mut CdrWriter);
+}
+
+impl CdrEncode for Time {
+    fn encode(&self, w: &mut CdrWriter) {
+        w.i32(self.sec);
+        w.u32(self.nanosec);
+    }
+}
+
+impl CdrEncode for Duration {
+    fn encode(&self, w: &mut CdrWriter) {
+        w.i32(self.sec);
+        w.u32(self.nanosec);
+    }
+}
+
+impl CdrEncode for Header {
+    fn encode(&self, w: &mut CdrWriter) {
+        self.stamp.encode(w);
+        w.str(&self.frame_id);
+    }
+}
+
+impl CdrEncode for Point {
+    fn encode(&self, w: &mut CdrWriter) {
+        w.f64(self.x);
+        w.f64(self.y);
+        w.f64(self.z);
+    }
+}
+
+impl CdrEncode for Vector3 {
+    fn encode(&self, w: &mut CdrWriter) {
+        w.f64(self.x);
+        w.f64(self.y);
+        w.f64(self.z);
+    }
+}
+
+impl CdrEncode for Quaternion {
+    fn encode(&self, w: &mut CdrWriter) {
+        w.f64(self.x);
+        w.f64(self.y);
+        w.f64(self.z);
+        w.f64(self.w);
+    }
+}
+
+impl CdrEncode for Pose {
+    fn encode(&self, w: &mut CdrWriter) {
+        self.position.encode(w);
+        self.orientation.encode(w);
+    }
+}
+
+impl CdrEncode for ColorRGBA {
+    fn encode(&self, w: &mut CdrWriter) {
+        w.f32(self.r);
+        w.f32(self.g);
+        w.f32(self.b);
+        w.f32(self.a);
+    }
+}
+
+impl CdrEncode for CompressedImage {
+    fn encode(&self, w: &mut CdrWriter) {
+        self.header.encode(w);
+        w.str(&self.format);
+        w.bytes(&self.data);
+    }
+}
+
+impl CdrEncode for UVCoordinate {
+    fn encode(&self, w: &mut CdrWriter) {
+        w.f32(self.u);
+        w.f32(self.v);
+    }
+}
+
+impl CdrEncode for MeshFile {
+    fn encode(&self, w: &mut CdrWriter) {
+        w.str(&self.filename);
+        w.bytes(&self.data);
+    }
+}
+
+impl CdrEncode for Marker {
+    fn encode(&self, w: &mut CdrWriter) {
+        // The destructuring names every field: a field added to the struct fails to
+        // compile here until it is encoded (in `.msg` order, as the struct declares them).
+        let Marker {
+            header,
+            ns,
+            id,
+            type_,
+            action,
+            pose,
+            scale,
+            color,
+            lifetime,
+            frame_locked,
+            points,
+            colors,
+            texture_resource,
+            texture,
+            uv_coordinates,
+            text,
+            mesh_resource,
+            mesh_file,
+            mesh_use_embedded_materials,
+        } = self;
+        header.encode(w);
+        w.str(ns);
+        w.i32(*id);
+        w.i32(*type_);
+        w.i32(*action);
+        pose.encode(w);
+        scale.encode(w);
+        color.encode(w);
+        lifetime.encode(w);
+        w.bool(*frame_locked);
+        w.seq(points);
+        w.seq(colors);
+        w.str(texture_resource);
+        texture.encode(w);
+        w.seq(uv_coordinates);
+        w.str(text);
+        w.str(mesh_resource);
+        mesh_file.encode(w);
+        w.bool(*mesh_use_embedded_materials);
+    }
+}
+
+impl CdrEncode for MarkerArray {
+    fn encode(&self, w: &mut CdrWriter) {
+        w.seq(&self.markers);
+    }
+}
+
+/// A message of type `M` already encoded as a little-endian CDR body (no encapsulation
+/// header), kept for reuse: [`Encoded::encode`] overwrites it in place, so once the
+/// buffer has grown to the message's size encoding allocates nothing.
+///
+/// It serialises as those bytes, for the CDR serializer of RustDDS (`cdr_encoding`, little
+/// endian, offsets counted from the start of the body, as every ROS 2 publisher of
+/// ros2-client uses): as one `u128` per 16 bytes, at offsets that are multiples of 16 (so
+/// no padding comes in between), then the last bytes as a `u64` and single octets. Any other serializer would
+/// get a meaningless word list, so a human-readable one (JSON, YAML) is refused.
+pub struct Encoded<M> {
+    body: Vec<u8>,
+    _message: PhantomData<fn(&M)>,
+}
+
+impl<M> Default for Encoded<M> {
+    fn default() -> Self {
+        Encoded {
+            body: Vec::new(),
+            _message: PhantomData,
+        }
+    }
+}
+
+impl<M> Clone for Encoded<M> {
+    fn clone(&self) -> Self {
+        Encoded {
+            body: self.body.clone(),
+            _message: PhantomData,
+        }
+    }
+}
+
+impl<M> std::fmt::Debug for Encoded<M> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "Encoded<{}>({} bytes)",
+            std::any::type_name::<M>(),
+            self.body.len()
+        )
+    }
+}
+
+impl<M: CdrEncode> Encoded<M> {
+    /// Encodes `msg`, replacing what was there (its buffer is reused).
+    pub fn encode(&mut self, msg: &M) {
+        self.body.clear();
+        msg.encode(&mut CdrWriter::new(&mut self.body));
+    }
+
+    /// `msg` encoded.
+    pub fn of(msg: &M) -> Self {
+        let mut e = Self::default();
+        e.encode(msg);
+        e
+    }
+}
+
+impl<M> Encoded<M> {
+    /// The CDR body.
+    pub fn body(&self) -> &[u8] {
+        &self.body
+    }
+}
+
+impl<M> serde::Serialize for Encoded<M> {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::{Error, SerializeTuple};
+        if s.is_human_readable() {
+            return Err(S::Error::custom(
+                "an Encoded message is CDR bytes: only a CDR serializer can write it",
+            ));
+        }
+        // 16-byte words at offsets 0, 16, 32, ... (CDR aligns a u128 to 16), then at most
+        // one 8-byte word (its offset is a multiple of 16), then single bytes.
+        let words = self.body.chunks_exact(16);
+        let rest = words.remainder();
+        let (word8, bytes) = rest.split_at(if rest.len() >= 8 { 8 } else { 0 });
+        let mut t =
+            s.serialize_tuple(words.len() + usize::from(!word8.is_empty()) + bytes.len())?;
+        for w in words {
+            let w: [u8; 16] = w.try_into().expect("chunks_exact(16) gives 16 bytes");
+            t.serialize_element(&u128::from_le_bytes(w))?;
+        }
+        if let Ok(w) = <[u8; 8]>::try_from(word8) {
+            t.serialize_element(&u64::from_le_bytes(w))?;
+        }
+        for b in bytes {
+            t.serialize_element(b)?;
+        }
+        t.end()
+    }
+}
