@@ -15,7 +15,7 @@ use super::engine::{Engine, SelectedPair};
 use super::params::MarkerStyle;
 use crate::isa::Isa;
 use crate::math::{Real, Vec3};
-use crate::msg::geometry::{Point, Pose, Quaternion, Vector3};
+use crate::msg::geometry::{Point, Vector3};
 use crate::msg::std::{ColorRGBA, Header};
 use crate::msg::visualization::{Marker, MarkerArray};
 use std::collections::BTreeMap;
@@ -29,8 +29,8 @@ pub const MAX_COORD: Real = 1e5;
 
 /// Builds marker arrays, remembering what the previous one drew. Its own state is
 /// reused from one array to the next (the namespaces of the selected pairs, what each
-/// drew, the markers being assembled); only the array handed to the publisher and the
-/// strings of its markers are new each time.
+/// drew); [`MarkerBuilder::build_into`] refills the previous array's markers in place,
+/// [`MarkerBuilder::build`] makes a new array.
 #[derive(Debug, Default)]
 pub struct MarkerBuilder {
     style: Option<MarkerStyle>,
@@ -40,11 +40,12 @@ pub struct MarkerBuilder {
     epoch: u64,
     /// The namespaces `a/b` of the selected pairs, in order.
     labels: Vec<String>,
-    /// The markers of this build, before the deletions are put in front.
-    adds: Vec<Marker>,
-    /// Markers of the previous array, reset and refilled by the next build: with
-    /// [`MarkerBuilder::build_into`] on the same array, a build allocates nothing once the
-    /// buffers have grown to the size of the instant's strings and points.
+    /// The single ids to delete in this build: (index of the pair, id).
+    deleted: Vec<(usize, i32)>,
+    /// Markers left over when an array shrinks, kept (with their buffers) for one that
+    /// grows again: with [`MarkerBuilder::build_into`] on the same array, a build
+    /// allocates nothing once the buffers have grown to the size of the instant's strings
+    /// and points.
     pool: Vec<Marker>,
 }
 
@@ -65,22 +66,44 @@ fn finite(v: &Vec3) -> bool {
     v.iter().all(|x| x.is_finite() && x.abs() <= MAX_COORD)
 }
 
-/// A marker `(ns, id)` of this type, ADD, at the identity pose, every other field at its
-/// default: one of `pool` (its buffers reused) if there is one, else a new one.
-fn base_marker(pool: &mut Vec<Marker>, header: &Header, ns: &str, id: i32, type_: i32) -> Marker {
-    let mut m = pool.pop().unwrap_or_default();
-    m.reset();
-    m.header.stamp = header.stamp;
-    m.header.frame_id.push_str(&header.frame_id);
-    m.ns.push_str(ns);
-    m.id = id;
-    m.type_ = type_;
-    m.action = Marker::ADD;
-    m.pose = Pose {
-        position: Point::default(),
-        orientation: Quaternion::default(),
-    };
-    m
+/// The array being built, refilled in place: marker `len` is the next one, the marker
+/// at the same index in the previous array if there is one (in a steady state the same
+/// `(ns, id)`, so its buffers have the right size already), else one of `pool`, else a
+/// new one. No marker is moved.
+struct Slots<'a> {
+    markers: &'a mut Vec<Marker>,
+    len: usize,
+    pool: &'a mut Vec<Marker>,
+}
+
+impl Slots<'_> {
+    /// The next marker, `(ns, id)` of this type, ADD, at the identity pose, every other
+    /// field at its default (its buffers kept).
+    fn next(&mut self, header: &Header, ns: &str, id: i32, type_: i32) -> &mut Marker {
+        if self.len == self.markers.len() {
+            self.markers.push(self.pool.pop().unwrap_or_default());
+        }
+        let m = &mut self.markers[self.len];
+        self.len += 1;
+        m.reset(); // the identity pose: Pose::default()
+        m.header.stamp = header.stamp;
+        m.header.frame_id.push_str(&header.frame_id);
+        m.ns.push_str(ns);
+        m.id = id;
+        m.type_ = type_;
+        m.action = Marker::ADD;
+        m
+    }
+
+    /// Ends the array at `len` (the markers after it go to the pool), with the last
+    /// `moved_to_front` markers moved to its front.
+    fn finish(self, moved_to_front: usize) {
+        let n = self.len;
+        if moved_to_front > 0 {
+            self.markers[..n].rotate_right(moved_to_front);
+        }
+        self.pool.extend(self.markers.drain(n..));
+    }
 }
 
 /// Colour of an axis of pitch `h` on the length scale `l`: blue for a rotation, towards
@@ -149,7 +172,6 @@ impl MarkerBuilder {
     /// [`MarkerBuilder::build`] into `arr`, whose markers (the previous array) are
     /// reused: their strings and point vectors keep their buffers.
     pub fn build_into(&mut self, engine: &Engine, header: &Header, arr: &mut MarkerArray) {
-        self.pool.append(&mut arr.markers);
         let style = self.style.clone().unwrap_or(MarkerStyle {
             axis_length: 0.0,
             line_width: 0.0,
@@ -181,11 +203,12 @@ impl MarkerBuilder {
         }
         self.epoch += 1;
         let epoch = self.epoch;
-        let mut adds = std::mem::take(&mut self.adds);
-        self.pool.append(&mut adds);
-        let pool = &mut self.pool;
-        // Deletions of single ids, then (below) of whole namespaces, go first.
-        let out = &mut arr.markers;
+        let mut slots = Slots {
+            markers: &mut arr.markers,
+            len: 0,
+            pool: &mut self.pool,
+        };
+        self.deleted.clear();
         let draw = Draw {
             header,
             style: &style,
@@ -193,8 +216,8 @@ impl MarkerBuilder {
             width,
             planar,
         };
-        for (p, ns) in pairs.iter().zip(&self.labels) {
-            let mask = pair_markers(engine, p, ns, &draw, pool, &mut adds);
+        for (i, (p, ns)) in pairs.iter().zip(&self.labels).enumerate() {
+            let mask = pair_markers(engine, p, ns, &draw, &mut slots);
             if mask == 0 {
                 continue; // not drawn now: a namespace drawn before is cleared below
             }
@@ -207,38 +230,42 @@ impl MarkerBuilder {
             };
             for id in [ID_AXIS, ID_CENTRE, ID_LABEL] {
                 if before & bit(id) != 0 && mask & bit(id) == 0 {
-                    let mut m = base_marker(pool, header, ns, id, Marker::ARROW);
-                    m.action = Marker::DELETE;
-                    out.push(m);
+                    self.deleted.push((i, id));
                 }
             }
+        }
+        // The deletions, of single ids and then of whole namespaces, after the markers
+        // drawn and then moved to the front (rare: in a steady state there are none).
+        let drawn_end = slots.len;
+        for &(i, id) in &self.deleted {
+            slots
+                .next(header, &self.labels[i], id, Marker::ARROW)
+                .action = Marker::DELETE;
         }
         self.drawn.retain(|ns, (_, drawn_at)| {
             if *drawn_at == epoch {
                 return true;
             }
-            let mut m = base_marker(pool, header, ns, 0, Marker::ARROW);
-            m.action = Marker::DELETEALL;
-            out.push(m);
+            slots.next(header, ns, 0, Marker::ARROW).action = Marker::DELETEALL;
             false
         });
-        out.append(&mut adds);
-        self.adds = adds;
+        let deletions = slots.len - drawn_end;
+        slots.finish(deletions);
     }
 
     /// DELETEALL for every namespace drawn so far (on shutdown or a model change).
     pub fn clear(&mut self, header: &Header) -> MarkerArray {
-        let markers = self
-            .drawn
-            .keys()
-            .map(|ns| {
-                let mut m = base_marker(&mut Vec::new(), header, ns, 0, Marker::ARROW);
-                m.action = Marker::DELETEALL;
-                m
-            })
-            .collect();
+        let mut arr = MarkerArray::default();
+        let mut slots = Slots {
+            markers: &mut arr.markers,
+            len: 0,
+            pool: &mut Vec::new(),
+        };
+        for ns in self.drawn.keys() {
+            slots.next(header, ns, 0, Marker::ARROW).action = Marker::DELETEALL;
+        }
         self.drawn.clear();
-        MarkerArray { markers }
+        arr
     }
 }
 
@@ -259,16 +286,9 @@ struct Draw<'a> {
     planar: bool,
 }
 
-/// Appends the markers of pair `p` (namespace `ns`) to `out`, taking them from `pool`;
-/// returns the mask of the ids drawn (0: nothing drawable).
-fn pair_markers(
-    engine: &Engine,
-    p: &SelectedPair,
-    ns: &str,
-    draw: &Draw,
-    pool: &mut Vec<Marker>,
-    out: &mut Vec<Marker>,
-) -> u8 {
+/// Appends the markers of pair `p` (namespace `ns`) to `slots`; returns the mask of the
+/// ids drawn (0: nothing drawable).
+fn pair_markers(engine: &Engine, p: &SelectedPair, ns: &str, draw: &Draw, slots: &mut Slots) -> u8 {
     let Draw {
         header,
         style,
@@ -283,7 +303,7 @@ fn pair_markers(
         .table()
         .map(|t| t.axis_between(p.a, p.b).isa != Isa::Rest);
     let mid = (engine.link_origin(p.a) + engine.link_origin(p.b)) * 0.5;
-    let start = out.len();
+    let start = slots.len;
     let label_at;
     let label: Label;
     match axis {
@@ -298,7 +318,7 @@ fn pair_markers(
             if !(finite(&p0) && finite(&p1) && pitch.is_finite()) {
                 return 0;
             }
-            let mut m = base_marker(pool, header, ns, ID_AXIS, Marker::LINE_LIST);
+            let m = slots.next(header, ns, ID_AXIS, Marker::LINE_LIST);
             m.points.extend([Point::from(p0), Point::from(p1)]);
             m.scale = Vector3 {
                 x: width,
@@ -312,9 +332,8 @@ fn pair_markers(
             } else {
                 ColorRGBA::new(0.2, 0.4, 1.0, 1.0)
             };
-            out.push(m);
             if planar {
-                let mut s = base_marker(pool, header, ns, ID_CENTRE, Marker::SPHERE);
+                let s = slots.next(header, ns, ID_CENTRE, Marker::SPHERE);
                 s.pose.position = c.into();
                 s.scale = Vector3 {
                     x: 4.0 * width,
@@ -322,7 +341,6 @@ fn pair_markers(
                     z: 4.0 * width,
                 };
                 s.color = CENTRE;
-                out.push(s);
             }
             label_at = p1;
             label = if moving == Some(true) {
@@ -336,7 +354,7 @@ fn pair_markers(
             if !(finite(&mid) && finite(&p1)) {
                 return 0;
             }
-            let mut m = base_marker(pool, header, ns, ID_AXIS, Marker::ARROW);
+            let m = slots.next(header, ns, ID_AXIS, Marker::ARROW);
             m.points.extend([Point::from(mid), Point::from(p1)]);
             m.scale = Vector3 {
                 x: width,
@@ -344,14 +362,13 @@ fn pair_markers(
                 z: 6.0 * width,
             };
             m.color = TRANSLATION;
-            out.push(m);
             label_at = p1;
             label = Label::Translation;
         }
         Isa::Rest => return 0,
     }
     if style.labels {
-        let mut t = base_marker(pool, header, ns, ID_LABEL, Marker::TEXT_VIEW_FACING);
+        let t = slots.next(header, ns, ID_LABEL, Marker::TEXT_VIEW_FACING);
         t.pose.position = (label_at + Vec3::new(0.0, 0.0, 2.0 * width)).into();
         t.scale = Vector3 {
             x: 0.0,
@@ -365,9 +382,10 @@ fn pair_markers(
             Label::AtRest => write!(t.text, "{ns} (joint axis, at rest)"),
             Label::Translation => write!(t.text, "{ns} translation"),
         };
-        out.push(t);
     }
-    out[start..].iter().fold(0, |mask, m| mask | bit(m.id))
+    slots.markers[start..slots.len]
+        .iter()
+        .fold(0, |mask, m| mask | bit(m.id))
 }
 
 /// Checks what rviz checks: every number finite, no (ns, id) twice. Returns the first

@@ -6,6 +6,8 @@ node publishes (markers, axes, twists). Loopback only.
 
     axode_peer.py script < SPEC.json        run steps, print a JSON report
     axode_peer.py bench --rate HZ --count N [--decode] [--samples-out FILE]   latency, JSON report
+    axode_peer.py rounds --rate HZ --target NAME=DOMAIN... --rounds R --count N --samples-out FILE
+                                            interleaved latency rounds against several nodes
 
 SPEC: {"node": "/axode", "twists": ["ground/crank"], "record_all": ["axes"], "steps": [...]}
 ("record_all": every message of those keys goes into report["all"][key], by stamp) with steps
@@ -79,8 +81,10 @@ def stamp_of(st):
 
 
 class Peer:
-    def __init__(self, node="/axode", twists=(), js_topic="/joint_states", axes=True, raw_markers=False):
-        domain = int(os.environ.get("ROS_DOMAIN_ID", "0"))
+    def __init__(self, node="/axode", twists=(), js_topic="/joint_states", axes=True, raw_markers=False,
+                 domain=None):
+        if domain is None:
+            domain = int(os.environ.get("ROS_DOMAIN_ID", "0"))
         self.dp = DomainParticipant(domain)
         node = node.rstrip("/")
         self.js_topic = Topic(self.dp, "rt" + js_topic, R.JointState)
@@ -299,6 +303,48 @@ def read_discovery_info(dp, gid_size, node_name, timeout):
     return out
 
 
+def discover(peer, joint, timeout=30.0):
+    """Publishes until the node answers once (discovery, model loaded)."""
+    deadline = time.monotonic() + timeout
+    while not peer.arrival["markers"] and time.monotonic() < deadline:
+        peer.publish({"stamp": [1, 0], "name": [joint], "position": [0.3]})
+        peer.pump(0.2)
+    return bool(peer.arrival["markers"])
+
+
+def drive(peer, rate, count, sec, joint, drain=2.0):
+    """Publishes `count` JointStates at `rate` Hz, stamped (sec, i), taking the replies in
+    between; returns the latency of each (ms, publication -> arrival of the marker array
+    carrying its stamp; None if none came within `drain` s of the last)."""
+    sent = {}
+    period = 1.0 / rate
+    t_next = time.monotonic()
+    for i in range(count):
+        st = (sec, i)
+        while True:
+            now = time.monotonic()
+            if now >= t_next:
+                break
+            peer.pump(min(t_next - now, 0.001))
+        sent[st] = time.monotonic()
+        peer.publish({"stamp": list(st), "name": [joint], "position": [0.3 + 1e-4 * (i % 1000)]})
+        t_next += period
+        peer.pump(0.0)
+    arrival = peer.arrival["markers"]
+    end = time.monotonic() + drain
+    while time.monotonic() < end:
+        if peer.pump(0.05) == 0 and all(s in arrival for s in sent):
+            break
+    lat = [(arrival[st] - sent[st]) * 1e3 if st in arrival else None for st in sent]
+    for st in sent:
+        arrival.pop(st, None)
+    return lat
+
+
+def quantile(sorted_lat, f):
+    return sorted_lat[min(len(sorted_lat) - 1, int(round((len(sorted_lat) - 1) * f)))] if sorted_lat else None
+
+
 def run_bench(args):
     """Publishes `count` JointStates at `rate` Hz after a warm-up and reports the
     latency from publication to the arrival of the marker array carrying its stamp."""
@@ -317,58 +363,86 @@ def run_bench(args):
                          "rclpy node listening to both would (Python-bound at 1 kHz)")
     a = ap.parse_args(args)
     peer = Peer(a.node, axes=a.decode, raw_markers=not a.decode)
-    # Discovery: repeat until the first reply.
-    st0 = (1, 0)
-    deadline = time.monotonic() + 30
-    while not peer.arrival["markers"] and time.monotonic() < deadline:
-        peer.publish({"stamp": list(st0), "name": [a.joint], "position": [0.3]})
-        peer.pump(0.2)
-    if not peer.arrival["markers"]:
+    if not discover(peer, a.joint):
         return {"ok": False, "errors": ["no reply from the node"]}
-    sent = {}
-    period = 1.0 / a.rate
-    t_next = time.monotonic()
-    total = a.warmup + a.count
-    for i in range(total):
-        st = (2, i)
-        while True:
-            now = time.monotonic()
-            if now >= t_next:
-                break
-            peer.pump(min(t_next - now, 0.001))
-        sent[st] = time.monotonic()
-        peer.publish({"stamp": list(st), "name": [a.joint], "position": [0.3 + 1e-4 * i]})
-        t_next += period
-        peer.pump(0.0)
-    end = time.monotonic() + 2.0
-    while time.monotonic() < end:
-        if peer.pump(0.05) == 0 and all(s in peer.arrival["markers"] for s in sent):
-            break
-    lat = []
-    for i in range(a.warmup, total):
-        st = (2, i)
-        if st in peer.arrival["markers"]:
-            lat.append((peer.arrival["markers"][st] - sent[st]) * 1e3)
+    if a.warmup:
+        drive(peer, a.rate, a.warmup, 2, a.joint)
+    got = drive(peer, a.rate, a.count, 3, a.joint)
+    lat = [x for x in got if x is not None]
     if a.samples_out:
         with open(a.samples_out, "w") as f:
             json.dump(lat, f)
     lat.sort()
-
-    def q(f):
-        return lat[min(len(lat) - 1, int(round((len(lat) - 1) * f)))] if lat else None
-
     return {"ok": True, "rate": a.rate, "sent": a.count, "received": len(lat),
-            "median_ms": q(0.5), "p99_ms": q(0.99), "max_ms": lat[-1] if lat else None}
+            "median_ms": quantile(lat, 0.5), "p99_ms": quantile(lat, 0.99),
+            "max_ms": lat[-1] if lat else None}
+
+
+def run_rounds(args):
+    """Interleaved rounds against several nodes at once, each in its own ROS domain (e.g.
+    the relay, the replay and the node), from one peer process: each node is first driven
+    at `rate` for `warmup_s` seconds (to its steady state: RustDDS, for one, keeps every
+    sample for 6 s before its first cache cleaning), then every round drives each node in
+    turn (the order rotates from one round to the next) with `round_warmup` unmeasured
+    inputs and `count` measured ones. A drift of the machine's speed then falls on every
+    node alike. Writes {target: [[latency ms, ...] per round]} to `samples_out`."""
+    import argparse
+
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--rate", type=float, required=True)
+    ap.add_argument("--target", action="append", required=True, metavar="NAME=DOMAIN",
+                    help="a node to drive: a name and its ROS_DOMAIN_ID (repeatable)")
+    ap.add_argument("--rounds", type=int, required=True)
+    ap.add_argument("--count", type=int, required=True)
+    ap.add_argument("--round-warmup", type=int, default=50)
+    ap.add_argument("--warmup-s", type=float, default=8.0)
+    ap.add_argument("--node", default="/axode")
+    ap.add_argument("--joint", default="crank_joint")
+    ap.add_argument("--samples-out", metavar="FILE", required=True)
+    a = ap.parse_args(args)
+    targets = []
+    for t in a.target:
+        name, _, dom = t.partition("=")
+        targets.append((name, Peer(a.node, axes=False, raw_markers=True, domain=int(dom))))
+    for name, peer in targets:
+        if not discover(peer, a.joint):
+            return {"ok": False, "errors": [f"no reply from {name}"]}
+    for name, peer in targets:
+        drive(peer, a.rate, max(1, int(a.rate * a.warmup_s)), 2, a.joint)
+    samples = {name: [] for name, _ in targets}
+    lost = {name: 0 for name, _ in targets}
+    t0 = time.monotonic()
+    for r in range(a.rounds):
+        k = r % len(targets)
+        for name, peer in targets[k:] + targets[:k]:
+            if a.round_warmup:
+                drive(peer, a.rate, a.round_warmup, 10 + 2 * r, a.joint, drain=0.2)
+            got = drive(peer, a.rate, a.count, 11 + 2 * r, a.joint)
+            samples[name].append([x for x in got if x is not None])
+            lost[name] += sum(x is None for x in got)
+        print(f"round {r + 1}/{a.rounds} done ({time.monotonic() - t0:.0f} s)", file=sys.stderr,
+              flush=True)
+    with open(a.samples_out, "w") as f:
+        json.dump(samples, f)
+    out = {"ok": True, "rate": a.rate, "rounds": a.rounds, "count": a.count, "modes": {}}
+    for name, rounds in samples.items():
+        lat = sorted(x for rr in rounds for x in rr)
+        out["modes"][name] = {"received": len(lat), "unanswered": lost[name],
+                              "median_ms": quantile(lat, 0.5), "p99_ms": quantile(lat, 0.99),
+                              "max_ms": lat[-1] if lat else None}
+    return out
 
 
 def main():
-    if len(sys.argv) < 2 or sys.argv[1] not in ("script", "bench"):
+    if len(sys.argv) < 2 or sys.argv[1] not in ("script", "bench", "rounds"):
         print(__doc__, file=sys.stderr)
         return 2
     if sys.argv[1] == "script":
         report = run_script(json.load(sys.stdin))
-    else:
+    elif sys.argv[1] == "bench":
         report = run_bench(sys.argv[2:])
+    else:
+        report = run_rounds(sys.argv[2:])
     json.dump(report, sys.stdout)
     sys.stdout.write("\n")
     sys.stdout.flush()
