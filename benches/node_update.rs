@@ -97,6 +97,13 @@ fn bench(c: &mut Criterion) {
                 black_box(to_cdr(&cdr).unwrap());
             })
         });
+        // The node's path: the array's CDR bytes written straight from the drafts.
+        group.bench_function(format!("{name}/markers encode_into"), |b| {
+            b.iter(|| {
+                builder.encode_into(&engine, black_box(&header), cdr.reuse());
+                black_box(&cdr);
+            })
+        });
         group.bench_function(format!("{name}/markers build+cdr"), |b| {
             b.iter(|| {
                 let arr = builder.build(&engine, black_box(&header));
@@ -112,8 +119,7 @@ fn bench(c: &mut Criterion) {
                 next(&mut js);
                 engine.ingest(&js).unwrap();
                 let c = engine.compute().unwrap();
-                builder.build_into(&engine, &header, &mut out);
-                cdr.reuse().encode(&out);
+                builder.encode_into(&engine, &header, cdr.reuse());
                 black_box(to_cdr(&cdr).unwrap());
                 black_box(to_cdr(&engine.axis_array(&header, c)).unwrap());
             })

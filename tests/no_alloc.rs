@@ -72,9 +72,10 @@ fn axis_table_evaluation_does_not_allocate() {
 }
 
 /// The node's update, as axode_node runs it per JointState: ingest, compute, and the
-/// MarkerArray refilled in place (`MarkerBuilder::build_into` on the previous array) and
-/// encoded into the CDR buffer the publisher has let go of, allocate nothing once the
-/// first instants have sized the buffers: the node's steady state.
+/// MarkerArray encoded straight into the CDR buffer the publisher has let go of
+/// (`MarkerBuilder::encode_into`), or refilled in place (`build_into` on the previous
+/// array), allocate nothing once the first instants have sized the buffers: the node's
+/// steady state.
 #[cfg(feature = "ros")]
 #[test]
 fn node_update_with_markers_refilled_in_place_does_not_allocate() {
@@ -99,6 +100,7 @@ fn node_update_with_markers_refilled_in_place_does_not_allocate() {
         let model = axode::urdf::load_file(&path).unwrap();
         let mut engine = Engine::new(model, &p.base_frame, &p.pairs).unwrap();
         let mut builder = MarkerBuilder::new(p.marker.clone());
+        let mut refill = MarkerBuilder::new(p.marker.clone());
         let mut out = MarkerArray::default();
         let mut cdr = Shared::<Encoded<MarkerArray>>::default();
         let mut js = JointState {
@@ -118,10 +120,10 @@ fn node_update_with_markers_refilled_in_place_does_not_allocate() {
             js.position[0] = -0.05 + 0.01 * (i % 10) as f64;
             engine.ingest(&js).unwrap();
             engine.compute().unwrap();
-            builder.build_into(engine, &header, out);
-            cdr.reuse().encode(out);
+            builder.encode_into(engine, &header, cdr.reuse());
             // What the publisher does with its clone: copy its bytes, then drop it.
             drop(std::hint::black_box(cdr.clone()));
+            refill.build_into(engine, &header, out);
         };
         for i in 0..20 {
             step(i, &mut engine, &mut out, &mut cdr);

@@ -98,6 +98,22 @@ impl<'a> CdrWriter<'a> {
         self.buf.push(0);
     }
 
+    /// A `string` written by `f` (with `write!`, straight into the buffer): the byte
+    /// count is filled in after it.
+    pub fn str_fmt<F>(&mut self, f: F)
+    where
+        F: FnOnce(&mut TextSink<'_>) -> std::fmt::Result,
+    {
+        self.align(4);
+        let at = self.buf.len();
+        self.buf.extend_from_slice(&[0; 4]);
+        // Writing into a Vec cannot fail; a Display impl that fails leaves what it wrote.
+        let _ = f(&mut TextSink(self.buf));
+        self.buf.push(0);
+        let n = (self.buf.len() - at - 4) as u32;
+        self.buf[at..at + 4].copy_from_slice(&n.to_le_bytes());
+    }
+
     /// A `uint8[]` (or `byte[]`): count, then the octets.
     #[inline]
     pub fn bytes(&mut self, b: &[u8]) {
@@ -112,6 +128,16 @@ impl<'a> CdrWriter<'a> {
         for it in items {
             it.encode(self);
         }
+    }
+}
+
+/// The text of a [`CdrWriter::str_fmt`] string, as it is formatted.
+pub struct TextSink<'a>(&'a mut Vec<u8>);
+
+impl std::fmt::Write for TextSink<'_> {
+    fn write_str(&mut self, s: &str) -> std::fmt::Result {
+        self.0.extend_from_slice(s.as_bytes());
+        Ok(())
     }
 }
 
@@ -306,6 +332,14 @@ impl<M: CdrEncode> Encoded<M> {
     pub fn encode(&mut self, msg: &M) {
         self.body.clear();
         msg.encode(&mut CdrWriter::new(&mut self.body));
+    }
+
+    /// Clears the body and gives a writer for a new one, which the caller makes a whole
+    /// `M`, field by field (e.g. `MarkerBuilder::encode_into` of the node, tested against
+    /// [`Encoded::encode`] of the same message).
+    pub fn rewrite(&mut self) -> CdrWriter<'_> {
+        self.body.clear();
+        CdrWriter::new(&mut self.body)
     }
 
     /// `msg` encoded.

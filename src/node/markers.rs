@@ -15,8 +15,9 @@ use super::engine::{Engine, SelectedPair};
 use super::params::MarkerStyle;
 use crate::isa::Isa;
 use crate::math::{Real, Vec3};
-use crate::msg::geometry::{Point, Vector3};
-use crate::msg::std::{ColorRGBA, Header};
+use crate::msg::cdr::{CdrEncode, Encoded};
+use crate::msg::geometry::{Point, Quaternion, Vector3};
+use crate::msg::std::{ColorRGBA, Duration, Header};
 use crate::msg::visualization::{Marker, MarkerArray};
 use std::collections::BTreeMap;
 use std::fmt::Write;
@@ -29,8 +30,12 @@ pub const MAX_COORD: Real = 1e5;
 
 /// Builds marker arrays, remembering what the previous one drew. Its own state is
 /// reused from one array to the next (the namespaces of the selected pairs, what each
-/// drew); [`MarkerBuilder::build_into`] refills the previous array's markers in place,
-/// [`MarkerBuilder::build`] makes a new array.
+/// drew, the drafts of the markers). A build first decides every marker as a compact
+/// [`Draft`], then writes the drafts out: as [`Marker`]s ([`MarkerBuilder::build_into`]
+/// refills the previous array's markers in place, [`MarkerBuilder::build`] makes a new
+/// array) or directly as the CDR bytes of the MarkerArray
+/// ([`MarkerBuilder::encode_into`], what the node publishes: no Marker is filled at all).
+/// The two give the same message (tested byte for byte).
 #[derive(Debug, Default)]
 pub struct MarkerBuilder {
     style: Option<MarkerStyle>,
@@ -40,8 +45,11 @@ pub struct MarkerBuilder {
     epoch: u64,
     /// The namespaces `a/b` of the selected pairs, in order.
     labels: Vec<String>,
-    /// The single ids to delete in this build: (index of the pair, id).
-    deleted: Vec<(usize, i32)>,
+    /// The namespaces cleared (DELETEALL) by this build.
+    removed: Vec<String>,
+    /// This build's deletions (they go first in the array), then its markers.
+    deletions: Vec<Draft>,
+    drafts: Vec<Draft>,
     /// Markers left over when an array shrinks, kept (with their buffers) for one that
     /// grows again: with [`MarkerBuilder::build_into`] on the same array, a build
     /// allocates nothing once the buffers have grown to the size of the instant's strings
@@ -66,8 +74,85 @@ fn finite(v: &Vec3) -> bool {
     v.iter().all(|x| x.is_finite() && x.abs() <= MAX_COORD)
 }
 
-/// The array being built, refilled in place: marker `len` is the next one, the marker
-/// at the same index in the previous array if there is one (in a steady state the same
+/// Which namespace a draft is in.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Ns {
+    /// That of selected pair i (`MarkerBuilder::labels[i]`).
+    Pair(usize),
+    /// One cleared by this build (`MarkerBuilder::removed[i]`).
+    Removed(usize),
+}
+
+/// What a pair's label says after its name.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Label {
+    Pitch(Real),
+    AtRest,
+    Translation,
+}
+
+impl Label {
+    /// The text of the label of namespace `ns`.
+    fn write(self, out: &mut impl Write, ns: &str) -> std::fmt::Result {
+        match self {
+            Label::Pitch(h) => write!(out, "{ns} h={h:.4}"),
+            Label::AtRest => write!(out, "{ns} (joint axis, at rest)"),
+            Label::Translation => write!(out, "{ns} translation"),
+        }
+    }
+}
+
+/// One marker as a build decides it: the fields this module sets. Every other field of
+/// `visualization_msgs/Marker` keeps its default (identity orientation, no lifetime,
+/// no per-point colours, texture or mesh); the header is the build's.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Draft {
+    ns: Ns,
+    id: i32,
+    type_: i32,
+    action: i32,
+    position: Point,
+    scale: Vector3,
+    color: ColorRGBA,
+    /// The first `n_points` are the marker's points.
+    points: [Point; 2],
+    n_points: u8,
+    /// The text (TEXT_VIEW_FACING), if any.
+    label: Option<Label>,
+}
+
+impl Draft {
+    /// `(ns, id)` of this type, ADD, at the origin, every other field at its default.
+    fn new(ns: Ns, id: i32, type_: i32) -> Draft {
+        Draft {
+            ns,
+            id,
+            type_,
+            action: Marker::ADD,
+            position: Point::default(),
+            scale: Vector3::default(),
+            color: ColorRGBA::default(),
+            points: [Point::default(); 2],
+            n_points: 0,
+            label: None,
+        }
+    }
+
+    /// A deletion: of `(ns, id)` (DELETE) or of the whole namespace (DELETEALL, id 0).
+    fn delete(ns: Ns, id: i32, action: i32) -> Draft {
+        Draft {
+            action,
+            ..Draft::new(ns, id, Marker::ARROW)
+        }
+    }
+
+    fn points(&self) -> &[Point] {
+        &self.points[..usize::from(self.n_points)]
+    }
+}
+
+/// The markers of an array refilled in place: marker `len` is the next one, the marker at
+/// the same index in the previous array if there is one (in a steady state the same
 /// `(ns, id)`, so its buffers have the right size already), else one of `pool`, else a
 /// new one. No marker is moved.
 struct Slots<'a> {
@@ -77,31 +162,20 @@ struct Slots<'a> {
 }
 
 impl Slots<'_> {
-    /// The next marker, `(ns, id)` of this type, ADD, at the identity pose, every other
-    /// field at its default (its buffers kept).
-    fn next(&mut self, header: &Header, ns: &str, id: i32, type_: i32) -> &mut Marker {
+    /// The next marker, reset to its default (its buffers kept).
+    fn next(&mut self) -> &mut Marker {
         if self.len == self.markers.len() {
             self.markers.push(self.pool.pop().unwrap_or_default());
         }
         let m = &mut self.markers[self.len];
         self.len += 1;
-        m.reset(); // the identity pose: Pose::default()
-        m.header.stamp = header.stamp;
-        m.header.frame_id.push_str(&header.frame_id);
-        m.ns.push_str(ns);
-        m.id = id;
-        m.type_ = type_;
-        m.action = Marker::ADD;
+        m.reset();
         m
     }
 
-    /// Ends the array at `len` (the markers after it go to the pool), with the last
-    /// `moved_to_front` markers moved to its front.
-    fn finish(self, moved_to_front: usize) {
+    /// Ends the array at `len`; the markers after it go to the pool.
+    fn finish(self) {
         let n = self.len;
-        if moved_to_front > 0 {
-            self.markers[..n].rotate_right(moved_to_front);
-        }
         self.pool.extend(self.markers.drain(n..));
     }
 }
@@ -147,6 +221,15 @@ fn planar(engine: &Engine) -> bool {
     first.is_some()
 }
 
+/// How a build draws: the style, the axis length and line width (m), and whether the
+/// instant is planar (instant centres drawn).
+struct Draw<'a> {
+    style: &'a MarkerStyle,
+    len: Real,
+    width: Real,
+    planar: bool,
+}
+
 impl MarkerBuilder {
     /// A builder with this style.
     pub fn new(style: MarkerStyle) -> Self {
@@ -172,6 +255,87 @@ impl MarkerBuilder {
     /// [`MarkerBuilder::build`] into `arr`, whose markers (the previous array) are
     /// reused: their strings and point vectors keep their buffers.
     pub fn build_into(&mut self, engine: &Engine, header: &Header, arr: &mut MarkerArray) {
+        self.plan(engine);
+        let mut slots = Slots {
+            markers: &mut arr.markers,
+            len: 0,
+            pool: &mut self.pool,
+        };
+        for d in self.deletions.iter().chain(&self.drafts) {
+            let ns = match d.ns {
+                Ns::Pair(i) => &self.labels[i],
+                Ns::Removed(i) => &self.removed[i],
+            };
+            let m = slots.next(); // every field at its default
+            m.header.stamp = header.stamp;
+            m.header.frame_id.push_str(&header.frame_id);
+            m.ns.push_str(ns);
+            m.id = d.id;
+            m.type_ = d.type_;
+            m.action = d.action;
+            m.pose.position = d.position;
+            m.scale = d.scale;
+            m.color = d.color;
+            m.points.extend_from_slice(d.points());
+            if let Some(label) = d.label {
+                // Written into the recycled string (no allocation once it is long enough).
+                let _ = label.write(&mut m.text, ns);
+            }
+        }
+        slots.finish();
+    }
+
+    /// The CDR body of [`MarkerBuilder::build`]'s array, written straight into `out` (its
+    /// buffer reused): the node's path, which fills no [`Marker`].
+    pub fn encode_into(
+        &mut self,
+        engine: &Engine,
+        header: &Header,
+        out: &mut Encoded<MarkerArray>,
+    ) {
+        self.plan(engine);
+        let mut w = out.rewrite();
+        w.u32((self.deletions.len() + self.drafts.len()) as u32);
+        let origin = Quaternion::default();
+        for d in self.deletions.iter().chain(&self.drafts) {
+            let ns = match d.ns {
+                Ns::Pair(i) => &self.labels[i],
+                Ns::Removed(i) => &self.removed[i],
+            };
+            // The fields of visualization_msgs/Marker in order (see `CdrEncode for
+            // Marker`), the ones a draft leaves at their defaults written as such.
+            header.encode(&mut w);
+            w.str(ns);
+            w.i32(d.id);
+            w.i32(d.type_);
+            w.i32(d.action);
+            d.position.encode(&mut w);
+            origin.encode(&mut w);
+            d.scale.encode(&mut w);
+            d.color.encode(&mut w);
+            Duration::default().encode(&mut w); // lifetime
+            w.bool(false); // frame_locked
+            w.seq(d.points());
+            w.u32(0); // colors
+            w.str(""); // texture_resource
+            Header::default().encode(&mut w); // texture: header, format, data
+            w.str("");
+            w.u32(0);
+            w.u32(0); // uv_coordinates
+            match d.label {
+                Some(label) => w.str_fmt(|t| label.write(t, ns)),
+                None => w.str(""),
+            }
+            w.str(""); // mesh_resource
+            w.str(""); // mesh_file: filename, data
+            w.u32(0);
+            w.bool(false); // mesh_use_embedded_materials
+        }
+    }
+
+    /// Decides the markers of the engine's last computed instant: `deletions`, then
+    /// `drafts`; updates what was drawn.
+    fn plan(&mut self, engine: &Engine) {
         let style = self.style.clone().unwrap_or(MarkerStyle {
             axis_length: 0.0,
             line_width: 0.0,
@@ -203,21 +367,17 @@ impl MarkerBuilder {
         }
         self.epoch += 1;
         let epoch = self.epoch;
-        let mut slots = Slots {
-            markers: &mut arr.markers,
-            len: 0,
-            pool: &mut self.pool,
-        };
-        self.deleted.clear();
+        self.drafts.clear();
+        self.deletions.clear();
+        self.removed.clear();
         let draw = Draw {
-            header,
             style: &style,
             len,
             width,
             planar,
         };
         for (i, (p, ns)) in pairs.iter().zip(&self.labels).enumerate() {
-            let mask = pair_markers(engine, p, ns, &draw, &mut slots);
+            let mask = pair_markers(engine, p, i, &draw, &mut self.drafts);
             if mask == 0 {
                 continue; // not drawn now: a namespace drawn before is cleared below
             }
@@ -230,67 +390,54 @@ impl MarkerBuilder {
             };
             for id in [ID_AXIS, ID_CENTRE, ID_LABEL] {
                 if before & bit(id) != 0 && mask & bit(id) == 0 {
-                    self.deleted.push((i, id));
+                    self.deletions
+                        .push(Draft::delete(Ns::Pair(i), id, Marker::DELETE));
                 }
             }
         }
-        // The deletions, of single ids and then of whole namespaces, after the markers
-        // drawn and then moved to the front (rare: in a steady state there are none).
-        let drawn_end = slots.len;
-        for &(i, id) in &self.deleted {
-            slots
-                .next(header, &self.labels[i], id, Marker::ARROW)
-                .action = Marker::DELETE;
-        }
+        // Then the namespaces drawn before and not now, cleared whole.
+        let (removed, deletions) = (&mut self.removed, &mut self.deletions);
         self.drawn.retain(|ns, (_, drawn_at)| {
             if *drawn_at == epoch {
                 return true;
             }
-            slots.next(header, ns, 0, Marker::ARROW).action = Marker::DELETEALL;
+            deletions.push(Draft::delete(
+                Ns::Removed(removed.len()),
+                0,
+                Marker::DELETEALL,
+            ));
+            removed.push(ns.clone());
             false
         });
-        let deletions = slots.len - drawn_end;
-        slots.finish(deletions);
     }
 
     /// DELETEALL for every namespace drawn so far (on shutdown or a model change).
     pub fn clear(&mut self, header: &Header) -> MarkerArray {
-        let mut arr = MarkerArray::default();
-        let mut slots = Slots {
-            markers: &mut arr.markers,
-            len: 0,
-            pool: &mut Vec::new(),
-        };
-        for ns in self.drawn.keys() {
-            slots.next(header, ns, 0, Marker::ARROW).action = Marker::DELETEALL;
-        }
+        let markers = self
+            .drawn
+            .keys()
+            .map(|ns| Marker {
+                header: header.clone(),
+                ns: ns.clone(),
+                action: Marker::DELETEALL,
+                ..Default::default()
+            })
+            .collect();
         self.drawn.clear();
-        arr
+        MarkerArray { markers }
     }
 }
 
-/// What a pair's label says after its name.
-enum Label {
-    Pitch(Real),
-    AtRest,
-    Translation,
-}
-
-/// How a build draws: its stamp and frame, the style, the axis length and line width
-/// (m), and whether the instant is planar (instant centres drawn).
-struct Draw<'a> {
-    header: &'a Header,
-    style: &'a MarkerStyle,
-    len: Real,
-    width: Real,
-    planar: bool,
-}
-
-/// Appends the markers of pair `p` (namespace `ns`) to `slots`; returns the mask of the
-/// ids drawn (0: nothing drawable).
-fn pair_markers(engine: &Engine, p: &SelectedPair, ns: &str, draw: &Draw, slots: &mut Slots) -> u8 {
+/// Appends the drafts of pair `p` (the `i`-th selected) to `out`; returns the mask of
+/// the ids drawn (0: nothing drawable).
+fn pair_markers(
+    engine: &Engine,
+    p: &SelectedPair,
+    i: usize,
+    draw: &Draw,
+    out: &mut Vec<Draft>,
+) -> u8 {
     let Draw {
-        header,
         style,
         len,
         width,
@@ -299,11 +446,12 @@ fn pair_markers(engine: &Engine, p: &SelectedPair, ns: &str, draw: &Draw, slots:
     let Some(axis) = engine.axis(p) else {
         return 0;
     };
+    let ns = Ns::Pair(i);
     let moving = engine
         .table()
         .map(|t| t.axis_between(p.a, p.b).isa != Isa::Rest);
     let mid = (engine.link_origin(p.a) + engine.link_origin(p.b)) * 0.5;
-    let start = slots.len;
+    let start = out.len();
     let label_at;
     let label: Label;
     match axis {
@@ -318,8 +466,9 @@ fn pair_markers(engine: &Engine, p: &SelectedPair, ns: &str, draw: &Draw, slots:
             if !(finite(&p0) && finite(&p1) && pitch.is_finite()) {
                 return 0;
             }
-            let m = slots.next(header, ns, ID_AXIS, Marker::LINE_LIST);
-            m.points.extend([Point::from(p0), Point::from(p1)]);
+            let mut m = Draft::new(ns, ID_AXIS, Marker::LINE_LIST);
+            m.points = [p0.into(), p1.into()];
+            m.n_points = 2;
             m.scale = Vector3 {
                 x: width,
                 y: 0.0,
@@ -332,15 +481,17 @@ fn pair_markers(engine: &Engine, p: &SelectedPair, ns: &str, draw: &Draw, slots:
             } else {
                 ColorRGBA::new(0.2, 0.4, 1.0, 1.0)
             };
+            out.push(m);
             if planar {
-                let s = slots.next(header, ns, ID_CENTRE, Marker::SPHERE);
-                s.pose.position = c.into();
+                let mut s = Draft::new(ns, ID_CENTRE, Marker::SPHERE);
+                s.position = c.into();
                 s.scale = Vector3 {
                     x: 4.0 * width,
                     y: 4.0 * width,
                     z: 4.0 * width,
                 };
                 s.color = CENTRE;
+                out.push(s);
             }
             label_at = p1;
             label = if moving == Some(true) {
@@ -354,38 +505,34 @@ fn pair_markers(engine: &Engine, p: &SelectedPair, ns: &str, draw: &Draw, slots:
             if !(finite(&mid) && finite(&p1)) {
                 return 0;
             }
-            let m = slots.next(header, ns, ID_AXIS, Marker::ARROW);
-            m.points.extend([Point::from(mid), Point::from(p1)]);
+            let mut m = Draft::new(ns, ID_AXIS, Marker::ARROW);
+            m.points = [mid.into(), p1.into()];
+            m.n_points = 2;
             m.scale = Vector3 {
                 x: width,
                 y: 3.0 * width,
                 z: 6.0 * width,
             };
             m.color = TRANSLATION;
+            out.push(m);
             label_at = p1;
             label = Label::Translation;
         }
         Isa::Rest => return 0,
     }
     if style.labels {
-        let t = slots.next(header, ns, ID_LABEL, Marker::TEXT_VIEW_FACING);
-        t.pose.position = (label_at + Vec3::new(0.0, 0.0, 2.0 * width)).into();
+        let mut t = Draft::new(ns, ID_LABEL, Marker::TEXT_VIEW_FACING);
+        t.position = (label_at + Vec3::new(0.0, 0.0, 2.0 * width)).into();
         t.scale = Vector3 {
             x: 0.0,
             y: 0.0,
             z: (0.05 * len).max(3.0 * width),
         };
         t.color = LABEL;
-        // Written into the recycled string (no new allocation once it is long enough).
-        let _ = match label {
-            Label::Pitch(h) => write!(t.text, "{ns} h={h:.4}"),
-            Label::AtRest => write!(t.text, "{ns} (joint axis, at rest)"),
-            Label::Translation => write!(t.text, "{ns} translation"),
-        };
+        t.label = Some(label);
+        out.push(t);
     }
-    slots.markers[start..slots.len]
-        .iter()
-        .fold(0, |mask, m| mask | bit(m.id))
+    out[start..].iter().fold(0, |mask, m| mask | bit(m.id))
 }
 
 /// Checks what rviz checks: every number finite, no (ns, id) twice. Returns the first

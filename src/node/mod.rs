@@ -399,9 +399,8 @@ fn run(args: args::NodeArgs) -> Result<(), String> {
         frames.set_model(e);
     }
     let mut builder = markers::MarkerBuilder::new(p.marker.clone());
-    // The array the builder refills for every update, and its encoding, which the
-    // publisher hands back once it has copied it (see `Shared`).
-    let mut markers_out = crate::msg::visualization::MarkerArray::default();
+    // The MarkerArray's CDR bytes, which the builder rewrites for every update; the
+    // publisher hands the buffer back once it has copied it (see `Shared`).
     let mut markers_cdr = crate::msg::Shared::<crate::msg::cdr::Encoded<_>>::default();
     let mut demo = if args.demo {
         let e = engine.as_ref().ok_or("--demo needs a model")?;
@@ -570,8 +569,7 @@ fn run(args: args::NodeArgs) -> Result<(), String> {
                             frame_id: e.base_frame().to_string(),
                         };
                         if dds.markers_wanted() {
-                            builder.build_into(e, &header, &mut markers_out);
-                            markers_cdr.reuse().encode(&markers_out);
+                            builder.encode_into(e, &header, markers_cdr.reuse());
                             dds.publish_encoded_markers(&markers_cdr);
                         }
                         dds.publish_axes(e, &header, c);

@@ -302,16 +302,19 @@ fn markers_no_longer_drawn_are_deleted_by_id_and_new_names_get_new_namespaces() 
 }
 
 #[test]
-fn arrays_refilled_in_place_equal_fresh_ones() {
-    // Two builders through the same sequence (motion, a style change that deletes
-    // labels, a model change that clears namespaces): one builds new arrays, the other
-    // refills one array; every array must be the same.
+fn arrays_refilled_in_place_or_encoded_directly_equal_fresh_ones() {
+    // Three builders through the same sequence (motion, a style change that deletes
+    // labels, a model change that clears namespaces): one builds new arrays, one refills
+    // one array, one encodes the CDR bytes directly; every array must be the same.
     let style = NodeParams::from_params(&defaults()).unwrap().marker;
-    let (mut fresh, mut reused) = (
+    let (mut fresh, mut reused, mut direct) = (
+        MarkerBuilder::new(style.clone()),
         MarkerBuilder::new(style.clone()),
         MarkerBuilder::new(style.clone()),
     );
     let mut out = crate::msg::visualization::MarkerArray::default();
+    let mut cdr = crate::msg::cdr::Encoded::default();
+    let (mut deletes, mut delete_alls) = (0, 0);
     let mut e = engine("fourbar.urdf", PairSelection::All);
     let mut e2 = engine("slider_crank.urdf", PairSelection::All);
     for step in 0..8 {
@@ -326,11 +329,30 @@ fn arrays_refilled_in_place_equal_fresh_ones() {
                 ..style.clone()
             };
             fresh.set_style(no_labels.clone());
-            reused.set_style(no_labels);
+            reused.set_style(no_labels.clone());
+            direct.set_style(no_labels);
         }
         let want = fresh.build(model, &header());
         reused.build_into(model, &header(), &mut out);
         assert_eq!(out, want, "step {step}");
         validate(&out).unwrap();
+        direct.encode_into(model, &header(), &mut cdr);
+        assert_eq!(
+            cdr.body(),
+            &crate::msg::to_cdr(&want).unwrap()[4..],
+            "step {step}"
+        );
+        deletes += want
+            .markers
+            .iter()
+            .filter(|m| m.action == Marker::DELETE)
+            .count();
+        delete_alls += want
+            .markers
+            .iter()
+            .filter(|m| m.action == Marker::DELETEALL)
+            .count();
     }
+    // The sequence went through both kinds of deletion.
+    assert!(deletes > 0 && delete_alls > 0, "{deletes} {delete_alls}");
 }
