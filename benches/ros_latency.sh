@@ -2,10 +2,12 @@
 # Latency of axode_node seen from a foreign DDS peer (Cyclone DDS, Python): JointState
 # published by the peer -> MarkerArray carrying its stamp back at the peer; median and
 # p99 at 100 Hz and 1 kHz, side by side with two baselines on the same Rust DDS path:
-# `relay` (`axode_node --relay`: one marker back per JointState, nothing else) and `replay`
-# (`axode_node --replay`: every output of the node — markers, axis array, twists, frame —
-# re-stamped from the first instant, without the position and velocity analysis). The
-# difference node - replay is the cost of the computation. Not a test.
+# `relay` (`axode_node --relay`: one marker back per JointState, nothing else: the bare
+# relay) and `replay` (`axode_node --replay`: the node's own messages — its 18-marker
+# array, axis array, twists, frame — re-sent from the first instant with the new stamp,
+# nothing recomputed or re-encoded). relay -> replay is what carrying the node's larger
+# message costs; replay -> node is what the computation (analysis, markers) adds. Not a
+# test.
 #
 # Method, per rate: the three nodes run at once, each in its own ROS domain, and one peer
 # process drives them. Each is first driven for AXODE_BENCH_WARMUP_S seconds (default 8) to

@@ -37,7 +37,7 @@ impl<'a> CdrWriter<'a> {
 
     /// Pads with zeros to a multiple of `n` (a power of two) from the body's start.
     #[inline]
-    fn align(&mut self, n: usize) {
+    pub fn align(&mut self, n: usize) {
         let pad = (n - (self.buf.len() - self.origin) % n) % n;
         self.buf.resize(self.buf.len() + pad, 0);
     }
@@ -96,6 +96,12 @@ impl<'a> CdrWriter<'a> {
         self.len(s.len() + 1);
         self.buf.extend_from_slice(s.as_bytes());
         self.buf.push(0);
+    }
+
+    /// The offset from the body's start of the next byte written (after any padding
+    /// the next field needs, which is not written yet).
+    pub fn offset(&self) -> usize {
+        self.buf.len() - self.origin
     }
 
     /// A `string` written by `f` (with `write!`, straight into the buffer): the byte
@@ -354,6 +360,17 @@ impl<M> Encoded<M> {
     /// The CDR body.
     pub fn body(&self) -> &[u8] {
         &self.body
+    }
+
+    /// Overwrites the `builtin_interfaces/Time` at body offset `at` (4-aligned, written
+    /// there before) with `t`; false (and nothing written) if the body is too short.
+    pub fn patch_time(&mut self, at: usize, t: Time) -> bool {
+        let Some(bytes) = self.body.get_mut(at..at + 8) else {
+            return false;
+        };
+        bytes[..4].copy_from_slice(&t.sec.to_le_bytes());
+        bytes[4..].copy_from_slice(&t.nanosec.to_le_bytes());
+        true
     }
 }
 

@@ -27,11 +27,13 @@ pub struct NodeArgs {
     pub help: bool,
     /// `--version`.
     pub version: bool,
-    /// `--relay`: benchmark mode, republish a MarkerArray per JointState without computation.
+    /// `--relay`: benchmark mode, answer each JointState with a one-marker MarkerArray
+    /// carrying its header, without any model or computation.
     pub relay: bool,
-    /// `--replay`: benchmark mode, the node's whole output path (markers, axis array,
-    /// twists, frames) re-sent for each JointState from the first computed instant, with
-    /// the new stamp but no position or velocity analysis.
+    /// `--replay`: benchmark mode, the node's messages (markers, axis array, twists,
+    /// frames) re-sent for each JointState from the first computed instant, with the new
+    /// stamp but no position or velocity analysis; the MarkerArray's bytes are encoded
+    /// once and only their stamps rewritten.
     pub replay: bool,
     /// Seconds after which the node exits by itself (`--exit-after S`, for scripts).
     pub exit_after: Option<f64>,
@@ -57,8 +59,8 @@ The ROS 2 node of axode: the instantaneous screw axis of every selected link pai
 closed-chain mechanism, from /joint_states, published as markers, twists and an axis array.
 
   --demo                also publish /joint_states, driving the built-in mechanism
-  --relay               benchmark baseline: answer each JointState with an empty MarkerArray
-  --replay              benchmark baseline: answer each JointState with the outputs of the
+  --relay               benchmark baseline: answer each JointState with a one-marker array
+  --replay              benchmark baseline: answer each JointState with the messages of the
                         first computed instant, re-stamped (every output, no analysis)
   --exit-after SECONDS  stop by itself after this long
   --ros-args ... [--]   ROS 2 arguments: -r from:=to, -r __node:=NAME, -r __ns:=/NS,

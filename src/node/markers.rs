@@ -17,7 +17,7 @@ use crate::isa::Isa;
 use crate::math::{Real, Vec3};
 use crate::msg::cdr::{CdrEncode, Encoded};
 use crate::msg::geometry::{Point, Quaternion, Vector3};
-use crate::msg::std::{ColorRGBA, Duration, Header};
+use crate::msg::std::{ColorRGBA, Duration, Header, Time};
 use crate::msg::visualization::{Marker, MarkerArray};
 use std::collections::BTreeMap;
 use std::fmt::Write;
@@ -50,6 +50,10 @@ pub struct MarkerBuilder {
     /// This build's deletions (they go first in the array), then its markers.
     deletions: Vec<Draft>,
     drafts: Vec<Draft>,
+    /// Of the last [`MarkerBuilder::encode_into`]: the body's length and the offset of
+    /// each marker's `header.stamp` (for [`MarkerBuilder::restamp`]).
+    encoded_len: usize,
+    stamp_offsets: Vec<usize>,
     /// Markers left over when an array shrinks, kept (with their buffers) for one that
     /// grows again: with [`MarkerBuilder::build_into`] on the same array, a build
     /// allocates nothing once the buffers have grown to the size of the instant's strings
@@ -297,13 +301,18 @@ impl MarkerBuilder {
         let mut w = out.rewrite();
         w.u32((self.deletions.len() + self.drafts.len()) as u32);
         let origin = Quaternion::default();
+        self.stamp_offsets.clear();
         for d in self.deletions.iter().chain(&self.drafts) {
             let ns = match d.ns {
                 Ns::Pair(i) => &self.labels[i],
                 Ns::Removed(i) => &self.removed[i],
             };
             // The fields of visualization_msgs/Marker in order (see `CdrEncode for
-            // Marker`), the ones a draft leaves at their defaults written as such.
+            // Marker`), the ones a draft leaves at their defaults written as such. A
+            // marker starts with its stamp (int32 sec): its offset is the one after the
+            // padding that aligns it.
+            w.align(4);
+            self.stamp_offsets.push(w.offset());
             header.encode(&mut w);
             w.str(ns);
             w.i32(d.id);
@@ -331,6 +340,20 @@ impl MarkerBuilder {
             w.u32(0);
             w.bool(false); // mesh_use_embedded_materials
         }
+        self.encoded_len = w.offset();
+    }
+
+    /// Rewrites the stamp of every marker of `out`, the array of this builder's last
+    /// [`MarkerBuilder::encode_into`], leaving the rest as it is (the benchmark's
+    /// `--replay`: the node's messages without the computation). False, and `out`
+    /// unchanged, if `out` is not that array (e.g. a new, empty one).
+    pub fn restamp(&self, out: &mut Encoded<MarkerArray>, stamp: Time) -> bool {
+        if out.body().len() != self.encoded_len || self.stamp_offsets.is_empty() {
+            return false;
+        }
+        self.stamp_offsets
+            .iter()
+            .all(|&at| out.patch_time(at, stamp))
     }
 
     /// Decides the markers of the engine's last computed instant: `deletions`, then

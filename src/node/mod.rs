@@ -445,61 +445,6 @@ fn run(args: args::NodeArgs) -> Result<(), String> {
         }
         dds.wait(timeout);
 
-        // A new robot description reloads the model.
-        if let Some(text) = dds.take_description() {
-            if args.relay {
-                // The relay computes nothing.
-            } else {
-                match load_engine(&text, &p.robot_description_topic, &p) {
-                    Ok(e) => {
-                        node_info!(
-                            "loaded `{}` from {}: {} links, {} pairs selected",
-                            e.model().name(),
-                            p.robot_description_topic,
-                            e.model().mechanism().links().len(),
-                            e.pairs().len()
-                        );
-                        let header = Header {
-                            stamp: Time::now(),
-                            frame_id: e.base_frame().to_string(),
-                        };
-                        let cleared = builder.clear(&header);
-                        if !cleared.markers.is_empty() {
-                            dds.publish_markers(&cleared);
-                        }
-                        dds.set_pairs(&names, &e)?;
-                        frames.set_model(&e);
-                        if args.demo {
-                            demo = Some(demo::Demo::new(&e, &p)?);
-                        }
-                        engine = Some(e);
-                        dirty = false;
-                    }
-                    Err(e) => node_warn!("ignoring the new robot description: {e}"),
-                }
-            }
-        }
-
-        // Parameter requests: a few per iteration, so that a flood of them cannot starve
-        // the joint states (the rest is taken on the next turn, without waiting).
-        params_pending = servers.poll(
-            &mut store,
-            &mut Live {
-                demo_mode: args.demo,
-                relay: args.relay,
-                names: &names,
-                p: &mut p,
-                engine: &mut engine,
-                dds: &mut dds,
-                builder: &mut builder,
-                frames: &mut frames,
-                demo: &mut demo,
-                dirty: &mut dirty,
-                min_period: &mut min_period,
-            },
-            PARAM_REQUESTS_PER_TURN,
-        );
-
         // Drain every queued JointState (bounded per wake so that the loop stays live).
         js_buf.clear();
         dds.take_joint_states(&mut js_buf, 100_000);
@@ -569,7 +514,12 @@ fn run(args: args::NodeArgs) -> Result<(), String> {
                             frame_id: e.base_frame().to_string(),
                         };
                         if dds.markers_wanted() {
-                            builder.encode_into(e, &header, markers_cdr.reuse());
+                            let out = markers_cdr.reuse();
+                            // The replay re-stamps the array it encoded last (if the
+                            // publisher gave it back): the node's message, not rebuilt.
+                            if !(args.replay && builder.restamp(out, stamp)) {
+                                builder.encode_into(e, &header, out);
+                            }
                             dds.publish_encoded_markers(&markers_cdr);
                         }
                         dds.publish_axes(e, &header, c);
@@ -588,6 +538,63 @@ fn run(args: args::NodeArgs) -> Result<(), String> {
                 }
             }
         }
+
+        // After the joint states: an update's latency does not wait for the description
+        // and parameter readers (what they bring applies from the next update on).
+        // A new robot description reloads the model.
+        if let Some(text) = dds.take_description() {
+            if args.relay {
+                // The relay computes nothing.
+            } else {
+                match load_engine(&text, &p.robot_description_topic, &p) {
+                    Ok(e) => {
+                        node_info!(
+                            "loaded `{}` from {}: {} links, {} pairs selected",
+                            e.model().name(),
+                            p.robot_description_topic,
+                            e.model().mechanism().links().len(),
+                            e.pairs().len()
+                        );
+                        let header = Header {
+                            stamp: Time::now(),
+                            frame_id: e.base_frame().to_string(),
+                        };
+                        let cleared = builder.clear(&header);
+                        if !cleared.markers.is_empty() {
+                            dds.publish_markers(&cleared);
+                        }
+                        dds.set_pairs(&names, &e)?;
+                        frames.set_model(&e);
+                        if args.demo {
+                            demo = Some(demo::Demo::new(&e, &p)?);
+                        }
+                        engine = Some(e);
+                        dirty = false;
+                    }
+                    Err(e) => node_warn!("ignoring the new robot description: {e}"),
+                }
+            }
+        }
+
+        // Parameter requests: a few per iteration, so that a flood of them cannot starve
+        // the joint states (the rest is taken on the next turn, without waiting).
+        params_pending = servers.poll(
+            &mut store,
+            &mut Live {
+                demo_mode: args.demo,
+                relay: args.relay,
+                names: &names,
+                p: &mut p,
+                engine: &mut engine,
+                dds: &mut dds,
+                builder: &mut builder,
+                frames: &mut frames,
+                demo: &mut demo,
+                dirty: &mut dirty,
+                min_period: &mut min_period,
+            },
+            PARAM_REQUESTS_PER_TURN,
+        );
 
         frames.poll();
         if show_status && now >= next_status {

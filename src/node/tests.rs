@@ -356,3 +356,39 @@ fn arrays_refilled_in_place_or_encoded_directly_equal_fresh_ones() {
     // The sequence went through both kinds of deletion.
     assert!(deletes > 0 && delete_alls > 0, "{deletes} {delete_alls}");
 }
+
+#[test]
+fn a_restamped_array_equals_one_encoded_with_the_new_stamp() {
+    // The replay's path: every marker's stamp rewritten in the bytes of the last array.
+    let style = NodeParams::from_params(&defaults()).unwrap().marker;
+    let mut e = engine("fourbar.urdf", PairSelection::All);
+    e.ingest(&js(&["crank_joint"], &[0.4], &[])).unwrap();
+    e.compute().unwrap();
+    let (mut first, mut second) = (MarkerBuilder::new(style.clone()), MarkerBuilder::new(style));
+    let mut out = crate::msg::cdr::Encoded::default();
+    assert!(
+        !first.restamp(&mut out, Time::default()),
+        "nothing encoded yet"
+    );
+    first.encode_into(&e, &header(), &mut out);
+    let later = Time {
+        sec: 77,
+        nanosec: 999_999_999,
+    };
+    assert!(first.restamp(&mut out, later));
+    let mut want = crate::msg::cdr::Encoded::default();
+    let h = Header {
+        stamp: later,
+        ..header()
+    };
+    second.encode_into(&e, &h, &mut want);
+    assert_eq!(out.body(), want.body());
+    let arr: crate::msg::visualization::MarkerArray =
+        crate::msg::from_cdr(&crate::msg::to_cdr(&out).unwrap()).unwrap();
+    assert!(arr.markers.len() > 3);
+    assert!(arr.markers.iter().all(|m| m.header.stamp == later));
+    // Another array (here an empty one) is left alone.
+    let mut other =
+        crate::msg::cdr::Encoded::of(&crate::msg::visualization::MarkerArray::default());
+    assert!(!first.restamp(&mut other, later));
+}
