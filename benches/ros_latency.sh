@@ -22,7 +22,8 @@
 # each). The peer takes the markers as CDR bytes and reads only the stamp. "node work" is
 # each node's own share over its whole run, from its exit summary: JointState taken from
 # the reader -> every output published (the DDS receive before and the send after are not
-# in it).
+# in it); its parts (analysis, markers encoded, markers handed to the writer) follow the
+# table.
 #   benches/ros_latency.sh [URDF]        (default urdf/fourbar.urdf; release build)
 # Needs the venv of tests/run (.venv with cyclonedds). Loopback only. About 6 minutes.
 set -euo pipefail
@@ -127,4 +128,15 @@ for rate in (100, 1000):
         print("| %d Hz | %s | %d (%d) | %.3f ms | %.3f ms | %s | %s | %.2f ms | %s |" % (
             rate, m, len(pooled), info["unanswered"], np.median(pooled), p99, rel, ci,
             pooled.max(), work_s))
+# The parts of the node's work (exit summaries): analysis, markers encoded, published.
+print()
+for rate in (100, 1000):
+    for m in modes:
+        try:
+            log = open(f"{work}/{m}-{rate}.log").read()
+        except OSError:
+            continue
+        w = re.search(r"of which \(median / p99\) ([^;]*);", log)
+        if w:
+            print(f"- {rate} Hz {m}: {w[1]}")
 PY

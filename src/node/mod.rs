@@ -85,6 +85,33 @@ impl Throttle {
     }
 }
 
+/// A part of an update's work, timed on its own.
+#[derive(Debug, Clone, Copy)]
+pub enum Phase {
+    /// Position and velocity analysis and the AxisTable (`Engine::compute`).
+    Analysis,
+    /// The MarkerArray encoded (`MarkerBuilder::encode_into`).
+    MarkersEncoded,
+    /// The MarkerArray handed to the DDS writer (serialised, queued for sending).
+    MarkersPublished,
+}
+
+impl Phase {
+    const ALL: [Phase; 3] = [
+        Phase::Analysis,
+        Phase::MarkersEncoded,
+        Phase::MarkersPublished,
+    ];
+
+    fn name(self) -> &'static str {
+        match self {
+            Phase::Analysis => "analysis",
+            Phase::MarkersEncoded => "markers encoded",
+            Phase::MarkersPublished => "markers published",
+        }
+    }
+}
+
 /// Latency and rate statistics over a window.
 #[derive(Debug, Default)]
 pub struct Stats {
@@ -98,6 +125,8 @@ pub struct Stats {
     pub window: LatencyHistogram,
     /// The same since the start, for the exit summary.
     pub total: LatencyHistogram,
+    /// Parts of those updates since the start, by [`Phase`] (exit summary).
+    pub phases: [LatencyHistogram; 3],
     /// Window start.
     pub since: Option<Instant>,
 }
@@ -136,21 +165,43 @@ impl Stats {
         self.total.record(d);
     }
 
-    /// The exit summary: updates, and the node's own share of their latency.
+    /// Counts one part of an update.
+    pub fn record_phase(&mut self, phase: Phase, d: Duration) {
+        self.phases[phase as usize].record(d);
+    }
+
+    /// The exit summary: updates, the node's own share of their latency, and its parts.
     pub fn summary(&self) -> String {
-        let us = |q: f64| {
-            self.total
-                .quantile(q)
+        let us = |h: &LatencyHistogram, q: f64| {
+            h.quantile(q)
                 .map_or("-".to_string(), |d| format!("{:.1}", d.as_secs_f64() * 1e6))
         };
+        let mut parts = String::new();
+        for ph in Phase::ALL {
+            let h = &self.phases[ph as usize];
+            if h.count() > 0 {
+                parts.push_str(&format!(
+                    "{}{} {} / {} µs",
+                    if parts.is_empty() {
+                        "; of which (median / p99) "
+                    } else {
+                        ", "
+                    },
+                    ph.name(),
+                    us(h, 0.5),
+                    us(h, 0.99)
+                ));
+            }
+        }
         format!(
-            "{} updates published; JointState taken -> outputs published: median {} µs, p99 {} µs, max {} µs; {} rejected",
+            "{} updates published; JointState taken -> outputs published: median {} µs, p99 {} µs, max {} µs{}; {} rejected",
             self.total.count(),
-            us(0.5),
-            us(0.99),
+            us(&self.total, 0.5),
+            us(&self.total, 0.99),
             self.total
                 .max()
                 .map_or("-".to_string(), |d| format!("{:.1}", d.as_secs_f64() * 1e6)),
+            parts,
             self.rejected
         )
     }
@@ -503,24 +554,33 @@ fn run(args: args::NodeArgs) -> Result<(), String> {
             dirty = false;
             last_compute = Some(now);
             if let Some(e) = engine.as_mut() {
+                let analysis_started = Instant::now();
                 let result = match e.computed() {
                     Some(c) if args.replay => Ok(c),
                     _ => e.compute(),
                 };
+                let analysis_took = analysis_started.elapsed();
                 match result {
                     Ok(c) => {
                         let header = Header {
                             stamp,
                             frame_id: e.base_frame().to_string(),
                         };
+                        if !args.replay {
+                            stats.record_phase(Phase::Analysis, analysis_took);
+                        }
                         if dds.markers_wanted() {
+                            let t0 = Instant::now();
                             let out = markers_cdr.reuse();
                             // The replay re-stamps the array it encoded last (if the
                             // publisher gave it back): the node's message, not rebuilt.
                             if !(args.replay && builder.restamp(out, stamp)) {
                                 builder.encode_into(e, &header, out);
                             }
+                            let t1 = Instant::now();
                             dds.publish_encoded_markers(&markers_cdr);
+                            stats.record_phase(Phase::MarkersEncoded, t1 - t0);
+                            stats.record_phase(Phase::MarkersPublished, t1.elapsed());
                         }
                         dds.publish_axes(e, &header, c);
                         dds.publish_twists(e, &header);

@@ -241,6 +241,25 @@ fn status_line_has_no_nan_when_nothing_was_computed() {
     let summary = stats.summary();
     assert!(summary.starts_with("3 updates published"), "{summary}");
     assert!(summary.contains("max 3000.0 µs"), "{summary}");
+    assert!(!summary.contains("of which"), "no part timed: {summary}");
+    // The parts timed, each with its own quantiles (within a bucket, 1/32 octave).
+    stats.record_phase(super::Phase::Analysis, std::time::Duration::from_micros(10));
+    stats.record_phase(
+        super::Phase::MarkersPublished,
+        std::time::Duration::from_micros(40),
+    );
+    let summary = stats.summary();
+    let part = |key: &str| -> f64 {
+        let rest = &summary[summary.find(key).unwrap() + key.len()..];
+        rest.split_whitespace().next().unwrap().parse().unwrap()
+    };
+    assert!((part("analysis ") - 10.0).abs() <= 10.0 / 32.0, "{summary}");
+    assert!(
+        (part("markers published ") - 40.0).abs() <= 40.0 / 32.0,
+        "{summary}"
+    );
+    assert!(!summary.contains("markers encoded"), "{summary}");
+    assert!(summary.ends_with("; 0 rejected"), "{summary}");
 }
 
 #[test]

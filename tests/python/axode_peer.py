@@ -27,6 +27,7 @@ SPEC: {"node": "/axode", "twists": ["ground/crank"], "record_all": ["axes"], "st
 JS: {"stamp": [sec, nanosec], "name": [...], "position": [...], "velocity": [...]}
 """
 
+import gc
 import json
 import os
 import struct
@@ -318,6 +319,10 @@ def drive(peer, rate, count, sec, joint, drain=2.0):
     carrying its stamp; None if none came within `drain` s of the last)."""
     sent = {}
     period = 1.0 / rate
+    # No garbage collection while measuring: a pause of the peer's own Python is not the
+    # node's latency (collected after, outside the timing).
+    gc_was_enabled = gc.isenabled()
+    gc.disable()
     t_next = time.monotonic()
     for i in range(count):
         st = (sec, i)
@@ -338,6 +343,9 @@ def drive(peer, rate, count, sec, joint, drain=2.0):
     lat = [(arrival[st] - sent[st]) * 1e3 if st in arrival else None for st in sent]
     for st in sent:
         arrival.pop(st, None)
+    if gc_was_enabled:
+        gc.enable()
+    gc.collect()
     return lat
 
 
