@@ -74,12 +74,14 @@ fn axis_table_evaluation_does_not_allocate() {
 /// The node's update, as axode_node runs it per JointState: ingest, compute, and the
 /// MarkerArray encoded straight into the CDR buffer the publisher has let go of
 /// (`MarkerBuilder::encode_into`), or refilled in place (`build_into` on the previous
-/// array), allocate nothing once the first instants have sized the buffers: the node's
-/// steady state.
+/// array), the axis array refilled and encoded, and every pair's twist encoded, allocate
+/// nothing once the first instants have sized the buffers: the node's steady state.
 #[cfg(feature = "ros")]
 #[test]
 fn node_update_with_markers_refilled_in_place_does_not_allocate() {
+    use axode::msg::axode::ScrewAxisArray;
     use axode::msg::cdr::Encoded;
+    use axode::msg::geometry::TwistStamped;
     use axode::msg::sensor::JointState;
     use axode::msg::std::{Header, Time};
     use axode::msg::visualization::MarkerArray;
@@ -112,6 +114,13 @@ fn node_update_with_markers_refilled_in_place_does_not_allocate() {
             stamp: Time { sec: 1, nanosec: 0 },
             frame_id: engine.base_frame().to_string(),
         };
+        let mut axes = ScrewAxisArray::default();
+        let mut axes_cdr = Shared::<Encoded<ScrewAxisArray>>::default();
+        let mut twist = TwistStamped {
+            header: header.clone(),
+            ..Default::default()
+        };
+        let mut twist_cdr = Shared::<Encoded<TwistStamped>>::default();
         let mut step = |i: usize,
                         engine: &mut Engine,
                         out: &mut MarkerArray,
@@ -119,11 +128,20 @@ fn node_update_with_markers_refilled_in_place_does_not_allocate() {
             // Small steps on one branch, back and forth.
             js.position[0] = -0.05 + 0.01 * (i % 10) as f64;
             engine.ingest(&js).unwrap();
-            engine.compute().unwrap();
+            let c = engine.compute().unwrap();
             builder.encode_into(engine, &header, cdr.reuse());
             // What the publisher does with its clone: copy its bytes, then drop it.
             drop(std::hint::black_box(cdr.clone()));
             refill.build_into(engine, &header, out);
+            // The axis array and the twists, as Dds::publish_axes / publish_twists do.
+            engine.axis_array_into(&header, c, &mut axes);
+            axes_cdr.reuse().encode(&axes);
+            drop(std::hint::black_box(axes_cdr.clone()));
+            for p in engine.pairs() {
+                twist.twist = engine.twist(p).unwrap().into();
+                twist_cdr.reuse().encode(&twist);
+                drop(std::hint::black_box(twist_cdr.clone()));
+            }
         };
         for i in 0..20 {
             step(i, &mut engine, &mut out, &mut cdr);

@@ -69,40 +69,48 @@ impl ScrewAxis {
     /// (`b` relative to `a`). A one-freedom pair at rest reports its joint's axis with
     /// `motion = MOTION_REST` and rate 0.
     pub fn from_pair(mech: &Mechanism, p: &PairAxis) -> Self {
-        let motion = match p.isa {
+        let mut m = ScrewAxis {
+            a: mech.link(p.a).name.clone(),
+            b: mech.link(p.b).name.clone(),
+            ..Default::default()
+        };
+        m.set_motion(p);
+        m
+    }
+
+    /// Sets every field but the link names `a` and `b` from `p` (no allocation: a
+    /// message refilled in place).
+    pub fn set_motion(&mut self, p: &PairAxis) {
+        self.motion = match p.isa {
             Isa::Screw { .. } => Self::MOTION_SCREW,
             Isa::Translation { .. } => Self::MOTION_TRANSLATION,
             Isa::Rest => Self::MOTION_REST,
         };
-        let rate = match p.isa {
+        self.rate = match p.isa {
             Isa::Screw { rate, .. } => rate,
             Isa::Translation { speed, .. } => speed,
             Isa::Rest => 0.0,
         };
-        let mut m = ScrewAxis {
-            a: mech.link(p.a).name.clone(),
-            b: mech.link(p.b).name.clone(),
-            motion,
-            axis_class: if p.primary.is_some() {
-                Self::CLASS_PRIMARY
-            } else {
-                Self::CLASS_SECONDARY
-            },
-            rate,
-            twist: p.twist.into(),
-            ..Default::default()
+        self.axis_class = if p.primary.is_some() {
+            Self::CLASS_PRIMARY
+        } else {
+            Self::CLASS_SECONDARY
         };
+        self.twist = p.twist.into();
+        self.has_axis = false;
+        self.direction = Vector3::default();
+        self.point = Point::default();
+        self.pitch = 0.0;
         if let Some(axis) = p.axis() {
-            m.has_axis = true;
+            self.has_axis = true;
             if let Some(d) = axis.direction() {
-                m.direction = d.into();
+                self.direction = d.into();
             }
             if let Some(pt) = axis.point() {
-                m.point = pt.into();
+                self.point = pt.into();
             }
-            m.pitch = axis.pitch().unwrap_or(0.0);
+            self.pitch = axis.pitch().unwrap_or(0.0);
         }
-        m
     }
 }
 

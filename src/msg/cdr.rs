@@ -1,5 +1,5 @@
-//! A direct CDR encoder for the message the node sends on every update (the
-//! MarkerArray and its parts), and [`Encoded`]: a message already encoded, which a
+//! A direct CDR encoder for the messages the node sends on every update (the
+//! MarkerArray, the ScrewAxisArray, TwistStamped, and their parts), and [`Encoded`]: a message already encoded, which a
 //! publisher then copies word by word instead of walking the message through serde.
 //!
 //! The encoding is the one `cdr_encoding` (ros2-client, RustDDS) and every ROS 2 rmw
@@ -15,7 +15,8 @@
 //! Encoding it here writes the same bytes in a fraction of that, into a buffer kept from
 //! one update to the next; the publisher's serializer then sees one `u128` per 16 bytes.
 
-use super::geometry::{Point, Pose, Quaternion, Vector3};
+use super::axode::{ScrewAxis, ScrewAxisArray};
+use super::geometry::{Point, Pose, Quaternion, Twist, TwistStamped, Vector3};
 use super::sensor::CompressedImage;
 use super::std::{ColorRGBA, Duration, Header, Time};
 use super::visualization::{Marker, MarkerArray, MeshFile, UVCoordinate};
@@ -287,6 +288,64 @@ impl CdrEncode for Marker {
 impl CdrEncode for MarkerArray {
     fn encode(&self, w: &mut CdrWriter) {
         w.seq(&self.markers);
+    }
+}
+
+impl CdrEncode for Twist {
+    fn encode(&self, w: &mut CdrWriter) {
+        self.linear.encode(w);
+        self.angular.encode(w);
+    }
+}
+
+impl CdrEncode for TwistStamped {
+    fn encode(&self, w: &mut CdrWriter) {
+        self.header.encode(w);
+        self.twist.encode(w);
+    }
+}
+
+impl CdrEncode for ScrewAxis {
+    fn encode(&self, w: &mut CdrWriter) {
+        let ScrewAxis {
+            a,
+            b,
+            motion,
+            axis_class,
+            has_axis,
+            direction,
+            point,
+            pitch,
+            rate,
+            twist,
+        } = self;
+        w.str(a);
+        w.str(b);
+        w.u8(*motion);
+        w.u8(*axis_class);
+        w.bool(*has_axis);
+        direction.encode(w);
+        point.encode(w);
+        w.f64(*pitch);
+        w.f64(*rate);
+        twist.encode(w);
+    }
+}
+
+impl CdrEncode for ScrewAxisArray {
+    fn encode(&self, w: &mut CdrWriter) {
+        let ScrewAxisArray {
+            header,
+            mechanism,
+            mobility,
+            unit_rate,
+            axes,
+        } = self;
+        header.encode(w);
+        w.str(mechanism);
+        w.u32(*mobility);
+        w.bool(*unit_rate);
+        w.seq(axes);
     }
 }
 

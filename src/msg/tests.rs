@@ -469,3 +469,59 @@ fn an_encoded_message_reuses_its_buffer_and_refuses_text_formats() {
     assert!(err.contains("only a CDR serializer"), "{err}");
     assert_eq!(Encoded::<MarkerArray>::default().body(), &[] as &[u8]);
 }
+
+#[test]
+fn the_direct_encoder_writes_axis_arrays_and_twists_as_cdr_encoding_does() {
+    use super::cdr::Encoded;
+    let mut rng = Rng(0x2545_f491_4f6c_dd1d);
+    let mut lengths = ::std::collections::BTreeSet::new();
+    for case in 0..300 {
+        let v = |rng: &mut Rng| Vector3 {
+            x: rng.f64(),
+            y: rng.f64(),
+            z: rng.f64(),
+        };
+        let arr = ScrewAxisArray {
+            header: rng.header(),
+            mechanism: rng.string(9),
+            mobility: rng.next() as u32,
+            unit_rate: rng.below(2) == 1,
+            axes: (0..rng.below(5))
+                .map(|_| ScrewAxis {
+                    a: rng.string(7),
+                    b: rng.string(7),
+                    motion: rng.below(3) as u8,
+                    axis_class: rng.below(4) as u8,
+                    has_axis: rng.below(2) == 1,
+                    direction: v(&mut rng),
+                    point: rng.point(),
+                    pitch: rng.f64(),
+                    rate: rng.f64(),
+                    twist: Twist {
+                        linear: v(&mut rng),
+                        angular: v(&mut rng),
+                    },
+                })
+                .collect(),
+        };
+        let enc = Encoded::of(&arr);
+        let want = to_cdr(&arr).unwrap();
+        assert_eq!(enc.body(), &want[4..], "case {case}: {arr:?}");
+        assert_eq!(to_cdr(&enc).unwrap(), want, "case {case}");
+        lengths.insert(want.len() % 16);
+        let tw = TwistStamped {
+            header: rng.header(),
+            twist: Twist {
+                linear: v(&mut rng),
+                angular: v(&mut rng),
+            },
+        };
+        assert_eq!(
+            Encoded::of(&tw).body(),
+            &to_cdr(&tw).unwrap()[4..],
+            "case {case}"
+        );
+    }
+    // These bodies end 4-aligned: every such tail (with and without the 8-byte word).
+    assert_eq!(lengths.len(), 4, "{lengths:?}");
+}

@@ -484,17 +484,29 @@ impl Engine {
     /// The `~/axes` message of the instant `c`: every selected pair's axis, stamped
     /// `header`.
     pub fn axis_array(&self, header: &Header, c: Computed) -> ScrewAxisArray {
-        ScrewAxisArray {
-            header: header.clone(),
-            mechanism: self.model().name().to_string(),
-            mobility: c.mobility as u32,
-            unit_rate: c.unit_rate,
-            axes: self
-                .pairs()
-                .iter()
-                .filter_map(|p| self.screw_axis(p))
-                .collect(),
+        let mut out = ScrewAxisArray::default();
+        self.axis_array_into(header, c, &mut out);
+        out
+    }
+
+    /// [`Engine::axis_array`] into `out`, refilled in place: its strings and axes keep
+    /// their buffers (no allocation once they have grown to the instant's size).
+    pub fn axis_array_into(&self, header: &Header, c: Computed, out: &mut ScrewAxisArray) {
+        out.header.stamp = header.stamp;
+        set_str(&mut out.header.frame_id, &header.frame_id);
+        set_str(&mut out.mechanism, self.model().name());
+        out.mobility = c.mobility as u32;
+        out.unit_rate = c.unit_rate;
+        let mut n = 0;
+        for p in self.pairs() {
+            if n == out.axes.len() {
+                out.axes.push(ScrewAxis::default());
+            }
+            if self.screw_axis_into(p, &mut out.axes[n]) {
+                n += 1;
+            }
         }
+        out.axes.truncate(n);
     }
 
     /// The last computed instant.
@@ -540,7 +552,16 @@ impl Engine {
 
     /// The axis array entry of a selected pair, in the base frame, ordered as selected.
     pub fn screw_axis(&self, p: &SelectedPair) -> Option<ScrewAxis> {
-        let table = self.table()?;
+        let mut m = ScrewAxis::default();
+        self.screw_axis_into(p, &mut m).then_some(m)
+    }
+
+    /// [`Engine::screw_axis`] into `m` (its strings reused); false, `m` unchanged, when
+    /// there is none.
+    pub fn screw_axis_into(&self, p: &SelectedPair, m: &mut ScrewAxis) -> bool {
+        let Some(table) = self.table() else {
+            return false;
+        };
         let e = *table.axis_between(p.a, p.b);
         let t = self.t_base_root();
         let mut e2 = e;
@@ -550,11 +571,11 @@ impl Engine {
         e2.twist = table.twist_between(p.a, p.b).transformed(&t);
         e2.isa = Isa::of(&e2.twist, &scale_in(self));
         e2.primary = e.primary.map(|i| transform_isa(&i, &t));
-        let mut m = ScrewAxis::from_pair(self.model.mechanism(), &e2);
-        m.a = p.a_name.clone();
-        m.b = p.b_name.clone();
+        m.set_motion(&e2);
+        set_str(&mut m.a, &p.a_name);
+        set_str(&mut m.b, &p.b_name);
         m.axis_class = self.pair_class(p.a, p.b);
-        Some(m)
+        true
     }
 
     /// The class (`ScrewAxis::CLASS_*`) of the axis of a pair: primary when a
@@ -752,5 +773,13 @@ impl UnknownNames {
         self.names.clear();
         self.count = 0;
         Some(msg)
+    }
+}
+
+/// `s = v`, in `s`'s buffer.
+fn set_str(s: &mut String, v: &str) {
+    if s != v {
+        s.clear();
+        s.push_str(v);
     }
 }

@@ -453,6 +453,8 @@ fn run(args: args::NodeArgs) -> Result<(), String> {
     // The MarkerArray's CDR bytes, which the builder rewrites for every update; the
     // publisher hands the buffer back once it has copied it (see `Shared`).
     let mut markers_cdr = crate::msg::Shared::<crate::msg::cdr::Encoded<_>>::default();
+    // The outputs' header (stamp, base frame), refilled for each update.
+    let mut out_header = Header::default();
     let mut demo = if args.demo {
         let e = engine.as_ref().ok_or("--demo needs a model")?;
         Some(demo::Demo::new(e, &p)?)
@@ -562,10 +564,12 @@ fn run(args: args::NodeArgs) -> Result<(), String> {
                 let analysis_took = analysis_started.elapsed();
                 match result {
                     Ok(c) => {
-                        let header = Header {
-                            stamp,
-                            frame_id: e.base_frame().to_string(),
-                        };
+                        out_header.stamp = stamp;
+                        if out_header.frame_id != e.base_frame() {
+                            out_header.frame_id.clear();
+                            out_header.frame_id.push_str(e.base_frame());
+                        }
+                        let header = &out_header;
                         if !args.replay {
                             stats.record_phase(Phase::Analysis, analysis_took);
                         }
@@ -575,15 +579,15 @@ fn run(args: args::NodeArgs) -> Result<(), String> {
                             // The replay re-stamps the array it encoded last (if the
                             // publisher gave it back): the node's message, not rebuilt.
                             if !(args.replay && builder.restamp(out, stamp)) {
-                                builder.encode_into(e, &header, out);
+                                builder.encode_into(e, header, out);
                             }
                             let t1 = Instant::now();
                             dds.publish_encoded_markers(&markers_cdr);
                             stats.record_phase(Phase::MarkersEncoded, t1 - t0);
                             stats.record_phase(Phase::MarkersPublished, t1.elapsed());
                         }
-                        dds.publish_axes(e, &header, c);
-                        dds.publish_twists(e, &header);
+                        dds.publish_axes(e, header, c);
+                        dds.publish_twists(e, header);
                         frames.publish(e, stamp);
                         stats.record(received_at.elapsed());
                     }

@@ -85,6 +85,9 @@ const DESC: Token = Token(2);
 /// Tokens of the six parameter services: 16..22.
 const PARAMS_FIRST_TOKEN: usize = 16;
 
+/// The writer of one pair's `~/twist/<a>/<b>`, handed encoded twists.
+type TwistPublisher = Publisher<Shared<Encoded<TwistStamped>>>;
+
 /// Every DDS entity of the node.
 pub struct Dds {
     /// Domain in use.
@@ -101,8 +104,14 @@ pub struct Dds {
     desc_sub: Option<Subscription<RosString>>,
     /// MarkerArrays, encoded by the node ([`Encoded`]): the hot path of every update.
     markers: Publisher<Shared<Encoded<MarkerArray>>>,
-    axes: Publisher<ScrewAxisArray>,
-    twists: Vec<Publisher<TwistStamped>>,
+    axes: Publisher<Shared<Encoded<ScrewAxisArray>>>,
+    /// Per selected pair, its publisher and the buffer its twist is encoded into.
+    twists: Vec<(TwistPublisher, Shared<Encoded<TwistStamped>>)>,
+    /// The axis array and a twist message, refilled for each update, and the axis
+    /// array's encoding (with the markers' and the twists', no allocation per update).
+    axes_msg: ScrewAxisArray,
+    axes_cdr: Shared<Encoded<ScrewAxisArray>>,
+    twist_msg: TwistStamped,
     demo_pub: Option<Publisher<JointState>>,
     demo_gid: Option<Gid>,
     /// The node (None only while dropping: it goes first, which stops the spinner).
@@ -240,6 +249,9 @@ impl Dds {
             markers,
             axes,
             twists: Vec::new(),
+            axes_msg: ScrewAxisArray::default(),
+            axes_cdr: Shared::default(),
+            twist_msg: TwistStamped::default(),
             demo_pub,
             demo_gid,
             node: Some(node),
@@ -263,7 +275,7 @@ impl Dds {
             let publ = node
                 .create_publisher(&t, Some(out.clone()))
                 .map_err(err("cannot publish a twist"))?;
-            self.twists.push(publ);
+            self.twists.push((publ, Shared::default()));
         }
         Ok(())
     }
@@ -353,24 +365,34 @@ impl Dds {
     }
 
     /// Publishes the axis array of the selected pairs.
-    pub fn publish_axes(&self, e: &Engine, header: &Header, c: Computed) {
+    pub fn publish_axes(&mut self, e: &Engine, header: &Header, c: Computed) {
         if self.axes.get_subscription_count(self.node()) == 0 {
             return;
         }
-        let _ = self.axes.publish(e.axis_array(header, c));
+        e.axis_array_into(header, c, &mut self.axes_msg);
+        self.axes_cdr.reuse().encode(&self.axes_msg);
+        let _ = self.axes.publish(self.axes_cdr.clone());
     }
 
     /// Publishes the twist of every selected pair.
-    pub fn publish_twists(&self, e: &Engine, header: &Header) {
-        for (p, publ) in e.pairs().iter().zip(&self.twists) {
-            if publ.get_subscription_count(self.node()) == 0 {
+    pub fn publish_twists(&mut self, e: &Engine, header: &Header) {
+        let node = self
+            .node
+            .as_ref()
+            .expect("the node lives until Dds is dropped");
+        let msg = &mut self.twist_msg;
+        msg.header.stamp = header.stamp;
+        if msg.header.frame_id != header.frame_id {
+            msg.header.frame_id.clone_from(&header.frame_id);
+        }
+        for (p, (publ, cdr)) in e.pairs().iter().zip(&mut self.twists) {
+            if publ.get_subscription_count(node) == 0 {
                 continue;
             }
             if let Some(t) = e.twist(p) {
-                let _ = publ.publish(TwistStamped {
-                    header: header.clone(),
-                    twist: t.into(),
-                });
+                msg.twist = t.into();
+                cdr.reuse().encode(msg);
+                let _ = publ.publish(cdr.clone());
             }
         }
     }

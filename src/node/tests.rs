@@ -411,3 +411,20 @@ fn a_restamped_array_equals_one_encoded_with_the_new_stamp() {
         crate::msg::cdr::Encoded::of(&crate::msg::visualization::MarkerArray::default());
     assert!(!first.restamp(&mut other, later));
 }
+
+#[test]
+fn axis_arrays_refilled_in_place_equal_fresh_ones() {
+    // All pairs, then fewer (the ground's), then all again, into one array.
+    let mut all = engine("fourbar.urdf", PairSelection::All);
+    let mut ground = engine("fourbar.urdf", PairSelection::Ground);
+    let mut out = crate::msg::axode::ScrewAxisArray::default();
+    for step in 0..3 {
+        let e = if step == 1 { &mut ground } else { &mut all };
+        e.ingest(&js(&["crank_joint"], &[0.2 + 0.1 * step as f64], &[]))
+            .unwrap();
+        let c = e.compute().unwrap();
+        e.axis_array_into(&header(), c, &mut out);
+        assert_eq!(out, e.axis_array(&header(), c), "step {step}");
+        assert_eq!(out.axes.len(), e.pairs().len(), "step {step}");
+    }
+}
