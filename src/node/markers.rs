@@ -31,7 +31,7 @@ pub const MAX_COORD: Real = 1e5;
 /// Builds marker arrays, remembering what the previous one drew. Its own state is
 /// reused from one array to the next (the namespaces of the selected pairs, what each
 /// drew, the drafts of the markers). A build first decides every marker as a compact
-/// [`Draft`], then writes the drafts out: as [`Marker`]s ([`MarkerBuilder::build_into`]
+/// `Draft`, then writes the drafts out: as [`Marker`]s ([`MarkerBuilder::build_into`]
 /// refills the previous array's markers in place, [`MarkerBuilder::build`] makes a new
 /// array) or directly as the CDR bytes of the MarkerArray
 /// ([`MarkerBuilder::encode_into`], what the node publishes: no Marker is filled at all).
