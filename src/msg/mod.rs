@@ -63,6 +63,15 @@ pub fn name_token(link: &str) -> String {
     s
 }
 
+/// `s = v` in `s`'s own buffer: no allocation once it is long enough (for messages
+/// refilled in place).
+pub fn set_str(s: &mut String, v: &str) {
+    if s != v {
+        s.clear();
+        s.push_str(v);
+    }
+}
+
 /// A message handed to a publisher by reference count: it serialises as `M`, and since
 /// a publisher drops its clone once it has serialised it, the owner gets the message back
 /// ([`Shared::reuse`]) and refills its strings and vectors in place for the next one: a

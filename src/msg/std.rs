@@ -85,6 +85,15 @@ pub struct Header {
 }
 ros_message!(Header, "std_msgs", "Header", def_header, "builtin_interfaces/Time" => def_time);
 
+impl Header {
+    /// Sets the stamp and the frame, the frame in the header's own buffer (no allocation
+    /// once it is long enough: a header refilled for every message).
+    pub fn set(&mut self, stamp: Time, frame_id: &str) {
+        self.stamp = stamp;
+        super::set_str(&mut self.frame_id, frame_id);
+    }
+}
+
 /// `std_msgs/msg/ColorRGBA`, components in `[0, 1]`.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct ColorRGBA {

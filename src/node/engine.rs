@@ -21,6 +21,7 @@ use crate::math::{Iso3, Real, Vec3};
 use crate::mechanism::LinkId;
 use crate::msg::axode::{ScrewAxis, ScrewAxisArray};
 use crate::msg::sensor::JointState;
+use crate::msg::set_str;
 use crate::msg::std::Header;
 use crate::position::PositionSolver;
 use crate::screw::Twist;
@@ -492,8 +493,7 @@ impl Engine {
     /// [`Engine::axis_array`] into `out`, refilled in place: its strings and axes keep
     /// their buffers (no allocation once they have grown to the instant's size).
     pub fn axis_array_into(&self, header: &Header, c: Computed, out: &mut ScrewAxisArray) {
-        out.header.stamp = header.stamp;
-        set_str(&mut out.header.frame_id, &header.frame_id);
+        out.header.set(header.stamp, &header.frame_id);
         set_str(&mut out.mechanism, self.model().name());
         out.mobility = c.mobility as u32;
         out.unit_rate = c.unit_rate;
@@ -773,13 +773,5 @@ impl UnknownNames {
         self.names.clear();
         self.count = 0;
         Some(msg)
-    }
-}
-
-/// `s = v`, in `s`'s buffer.
-fn set_str(s: &mut String, v: &str) {
-    if s != v {
-        s.clear();
-        s.push_str(v);
     }
 }

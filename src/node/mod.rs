@@ -272,17 +272,22 @@ struct Live<'a> {
 
 impl Live<'_> {
     fn clear_markers(&mut self) {
-        let Some(e) = self.engine.as_ref() else {
-            return;
-        };
-        let header = Header {
-            stamp: Time::now(),
-            frame_id: e.base_frame().to_string(),
-        };
-        let cleared = self.builder.clear(&header);
-        if !cleared.markers.is_empty() {
-            self.dds.publish_markers(&cleared);
+        if let Some(e) = self.engine.as_ref() {
+            clear_markers(self.builder, self.dds, e);
         }
+    }
+}
+
+/// DELETEALL, stamped now in `e`'s base frame, for every namespace `builder` has drawn
+/// (a model change, a new selection, shutdown); nothing is sent if it drew none.
+fn clear_markers(builder: &mut markers::MarkerBuilder, dds: &publish::Dds, e: &Engine) {
+    let header = Header {
+        stamp: Time::now(),
+        frame_id: e.base_frame().to_string(),
+    };
+    let cleared = builder.clear(&header);
+    if !cleared.markers.is_empty() {
+        dds.publish_markers(&cleared);
     }
 }
 
@@ -564,11 +569,7 @@ fn run(args: args::NodeArgs) -> Result<(), String> {
                 let analysis_took = analysis_started.elapsed();
                 match result {
                     Ok(c) => {
-                        out_header.stamp = stamp;
-                        if out_header.frame_id != e.base_frame() {
-                            out_header.frame_id.clear();
-                            out_header.frame_id.push_str(e.base_frame());
-                        }
+                        out_header.set(stamp, e.base_frame());
                         let header = &out_header;
                         if !args.replay {
                             stats.record_phase(Phase::Analysis, analysis_took);
@@ -619,14 +620,7 @@ fn run(args: args::NodeArgs) -> Result<(), String> {
                             e.model().mechanism().links().len(),
                             e.pairs().len()
                         );
-                        let header = Header {
-                            stamp: Time::now(),
-                            frame_id: e.base_frame().to_string(),
-                        };
-                        let cleared = builder.clear(&header);
-                        if !cleared.markers.is_empty() {
-                            dds.publish_markers(&cleared);
-                        }
+                        clear_markers(&mut builder, &dds, &e);
                         dds.set_pairs(&names, &e)?;
                         frames.set_model(&e);
                         if args.demo {
@@ -682,14 +676,7 @@ fn run(args: args::NodeArgs) -> Result<(), String> {
     node_info!("{}", stats.summary());
     node_info!("shutting down");
     if let Some(e) = &engine {
-        let header = Header {
-            stamp: Time::now(),
-            frame_id: e.base_frame().to_string(),
-        };
-        let cleared = builder.clear(&header);
-        if !cleared.markers.is_empty() {
-            dds.publish_markers(&cleared);
-        }
+        clear_markers(&mut builder, &dds, e);
     }
     frames.finish();
     drop(servers);

@@ -381,10 +381,7 @@ impl Dds {
             .as_ref()
             .expect("the node lives until Dds is dropped");
         let msg = &mut self.twist_msg;
-        msg.header.stamp = header.stamp;
-        if msg.header.frame_id != header.frame_id {
-            msg.header.frame_id.clone_from(&header.frame_id);
-        }
+        msg.header.set(header.stamp, &header.frame_id);
         for (p, (publ, cdr)) in e.pairs().iter().zip(&mut self.twists) {
             if publ.get_subscription_count(node) == 0 {
                 continue;
