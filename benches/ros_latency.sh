@@ -9,17 +9,25 @@
 # message costs; replay -> node is what the computation (analysis, markers) adds. Not a
 # test.
 #
-# Method, per rate: the three nodes run at once, each in its own ROS domain, and one peer
-# process drives them. Each is first driven for AXODE_BENCH_WARMUP_S seconds (default 8) to
-# its steady state (RustDDS keeps every sample for 6 s before its first cache cleaning, so
-# its heap grows, with page faults, during the first seconds). Then AXODE_BENCH_ROUNDS
-# rounds (default 20) drive each node in turn, the order rotating, with 50 unmeasured and
-# AXODE_BENCH_N100 / AXODE_BENCH_N1000 measured inputs (default 200 / 1000: about 2 s and
-# 1 s per node and round), so that a drift of the machine's speed falls on the three alike.
+# Method, per rate: the three nodes run at once in one ROS domain, each under its own
+# namespace (/relay, /replay, /node: its joint_states and markers there), driven by one peer
+# participant. Each is first driven for AXODE_BENCH_WARMUP_S seconds (default 8) to its
+# steady state (RustDDS keeps every sample for 6 s before its first cache cleaning, so its
+# heap grows, with page faults, during the first seconds). Then come the measured rounds:
+# - 100 Hz, interleaved: AXODE_BENCH_ROUNDS100 rounds (default 60) of 20 unmeasured and
+#   AXODE_BENCH_N100 measured inputs (default 200, 2 s) per node, the three nodes driven at
+#   once, their inputs staggered by a third of the period (3.3 ms, longer than nearly every
+#   reply), so that the machine's drifts and stalls fall on neighbouring samples of all
+#   three alike (this VM's speed drifts by half within minutes);
+# - 1 kHz, sequential: interleaved inputs would overlap the others' replies, so each round
+#   drives the nodes one at a time, the order rotating: AXODE_BENCH_ROUNDS1000 rounds
+#   (default 150) of 20 unmeasured and AXODE_BENCH_N1000 measured inputs (default 200).
 # The summary pools the samples of every round and gives the p99 relative to the relay's
 # with a 90% interval from a paired two-stage bootstrap (AXODE_BENCH_BOOTSTRAP replicates,
 # default 400: rounds resampled, the same rounds for every mode, then the samples within
-# each). The peer takes the markers as CDR bytes and reads only the stamp. "node work" is
+# each). The peer takes the markers as CDR bytes and reads only the stamp. An input the node
+# coalesced into a later update (it computes the newest state only) counts with the time
+# until that later reply ("coalesced" in the table), so the latencies lose no input. "node work" is
 # each node's own share over its whole run, from its exit summary: JointState taken from
 # the reader -> every output published (the DDS receive before and the send after are not
 # in it); its parts (analysis, markers encoded, markers handed to the writer) follow the
@@ -37,7 +45,6 @@ if [ -z "${AXODE_NODE_BIN:-}" ]; then
 fi
 bin="${AXODE_NODE_BIN:-target/release/axode_node}"
 joint="${AXODE_BENCH_JOINT:-crank_joint}"
-rounds="${AXODE_BENCH_ROUNDS:-20}"
 warmup_s="${AXODE_BENCH_WARMUP_S:-8}"
 modes=(relay replay node)
 
@@ -51,33 +58,36 @@ trap cleanup EXIT
 
 start_node() { # mode domain log
   local mode=$1 domain=$2 log=$3
+  local ns=(-r "__ns:=/$mode")
   case "$mode" in
-    relay) ROS_DOMAIN_ID=$domain "$bin" --relay --exit-after 900 2>"$log" & ;;
+    relay) ROS_DOMAIN_ID=$domain "$bin" --relay --exit-after 900 --ros-args "${ns[@]}" 2>"$log" & ;;
     # AXODE_NODE_ARGS: extra node parameters, e.g. "-p ipc.enabled:=false".
     # shellcheck disable=SC2086
-    replay) ROS_DOMAIN_ID=$domain "$bin" --replay --exit-after 900 --ros-args -p "urdf_path:=$urdf" -p max_rate:=0 ${AXODE_NODE_ARGS:-} 2>"$log" & ;;
+    replay) ROS_DOMAIN_ID=$domain "$bin" --replay --exit-after 900 --ros-args "${ns[@]}" -p "urdf_path:=$urdf" -p max_rate:=0 ${AXODE_NODE_ARGS:-} 2>"$log" & ;;
     # shellcheck disable=SC2086
-    node) ROS_DOMAIN_ID=$domain "$bin" --exit-after 900 --ros-args -p "urdf_path:=$urdf" -p max_rate:=0 ${AXODE_NODE_ARGS:-} 2>"$log" & ;;
+    node) ROS_DOMAIN_ID=$domain "$bin" --exit-after 900 --ros-args "${ns[@]}" -p "urdf_path:=$urdf" -p max_rate:=0 ${AXODE_NODE_ARGS:-} 2>"$log" & ;;
   esac
   pids+=($!)
 }
 
 echo "axode_node latency ($bin), $urdf, $(nproc) cores, $(date -u +%Y-%m-%dT%H:%MZ)," \
-     "$rounds interleaved rounds per rate after a ${warmup_s} s warm-up"
+     "a ${warmup_s} s warm-up per rate"
 d=150
-for spec in "100 ${AXODE_BENCH_N100:-200}" "1000 ${AXODE_BENCH_N1000:-1000}"; do
+for spec in "100 ${AXODE_BENCH_N100:-200} ${AXODE_BENCH_ROUNDS100:-60}" \
+            "1000 ${AXODE_BENCH_N1000:-200} ${AXODE_BENCH_ROUNDS1000:-150} --sequential"; do
   set -- $spec
-  rate=$1 count=$2
+  rate=$1 count=$2 rounds=$3 how=${4:-}
+  d=$((d + 1))
   pids=()
   targets=()
   for mode in "${modes[@]}"; do
-    d=$((d + 1))
     start_node "$mode" "$d" "$work/$mode-$rate.log"
-    targets+=(--target "$mode=$d")
+    targets+=(--target "$mode=/$mode")
   done
-  echo "rate $rate Hz: $rounds rounds of $count inputs per node" >&2
-  "$py" tests/python/axode_peer.py rounds --rate "$rate" --count "$count" --rounds "$rounds" \
-      --warmup-s "$warmup_s" --joint "$joint" "${targets[@]}" \
+  echo "rate $rate Hz: $rounds rounds of $count inputs per node (${how:-interleaved})" >&2
+  # shellcheck disable=SC2086
+  ROS_DOMAIN_ID=$d "$py" tests/python/axode_peer.py interleave --rate "$rate" --count "$count" \
+      --rounds "$rounds" --warmup-s "$warmup_s" --joint "$joint" "${targets[@]}" $how \
       --samples-out "$work/samples-$rate.json" >"$work/report-$rate.json"
   for p in "${pids[@]}"; do kill -TERM "$p" 2>/dev/null || true; done
   for p in "${pids[@]}"; do wait "$p" 2>/dev/null || true; done
@@ -93,7 +103,7 @@ work, reps = sys.argv[1], int(sys.argv[2])
 rng = np.random.default_rng(1)
 modes = ("relay", "replay", "node")
 print()
-print("| rate | mode | samples (unanswered) | median | p99 | p99 vs relay | 90% interval | max | node work median / p99 |")
+print("| rate | mode | samples (coalesced, unanswered) | median | p99 | p99 vs relay | 90% interval | max | node work median / p99 |")
 print("|---|---|---|---|---|---|---|---|---|")
 for rate in (100, 1000):
     try:
@@ -125,8 +135,8 @@ for rate in (100, 1000):
         w = re.search(r"outputs published: median ([0-9.]+) µs, p99 ([0-9.]+) µs", log)
         work_s = "%s / %s µs" % (w[1], w[2]) if w else "n/a"
         info = report["modes"][m]
-        print("| %d Hz | %s | %d (%d) | %.3f ms | %.3f ms | %s | %s | %.2f ms | %s |" % (
-            rate, m, len(pooled), info["unanswered"], np.median(pooled), p99, rel, ci,
+        print("| %d Hz | %s | %d (%d, %d) | %.3f ms | %.3f ms | %s | %s | %.2f ms | %s |" % (
+            rate, m, len(pooled), info.get("coalesced", 0), info["unanswered"], np.median(pooled), p99, rel, ci,
             pooled.max(), work_s))
 # The parts of the node's work (exit summaries): analysis, markers encoded, published.
 print()

@@ -7,7 +7,11 @@ node publishes (markers, axes, twists). Loopback only.
     axode_peer.py script < SPEC.json        run steps, print a JSON report
     axode_peer.py bench --rate HZ --count N [--decode] [--samples-out FILE]   latency, JSON report
     axode_peer.py rounds --rate HZ --target NAME=DOMAIN... --rounds R --count N --samples-out FILE
-                                            interleaved latency rounds against several nodes
+                                            latency rounds against several nodes, one at a time
+    axode_peer.py interleave --rate HZ --target NAME=NAMESPACE... --rounds R --count N --samples-out FILE
+              [--sequential]                latency against several nodes in one domain,
+                                            driven at once (their inputs interleaved in
+                                            time) or one at a time
 
 SPEC: {"node": "/axode", "twists": ["ground/crank"], "record_all": ["axes"], "steps": [...]}
 ("record_all": every message of those keys goes into report["all"][key], by stamp) with steps
@@ -83,10 +87,13 @@ def stamp_of(st):
 
 class Peer:
     def __init__(self, node="/axode", twists=(), js_topic="/joint_states", axes=True, raw_markers=False,
-                 domain=None):
-        if domain is None:
-            domain = int(os.environ.get("ROS_DOMAIN_ID", "0"))
-        self.dp = DomainParticipant(domain)
+                 domain=None, dp=None):
+        if dp is None:
+            if domain is None:
+                domain = int(os.environ.get("ROS_DOMAIN_ID", "0"))
+            dp = DomainParticipant(domain)
+        # dp: a participant shared with other peers (one waitset can then serve them all).
+        self.dp = dp
         node = node.rstrip("/")
         self.js_topic = Topic(self.dp, "rt" + js_topic, R.JointState)
         self.js_writer = DataWriter(self.dp, self.js_topic, qos=RELIABLE)
@@ -441,16 +448,158 @@ def run_rounds(args):
     return out
 
 
+def drive_interleaved(peers, ws, rate, count, sec, joint, drain=2.0):
+    """Drives several nodes at once, each at `rate` Hz, their inputs staggered evenly
+    within the period (node k's i-th input at t0 + (i + k / n) / rate): a stall of the
+    machine falls on neighbouring samples of every node alike. `peers` share one
+    participant and `ws` waits on all their marker readers. Returns, per peer, the
+    latency of each input (ms; None if unanswered within `drain` s of the last)."""
+    n = len(peers)
+    period = 1.0 / rate
+    sent = [{} for _ in peers]
+    gc_was_enabled = gc.isenabled()
+    gc.disable()
+
+    def pump(timeout):
+        ws.wait(duration(microseconds=max(1, int(timeout * 1e6))))
+        now = time.monotonic()
+        return sum(p._take_raw_markers(p.readers["markers"], now) for p in peers)
+
+    t0 = time.monotonic() + 0.01
+    for i in range(count):
+        st = (sec, i)
+        for k, peer in enumerate(peers):
+            t_send = t0 + (i + k / n) * period
+            while True:
+                now = time.monotonic()
+                if now >= t_send:
+                    break
+                pump(min(t_send - now, 0.001))
+            sent[k][st] = time.monotonic()
+            peer.publish({"stamp": list(st), "name": [joint], "position": [0.3 + 1e-4 * (i % 1000)]})
+            pump(0.0)
+    # The node answers the newest state it has: the last input of each node is always
+    # answered, earlier ones may be coalesced into a later reply.
+    last = (sec, count - 1)
+    end = time.monotonic() + drain
+    while time.monotonic() < end:
+        if pump(0.05) == 0 and all(last in p.arrival["markers"] for p in peers):
+            break
+    out = []
+    for peer, ss in zip(peers, sent):
+        arrival = peer.arrival["markers"]
+        out.append(superseded_latencies(ss, arrival))
+        peer.last_coalesced = sum(st not in arrival for st in ss)
+        for st in ss:
+            arrival.pop(st, None)
+    if gc_was_enabled:
+        gc.enable()
+    gc.collect()
+    return out
+
+
+def superseded_latencies(sent, arrival):
+    """Per input (in the order sent), (ms) the time until the peer held a reply carrying
+    that input's state or a newer one: its own reply, or for an input the node coalesced
+    into a later update (it computes the newest state only), the first later reply. A
+    coalesced input thus counts with the latency it really had, not dropped from the
+    statistics. None when no reply at all came for it or after it."""
+    order = list(sent)  # insertion order = the order sent
+    out = [None] * len(order)
+    first_after = None
+    for k in range(len(order) - 1, -1, -1):
+        st = order[k]
+        if st in arrival and (first_after is None or arrival[st] < first_after):
+            first_after = arrival[st]
+        if first_after is not None:
+            out[k] = (first_after - sent[st]) * 1e3
+    return out
+
+
+def run_interleave(args):
+    """Several nodes in one ROS domain, each under its own namespace (its joint_states
+    and markers topics there), driven at once from one participant, their inputs
+    interleaved in time (`drive_interleaved`): after `warmup_s` seconds of warm-up,
+    `rounds` rounds of `round_warmup` unmeasured and `count` measured inputs per node.
+    Every node's samples of a round come from the same seconds, so a drift or stall of the
+    machine falls on all of them alike. With `sequential`, each round drives the nodes
+    one at a time instead (rotating order), as `rounds` does. Writes {target: [[latency ms, ...] per round]} to
+    `samples_out` (the same layout as `rounds`)."""
+    import argparse
+
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--rate", type=float, required=True)
+    ap.add_argument("--target", action="append", required=True, metavar="NAME=NAMESPACE",
+                    help="a node to drive: a name and its ROS namespace (repeatable)")
+    ap.add_argument("--rounds", type=int, required=True)
+    ap.add_argument("--count", type=int, required=True)
+    ap.add_argument("--round-warmup", type=int, default=20)
+    ap.add_argument("--warmup-s", type=float, default=8.0)
+    ap.add_argument("--joint", default="crank_joint")
+    ap.add_argument("--samples-out", metavar="FILE", required=True)
+    ap.add_argument("--sequential", action="store_true",
+                    help="drive the nodes one at a time within each round (for rates at "
+                         "which interleaved inputs would overlap the others' replies)")
+    a = ap.parse_args(args)
+    dp = DomainParticipant(int(os.environ.get("ROS_DOMAIN_ID", "0")))
+    ws = WaitSet(dp)
+    targets = []
+    for t in a.target:
+        name, _, ns = t.partition("=")
+        ns = "/" + ns.strip("/") if ns.strip("/") else ""
+        peer = Peer(f"{ns}/axode", js_topic=f"{ns}/joint_states", axes=False, raw_markers=True, dp=dp)
+        ws.attach(ReadCondition(peer.readers["markers"], SampleState.Any | ViewState.Any | InstanceState.Any))
+        targets.append((name, peer))
+    for name, peer in targets:
+        if not discover(peer, a.joint):
+            return {"ok": False, "errors": [f"no reply from {name}"]}
+    peers = [p for _, p in targets]
+    drive_interleaved(peers, ws, a.rate, max(1, int(a.rate * a.warmup_s)), 2, a.joint)
+    samples = {name: [] for name, _ in targets}
+    lost = {name: 0 for name, _ in targets}
+    coalesced = {name: 0 for name, _ in targets}
+    t0 = time.monotonic()
+    for r in range(a.rounds):
+        # Interleaved: every node at once. Sequential: each alone in turn, the order
+        # rotating from one round to the next.
+        k = r % len(targets)
+        groups = [targets] if not a.sequential else [[t] for t in targets[k:] + targets[:k]]
+        for group in groups:
+            ps = [p for _, p in group]
+            if a.round_warmup:
+                drive_interleaved(ps, ws, a.rate, a.round_warmup, 10 + 2 * r, a.joint, drain=0.2)
+            got = drive_interleaved(ps, ws, a.rate, a.count, 11 + 2 * r, a.joint)
+            for (name, _), lat in zip(group, got):
+                samples[name].append([x for x in lat if x is not None])
+                lost[name] += sum(x is None for x in lat)
+            for (name, peer) in group:
+                coalesced[name] += peer.last_coalesced
+        print(f"round {r + 1}/{a.rounds} done ({time.monotonic() - t0:.0f} s)", file=sys.stderr,
+              flush=True)
+    with open(a.samples_out, "w") as f:
+        json.dump(samples, f)
+    out = {"ok": True, "rate": a.rate, "rounds": a.rounds, "count": a.count, "modes": {}}
+    for name, rounds in samples.items():
+        lat = sorted(x for rr in rounds for x in rr)
+        out["modes"][name] = {"received": len(lat), "unanswered": lost[name],
+                              "coalesced": coalesced[name],
+                              "median_ms": quantile(lat, 0.5), "p99_ms": quantile(lat, 0.99),
+                              "max_ms": lat[-1] if lat else None}
+    return out
+
+
 def main():
-    if len(sys.argv) < 2 or sys.argv[1] not in ("script", "bench", "rounds"):
+    if len(sys.argv) < 2 or sys.argv[1] not in ("script", "bench", "rounds", "interleave"):
         print(__doc__, file=sys.stderr)
         return 2
     if sys.argv[1] == "script":
         report = run_script(json.load(sys.stdin))
     elif sys.argv[1] == "bench":
         report = run_bench(sys.argv[2:])
-    else:
+    elif sys.argv[1] == "rounds":
         report = run_rounds(sys.argv[2:])
+    else:
+        report = run_interleave(sys.argv[2:])
     json.dump(report, sys.stdout)
     sys.stdout.write("\n")
     sys.stdout.flush()

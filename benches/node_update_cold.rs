@@ -1,0 +1,136 @@
+//! The node's work per JointState with cold caches, as the node meets it at 100 Hz: between
+//! two inputs other processes run and evict the analysis's and the encoder's data and code
+//! from the core's caches. Each update here is preceded by a sweep over a buffer larger
+//! than the core's L2 cache (AXODE_COLD_MB, default 8 MiB), then ingest+compute and
+//! `encode_into` are timed apart. Prints median and p99 of each, warm (no sweep) beside
+//! cold.
+//!
+//! Run: `cargo bench --bench node_update_cold` (feature `ros`, on by default).
+
+use axode::msg::cdr::Encoded;
+use axode::msg::sensor::JointState;
+use axode::msg::std::{Header, Time};
+use axode::msg::visualization::MarkerArray;
+use axode::node::engine::Engine;
+use axode::node::markers::MarkerBuilder;
+use axode::node::params::{defaults, NodeParams};
+use std::hint::black_box;
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+const UPDATES: usize = 4000;
+
+fn quantiles(mut v: Vec<Duration>) -> (f64, f64) {
+    v.sort();
+    let at = |q: f64| v[((v.len() - 1) as f64 * q).round() as usize].as_secs_f64() * 1e6;
+    (at(0.5), at(0.99))
+}
+
+fn main() {
+    // `cargo bench` passes `--bench`; any other argument is a name filter.
+    let filter: Option<String> = std::env::args().skip(1).find(|a| !a.starts_with("--"));
+    let mb: usize = std::env::var("AXODE_COLD_MB")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(8);
+    let mut sweep = vec![0u64; mb * 1024 * 1024 / 8];
+    let p = NodeParams::from_params(&defaults()).unwrap();
+    println!(
+        "node_update_cold: {UPDATES} updates per case, a {mb} MiB sweep before each cold one"
+    );
+    println!(
+        "{:<28} {:>22} {:>22}",
+        "case", "warm median / p99 µs", "cold median / p99 µs"
+    );
+    for (file, crank, range) in [
+        ("fourbar.urdf", "crank_joint", 0.5),
+        ("planar_single_flyer.urdf", "J12", 0.05),
+    ] {
+        let name = file.trim_end_matches(".urdf");
+        if filter.as_deref().is_some_and(|f| !name.contains(f)) {
+            continue;
+        }
+        let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+            .join("urdf")
+            .join(file);
+        let model = axode::urdf::load_file(&path).unwrap();
+        let other = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("urdf/planar_single_flyer.urdf");
+        let mut engine = Engine::new(model, &p.base_frame, &p.pairs).unwrap();
+        let mut builder = MarkerBuilder::new(p.marker.clone());
+        let mut out = Encoded::<MarkerArray>::default();
+        let mut js = JointState {
+            header: Header {
+                stamp: Time { sec: 1, nanosec: 0 },
+                frame_id: String::new(),
+            },
+            name: vec![crank.to_string()],
+            position: vec![0.0],
+            ..Default::default()
+        };
+        let header = Header {
+            stamp: js.header.stamp,
+            frame_id: engine.base_frame().to_string(),
+        };
+        let mut angle = 0.0_f64;
+        let mut dir = 1.0;
+        let mut row = Vec::new();
+        for cold in [0, 1, 2] {
+            let mut analysis = Vec::with_capacity(UPDATES);
+            let mut encoding = Vec::with_capacity(UPDATES);
+            for i in 0..UPDATES + 100 {
+                if angle.abs() > range {
+                    dir = -dir;
+                }
+                angle += 0.01 * dir;
+                js.position[0] = angle;
+                if cold >= 1 {
+                    // Read-modify-write every cache line of the sweep buffer.
+                    for w in sweep.iter_mut().step_by(8) {
+                        *w = w.wrapping_add(1);
+                    }
+                    black_box(&sweep);
+                }
+                if cold >= 2 {
+                    // Other code, too: a URDF parsed and a model built (the caches of
+                    // instructions and branch targets no longer hold the analysis's).
+                    black_box(axode::urdf::load_file(&other).unwrap());
+                }
+                let t0 = Instant::now();
+                engine.ingest(black_box(&js)).unwrap();
+                black_box(engine.compute().unwrap());
+                let t1 = Instant::now();
+                builder.encode_into(&engine, &header, &mut out);
+                black_box(&out);
+                let t2 = Instant::now();
+                if i >= 100 {
+                    analysis.push(t1 - t0);
+                    encoding.push(t2 - t1);
+                }
+            }
+            row.push((quantiles(analysis), quantiles(encoding)));
+        }
+        for (part, pick) in [("ingest+compute", 0), ("markers encode_into", 1)] {
+            let q = |c: usize| {
+                let (a, e) = row[c];
+                if pick == 0 {
+                    a
+                } else {
+                    e
+                }
+            };
+            let (wm, wp) = q(0);
+            let (cm, cp) = q(1);
+            let (om, op) = q(2);
+            println!(
+                "{:<34} {:>7.2} / {:>6.2} {:>9.2} / {:>6.2} {:>9.2} / {:>6.2}",
+                format!("{name}/{part}"),
+                wm,
+                wp,
+                cm,
+                cp,
+                om,
+                op
+            );
+        }
+    }
+}
