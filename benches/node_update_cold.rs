@@ -1,9 +1,10 @@
 //! The node's work per JointState with cold caches, as the node meets it at 100 Hz: between
 //! two inputs other processes run and evict the analysis's and the encoder's data and code
-//! from the core's caches. Each update here is preceded by a sweep over a buffer larger
-//! than the core's L2 cache (AXODE_COLD_MB, default 8 MiB), then ingest+compute and
-//! `encode_into` are timed apart. Prints median and p99 of each, warm (no sweep) beside
-//! cold.
+//! from the core's caches. Three cases, with ingest+compute and `encode_into` timed apart
+//! (median and p99 of each): warm (nothing between updates); data cold (a sweep over a
+//! buffer larger than the core's L2 cache before each update, AXODE_COLD_MB, default 8
+//! MiB); data and code cold (the sweep and a URDF parsed and loaded, other code that
+//! evicts the analysis's instructions and branch history).
 //!
 //! Run: `cargo bench --bench node_update_cold` (feature `ros`, on by default).
 
@@ -35,12 +36,10 @@ fn main() {
         .unwrap_or(8);
     let mut sweep = vec![0u64; mb * 1024 * 1024 / 8];
     let p = NodeParams::from_params(&defaults()).unwrap();
+    println!("node_update_cold: {UPDATES} updates per case, a {mb} MiB sweep before each cold one");
     println!(
-        "node_update_cold: {UPDATES} updates per case, a {mb} MiB sweep before each cold one"
-    );
-    println!(
-        "{:<28} {:>22} {:>22}",
-        "case", "warm median / p99 µs", "cold median / p99 µs"
+        "{:<34} {:>16} {:>18} {:>18}",
+        "median / p99 µs", "warm", "data cold", "data+code cold"
     );
     for (file, crank, range) in [
         ("fourbar.urdf", "crank_joint", 0.5),

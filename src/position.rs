@@ -128,6 +128,9 @@ pub struct PositionSolver {
     tq: Vec<Real>,
     tsph: Vec<Rot3>,
     tposes: Vec<Iso3>,
+    // True when `tposes` and `r` are the link poses and the residual of (wq, wsph), so
+    // that the next iteration or the commit need not compute them again.
+    work_current: bool,
     // Targets.
     given: Vec<bool>,
     target: Vec<Real>,
@@ -164,6 +167,7 @@ impl PositionSolver {
             tq: vec![0.0; c],
             tsph: vec![Rot3::identity(); s],
             tposes: vec![Iso3::identity(); nl],
+            work_current: false,
             given: vec![false; c],
             target: vec![0.0; c],
             start: vec![0.0; c],
@@ -306,6 +310,7 @@ impl PositionSolver {
             apply_mimic(model, &mut self.wq);
             model.link_poses(&self.wq, &self.wsph, &mut self.tposes);
             residual_into(model, &self.wq, &self.wsph, &self.tposes, &mut self.r);
+            self.work_current = true;
             report.initial_residual = norm(&self.r);
             report.substeps = 1;
             if report.initial_residual <= self.opts.tol {
@@ -341,9 +346,11 @@ impl PositionSolver {
                 }
             }
             apply_mimic(model, &mut self.wq);
+            self.work_current = false;
             if s == 1 {
                 model.link_poses(&self.wq, &self.wsph, &mut self.tposes);
                 residual_into(model, &self.wq, &self.wsph, &self.tposes, &mut self.r);
+                self.work_current = true;
                 report.initial_residual = norm(&self.r);
             }
             self.iterate_into(model, &mut report)?;
@@ -387,7 +394,11 @@ impl PositionSolver {
     fn commit(&mut self, model: &KinematicModel) {
         self.q.copy_from_slice(&self.wq);
         self.sph.copy_from_slice(&self.wsph);
-        model.link_poses(&self.q, &self.sph, &mut self.poses);
+        if self.work_current {
+            self.poses.copy_from_slice(&self.tposes);
+        } else {
+            model.link_poses(&self.q, &self.sph, &mut self.poses);
+        }
     }
 
     fn coord_scale(&self, model: &KinematicModel, c: usize) -> Real {
@@ -408,8 +419,11 @@ impl PositionSolver {
     fn iterate(&mut self, model: &KinematicModel) -> (bool, Real, usize) {
         let m = 6 * model.closures().len();
         let nf = self.free.len();
-        model.link_poses(&self.wq, &self.wsph, &mut self.tposes);
-        residual_into(model, &self.wq, &self.wsph, &self.tposes, &mut self.r);
+        if !self.work_current {
+            model.link_poses(&self.wq, &self.wsph, &mut self.tposes);
+            residual_into(model, &self.wq, &self.wsph, &self.tposes, &mut self.r);
+            self.work_current = true;
+        }
         let mut res = norm(&self.r);
         let fine = self.opts.tol * 1e-3;
         let mut lambda: Real = 1e-9;
@@ -460,11 +474,14 @@ impl PositionSolver {
                     std::mem::swap(&mut self.wq, &mut self.tq);
                     std::mem::swap(&mut self.wsph, &mut self.tsph);
                     std::mem::swap(&mut self.r, &mut self.tr);
+                    self.work_current = true;
                     res = tres;
                     lambda = (lambda * 0.1).max(1e-12);
                     accepted = true;
                     break;
                 }
+                // tposes holds the rejected trial's poses now.
+                self.work_current = false;
                 lambda *= 10.0;
             }
             if !accepted {

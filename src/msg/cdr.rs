@@ -39,8 +39,41 @@ impl<'a> CdrWriter<'a> {
     /// Pads with zeros to a multiple of `n` (a power of two) from the body's start.
     #[inline]
     pub fn align(&mut self, n: usize) {
-        let pad = (n - (self.buf.len() - self.origin) % n) % n;
-        self.buf.resize(self.buf.len() + pad, 0);
+        debug_assert!(n.is_power_of_two() && n <= 8);
+        let pad = (self.origin.wrapping_sub(self.buf.len())) & (n - 1);
+        if pad != 0 {
+            self.buf.extend_from_slice(&[0; 8][..pad]);
+        }
+    }
+
+    /// `N` `float64`s in a row (a Point, a Vector3, a Quaternion), aligned once.
+    #[inline]
+    pub fn f64s<const N: usize>(&mut self, v: [f64; N]) {
+        self.align(8);
+        self.buf.reserve(8 * N);
+        for x in v {
+            self.buf.extend_from_slice(&x.to_le_bytes());
+        }
+    }
+
+    /// `N` `float32`s in a row (a ColorRGBA), aligned once.
+    #[inline]
+    pub fn f32s<const N: usize>(&mut self, v: [f32; N]) {
+        self.align(4);
+        self.buf.reserve(4 * N);
+        for x in v {
+            self.buf.extend_from_slice(&x.to_le_bytes());
+        }
+    }
+
+    /// Two 32-bit words in a row (a Time or Duration: sec, nanosec), aligned once.
+    #[inline]
+    pub fn words(&mut self, a: [u8; 4], b: [u8; 4]) {
+        self.align(4);
+        let mut both = [0; 8];
+        both[..4].copy_from_slice(&a);
+        both[4..].copy_from_slice(&b);
+        self.buf.extend_from_slice(&both);
     }
 
     /// An octet (also `bool`, `char` and `byte` of IDL).
@@ -155,20 +188,21 @@ pub trait CdrEncode {
 }
 
 impl CdrEncode for Time {
+    #[inline]
     fn encode(&self, w: &mut CdrWriter) {
-        w.i32(self.sec);
-        w.u32(self.nanosec);
+        w.words(self.sec.to_le_bytes(), self.nanosec.to_le_bytes());
     }
 }
 
 impl CdrEncode for Duration {
+    #[inline]
     fn encode(&self, w: &mut CdrWriter) {
-        w.i32(self.sec);
-        w.u32(self.nanosec);
+        w.words(self.sec.to_le_bytes(), self.nanosec.to_le_bytes());
     }
 }
 
 impl CdrEncode for Header {
+    #[inline]
     fn encode(&self, w: &mut CdrWriter) {
         self.stamp.encode(w);
         w.str(&self.frame_id);
@@ -176,31 +210,28 @@ impl CdrEncode for Header {
 }
 
 impl CdrEncode for Point {
+    #[inline]
     fn encode(&self, w: &mut CdrWriter) {
-        w.f64(self.x);
-        w.f64(self.y);
-        w.f64(self.z);
+        w.f64s([self.x, self.y, self.z]);
     }
 }
 
 impl CdrEncode for Vector3 {
+    #[inline]
     fn encode(&self, w: &mut CdrWriter) {
-        w.f64(self.x);
-        w.f64(self.y);
-        w.f64(self.z);
+        w.f64s([self.x, self.y, self.z]);
     }
 }
 
 impl CdrEncode for Quaternion {
+    #[inline]
     fn encode(&self, w: &mut CdrWriter) {
-        w.f64(self.x);
-        w.f64(self.y);
-        w.f64(self.z);
-        w.f64(self.w);
+        w.f64s([self.x, self.y, self.z, self.w]);
     }
 }
 
 impl CdrEncode for Pose {
+    #[inline]
     fn encode(&self, w: &mut CdrWriter) {
         self.position.encode(w);
         self.orientation.encode(w);
@@ -208,11 +239,9 @@ impl CdrEncode for Pose {
 }
 
 impl CdrEncode for ColorRGBA {
+    #[inline]
     fn encode(&self, w: &mut CdrWriter) {
-        w.f32(self.r);
-        w.f32(self.g);
-        w.f32(self.b);
-        w.f32(self.a);
+        w.f32s([self.r, self.g, self.b, self.a]);
     }
 }
 
