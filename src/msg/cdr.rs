@@ -40,9 +40,12 @@ impl<'a> CdrWriter<'a> {
     #[inline]
     pub fn align(&mut self, n: usize) {
         debug_assert!(n.is_power_of_two() && n <= 8);
-        let pad = (self.origin.wrapping_sub(self.buf.len())) & (n - 1);
+        let len = self.buf.len();
+        let pad = self.origin.wrapping_sub(len) & (n - 1);
         if pad != 0 {
-            self.buf.extend_from_slice(&[0; 8][..pad]);
+            // A fixed 8-byte store, then cut back: no memset call for 1..7 bytes.
+            self.buf.extend_from_slice(&[0; 8]);
+            self.buf.truncate(len + pad);
         }
     }
 
