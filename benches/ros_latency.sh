@@ -17,7 +17,7 @@
 # - 100 Hz, interleaved: AXODE_BENCH_ROUNDS100 rounds (default 60) of 20 unmeasured and
 #   AXODE_BENCH_N100 measured inputs (default 200, 2 s) per node, the three nodes driven at
 #   once, their inputs staggered by a third of the period (3.3 ms, longer than nearly every
-#   reply), so that the machine's drifts and stalls fall on neighbouring samples of all
+#   reply; which node comes first rotates from round to round), so that the machine's drifts and stalls fall on neighbouring samples of all
 #   three alike (this VM's speed drifts by half within minutes);
 # - 1 kHz, sequential: interleaved inputs would overlap the others' replies, so each round
 #   drives the nodes one at a time, the order rotating: AXODE_BENCH_ROUNDS1000 rounds

@@ -560,10 +560,11 @@ def run_interleave(args):
     coalesced = {name: 0 for name, _ in targets}
     t0 = time.monotonic()
     for r in range(a.rounds):
-        # Interleaved: every node at once. Sequential: each alone in turn, the order
-        # rotating from one round to the next.
+        # Interleaved: every node at once, which one comes first in the period rotating
+        # from one round to the next. Sequential: each alone in turn, the order rotating.
         k = r % len(targets)
-        groups = [targets] if not a.sequential else [[t] for t in targets[k:] + targets[:k]]
+        rotated = targets[k:] + targets[:k]
+        groups = [rotated] if not a.sequential else [[t] for t in rotated]
         for group in groups:
             ps = [p for _, p in group]
             if a.round_warmup:
