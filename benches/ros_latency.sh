@@ -14,14 +14,14 @@
 # participant. Each is first driven for AXODE_BENCH_WARMUP_S seconds (default 8) to its
 # steady state (RustDDS keeps every sample for 6 s before its first cache cleaning, so its
 # heap grows, with page faults, during the first seconds). Then come the measured rounds:
-# - 100 Hz, interleaved: AXODE_BENCH_ROUNDS100 rounds (default 60) of 20 unmeasured and
+# - 100 Hz, interleaved: AXODE_BENCH_ROUNDS100 rounds (default 120) of 20 unmeasured and
 #   AXODE_BENCH_N100 measured inputs (default 200, 2 s) per node, the three nodes driven at
 #   once, their inputs staggered by a third of the period (3.3 ms, longer than nearly every
 #   reply; which node comes first rotates from round to round), so that the machine's drifts and stalls fall on neighbouring samples of all
 #   three alike (this VM's speed drifts by half within minutes);
 # - 1 kHz, sequential: interleaved inputs would overlap the others' replies, so each round
 #   drives the nodes one at a time, the order rotating: AXODE_BENCH_ROUNDS1000 rounds
-#   (default 150) of 20 unmeasured and AXODE_BENCH_N1000 measured inputs (default 200).
+#   (default 200) of 20 unmeasured and AXODE_BENCH_N1000 measured inputs (default 200).
 # The summary pools the samples of every round and gives the p99 relative to the relay's
 # with a 90% interval from a paired two-stage bootstrap (AXODE_BENCH_BOOTSTRAP replicates,
 # default 400: rounds resampled, the same rounds for every mode, then the samples within
@@ -32,18 +32,19 @@
 # the reader -> every output published (the DDS receive before and the send after are not
 # in it); its parts (analysis, markers encoded, markers handed to the writer) follow the
 # table.
-#   benches/ros_latency.sh [URDF]        (default urdf/fourbar.urdf; release build)
-# Needs the venv of tests/run (.venv with cyclonedds). Loopback only. About 6 minutes.
+#   benches/ros_latency.sh [URDF]        (default urdf/fourbar.urdf; deploy build)
+# Needs the venv of tests/run (.venv with cyclonedds). Loopback only. About 9 minutes (and the deploy build).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 urdf="${1:-urdf/fourbar.urdf}"
 py="${AXODE_PYTHON:-.venv/bin/python}"
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
-# AXODE_NODE_BIN=PATH skips the build and measures that binary (e.g. a debug build).
+# The deploy profile (release + fat LTO, Cargo.toml). AXODE_NODE_BIN=PATH skips the build
+# and measures that binary (e.g. target/release/axode_node).
 if [ -z "${AXODE_NODE_BIN:-}" ]; then
-  cargo build --release --quiet --bin axode_node
+  cargo build --profile deploy --quiet --bin axode_node
 fi
-bin="${AXODE_NODE_BIN:-target/release/axode_node}"
+bin="${AXODE_NODE_BIN:-${CARGO_TARGET_DIR:-target}/deploy/axode_node}"
 joint="${AXODE_BENCH_JOINT:-crank_joint}"
 warmup_s="${AXODE_BENCH_WARMUP_S:-8}"
 modes=(relay replay node)
@@ -73,8 +74,8 @@ start_node() { # mode domain log
 echo "axode_node latency ($bin), $urdf, $(nproc) cores, $(date -u +%Y-%m-%dT%H:%MZ)," \
      "a ${warmup_s} s warm-up per rate"
 d=150
-for spec in "100 ${AXODE_BENCH_N100:-200} ${AXODE_BENCH_ROUNDS100:-60}" \
-            "1000 ${AXODE_BENCH_N1000:-200} ${AXODE_BENCH_ROUNDS1000:-150} --sequential"; do
+for spec in "100 ${AXODE_BENCH_N100:-200} ${AXODE_BENCH_ROUNDS100:-120}" \
+            "1000 ${AXODE_BENCH_N1000:-200} ${AXODE_BENCH_ROUNDS1000:-200} --sequential"; do
   set -- $spec
   rate=$1 count=$2 rounds=$3 how=${4:-}
   d=$((d + 1))
