@@ -31,7 +31,7 @@
 # each node's own share over its whole run, from its exit summary: JointState taken from
 # the reader -> every output published (the DDS receive before and the send after are not
 # in it); its parts (analysis, markers encoded, markers handed to the writer) follow the
-# table.
+# table, and the node's p99 relative to the replay's (what the computation alone adds).
 #   benches/ros_latency.sh [URDF]        (default urdf/fourbar.urdf; deploy build)
 # Needs the venv of tests/run (.venv with cyclonedds). Loopback only. About 9 minutes (and the deploy build).
 set -euo pipefail
@@ -106,6 +106,7 @@ modes = ("relay", "replay", "node")
 print()
 print("| rate | mode | samples (coalesced, unanswered) | median | p99 | p99 vs relay | 90% interval | max | node work median / p99 |")
 print("|---|---|---|---|---|---|---|---|---|")
+computation = []
 for rate in (100, 1000):
     try:
         samples = json.load(open(f"{work}/samples-{rate}.json"))
@@ -139,6 +140,15 @@ for rate in (100, 1000):
         print("| %d Hz | %s | %d (%d, %d) | %.3f ms | %.3f ms | %s | %s | %.2f ms | %s |" % (
             rate, m, len(pooled), info.get("coalesced", 0), info["unanswered"], np.median(pooled), p99, rel, ci,
             pooled.max(), work_s))
+    # What the computation alone adds: the node against the replay (the same DDS path and
+    # messages, nothing computed), from the same bootstrap replicates.
+    p99_replay = np.quantile(np.concatenate(rounds["replay"]), 0.99)
+    p99_node = np.quantile(np.concatenate(rounds["node"]), 0.99)
+    lo, hi = np.quantile(boot["node"] / boot["replay"], [0.05, 0.95])
+    computation.append("- %d Hz: node p99 vs replay %+.1f%% (90%% interval %+.1f%% .. %+.1f%%)" % (
+        rate, 100 * (p99_node / p99_replay - 1), 100 * (lo - 1), 100 * (hi - 1)))
+print()
+print("\n".join(computation))
 # The parts of the node's work (exit summaries): analysis, markers encoded, published.
 print()
 for rate in (100, 1000):
