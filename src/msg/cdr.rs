@@ -69,6 +69,13 @@ impl<'a> CdrWriter<'a> {
         }
     }
 
+    /// Bytes appended as they are: an encoding of fields prepared beforehand, which the
+    /// caller writes at the alignment it was prepared for.
+    #[inline]
+    pub fn raw(&mut self, bytes: &[u8]) {
+        self.buf.extend_from_slice(bytes);
+    }
+
     /// Two 32-bit words in a row (a Time or Duration: sec, nanosec), aligned once.
     #[inline]
     pub fn words(&mut self, a: [u8; 4], b: [u8; 4]) {

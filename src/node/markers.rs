@@ -16,8 +16,8 @@ use super::params::MarkerStyle;
 use crate::isa::Isa;
 use crate::math::{Real, Vec3};
 use crate::msg::cdr::{CdrEncode, Encoded};
-use crate::msg::geometry::{Point, Quaternion, Vector3};
-use crate::msg::std::{ColorRGBA, Duration, Header, Time};
+use crate::msg::geometry::{Point, Vector3};
+use crate::msg::std::{ColorRGBA, Header, Time};
 use crate::msg::visualization::{Marker, MarkerArray};
 use std::collections::BTreeMap;
 use std::fmt::Write;
@@ -105,6 +105,50 @@ impl Label {
         }
     }
 }
+
+/// The CDR of `pose.orientation` left at its default (x, y, z = 0, w = 1), at an 8-aligned
+/// offset.
+const IDENTITY_ORIENTATION: [u8; 32] = {
+    let mut b = [0u8; 32];
+    let w = 1.0f64.to_le_bytes();
+    let mut i = 0;
+    while i < 8 {
+        b[24 + i] = w[i];
+        i += 1;
+    }
+    b
+};
+
+/// The CDR of a Marker's defaults from `lifetime` (0 s) and `frame_locked` (false) up to
+/// the `points` count, from a 4-aligned offset: 8 + 1 bytes, then 3 of padding.
+const LIFETIME_TO_POINTS: [u8; 12] = [0; 12];
+
+/// The CDR of a Marker's defaults from `colors` to `uv_coordinates`, from a 4-aligned
+/// offset: colors (count 0), texture_resource (""), texture (header: stamp 0, frame_id
+/// ""; format ""; data count 0), uv_coordinates (count 0), with their padding.
+const COLORS_TO_UV: [u8; 44] = [
+    0, 0, 0, 0, // colors: 0
+    1, 0, 0, 0, 0, // texture_resource: "" (length 1, the NUL)
+    0, 0, 0, // padding
+    0, 0, 0, 0, 0, 0, 0, 0, // texture.header.stamp
+    1, 0, 0, 0, 0, // texture.header.frame_id: ""
+    0, 0, 0, // padding
+    1, 0, 0, 0, 0, // texture.format: ""
+    0, 0, 0, // padding
+    0, 0, 0, 0, // texture.data: 0
+    0, 0, 0, 0, // uv_coordinates: 0
+];
+
+/// The CDR of a Marker's defaults after `text`, from a 4-aligned offset: mesh_resource
+/// (""), mesh_file (filename "", data count 0), mesh_use_embedded_materials (false).
+const MESH_TO_END: [u8; 21] = [
+    1, 0, 0, 0, 0, // mesh_resource: ""
+    0, 0, 0, // padding
+    1, 0, 0, 0, 0, // mesh_file.filename: ""
+    0, 0, 0, // padding
+    0, 0, 0, 0, // mesh_file.data: 0
+    0, // mesh_use_embedded_materials: false
+];
 
 /// One marker as a build decides it: the fields this module sets. Every other field of
 /// `visualization_msgs/Marker` keeps its default (identity orientation, no lifetime,
@@ -300,7 +344,6 @@ impl MarkerBuilder {
         self.plan(engine);
         let mut w = out.rewrite();
         w.u32((self.deletions.len() + self.drafts.len()) as u32);
-        let origin = Quaternion::default();
         self.stamp_offsets.clear();
         for d in self.deletions.iter().chain(&self.drafts) {
             let ns = match d.ns {
@@ -319,26 +362,23 @@ impl MarkerBuilder {
             w.i32(d.type_);
             w.i32(d.action);
             d.position.encode(&mut w);
-            origin.encode(&mut w);
+            // The runs of default fields are written as prepared bytes (see the
+            // constants), each at the alignment it starts at.
+            w.raw(&IDENTITY_ORIENTATION); // 8-aligned, after the position
             d.scale.encode(&mut w);
             d.color.encode(&mut w);
-            Duration::default().encode(&mut w); // lifetime
-            w.bool(false); // frame_locked
-            w.seq(d.points());
-            w.u32(0); // colors
-            w.str(""); // texture_resource
-            Header::default().encode(&mut w); // texture: header, format, data
-            w.str("");
-            w.u32(0);
-            w.u32(0); // uv_coordinates
+            w.raw(&LIFETIME_TO_POINTS); // 4-aligned, after the colour
+            w.u32(d.n_points.into());
+            for p in d.points() {
+                p.encode(&mut w);
+            }
+            w.raw(&COLORS_TO_UV); // 4-aligned, after the points or their count
             match d.label {
                 Some(label) => w.str_fmt(|t| label.write(t, ns)),
                 None => w.str(""),
             }
-            w.str(""); // mesh_resource
-            w.str(""); // mesh_file: filename, data
-            w.u32(0);
-            w.bool(false); // mesh_use_embedded_materials
+            w.align(4);
+            w.raw(&MESH_TO_END);
         }
         self.encoded_len = w.offset();
     }
