@@ -108,16 +108,12 @@ impl Label {
 
 /// The CDR of `pose.orientation` left at its default (x, y, z = 0, w = 1), at an 8-aligned
 /// offset.
-const IDENTITY_ORIENTATION: [u8; 32] = {
-    let mut b = [0u8; 32];
-    let w = 1.0f64.to_le_bytes();
-    let mut i = 0;
-    while i < 8 {
-        b[24 + i] = w[i];
-        i += 1;
-    }
-    b
-};
+const IDENTITY_ORIENTATION: [u8; 32] = [
+    0, 0, 0, 0, 0, 0, 0, 0, // x: 0.0
+    0, 0, 0, 0, 0, 0, 0, 0, // y: 0.0
+    0, 0, 0, 0, 0, 0, 0, 0, // z: 0.0
+    0, 0, 0, 0, 0, 0, 0xf0, 0x3f, // w: 1.0 (0x3ff0000000000000, little endian)
+];
 
 /// The CDR of a Marker's defaults from `lifetime` (0 s) and `frame_locked` (false) up to
 /// the `points` count, from a 4-aligned offset: 8 + 1 bytes, then 3 of padding.
