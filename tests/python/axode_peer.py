@@ -6,8 +6,6 @@ node publishes (markers, axes, twists). Loopback only.
 
     axode_peer.py script < SPEC.json        run steps, print a JSON report
     axode_peer.py bench --rate HZ --count N [--decode] [--samples-out FILE]   latency, JSON report
-    axode_peer.py rounds --rate HZ --target NAME=DOMAIN... --rounds R --count N --samples-out FILE
-                                            latency rounds against several nodes, one at a time
     axode_peer.py interleave --rate HZ --target NAME=NAMESPACE... --rounds R --count N --samples-out FILE
               [--sequential]                latency against several nodes in one domain,
                                             driven at once (their inputs interleaved in
@@ -132,8 +130,11 @@ class Peer:
     def pump(self, timeout):
         """Waits up to timeout seconds for data and takes everything."""
         self.ws.wait(duration(microseconds=max(1, int(timeout * 1e6))))
+        return self.take_all(time.monotonic())
+
+    def take_all(self, now):
+        """Takes everything the readers hold, noting `now` as its arrival."""
         got = 0
-        now = time.monotonic()
         for key, r in self.readers.items():
             if key == "markers" and self.raw_markers:
                 got += self._take_raw_markers(r, now)
@@ -320,42 +321,6 @@ def discover(peer, joint, timeout=30.0):
     return bool(peer.arrival["markers"])
 
 
-def drive(peer, rate, count, sec, joint, drain=2.0):
-    """Publishes `count` JointStates at `rate` Hz, stamped (sec, i), taking the replies in
-    between; returns the latency of each (ms, publication -> arrival of the marker array
-    carrying its stamp; None if none came within `drain` s of the last)."""
-    sent = {}
-    period = 1.0 / rate
-    # No garbage collection while measuring: a pause of the peer's own Python is not the
-    # node's latency (collected after, outside the timing).
-    gc_was_enabled = gc.isenabled()
-    gc.disable()
-    t_next = time.monotonic()
-    for i in range(count):
-        st = (sec, i)
-        while True:
-            now = time.monotonic()
-            if now >= t_next:
-                break
-            peer.pump(min(t_next - now, 0.001))
-        sent[st] = time.monotonic()
-        peer.publish({"stamp": list(st), "name": [joint], "position": [0.3 + 1e-4 * (i % 1000)]})
-        t_next += period
-        peer.pump(0.0)
-    arrival = peer.arrival["markers"]
-    end = time.monotonic() + drain
-    while time.monotonic() < end:
-        if peer.pump(0.05) == 0 and all(s in arrival for s in sent):
-            break
-    lat = [(arrival[st] - sent[st]) * 1e3 if st in arrival else None for st in sent]
-    for st in sent:
-        arrival.pop(st, None)
-    if gc_was_enabled:
-        gc.enable()
-    gc.collect()
-    return lat
-
-
 def quantile(sorted_lat, f):
     return sorted_lat[min(len(sorted_lat) - 1, int(round((len(sorted_lat) - 1) * f)))] if sorted_lat else None
 
@@ -381,8 +346,8 @@ def run_bench(args):
     if not discover(peer, a.joint):
         return {"ok": False, "errors": ["no reply from the node"]}
     if a.warmup:
-        drive(peer, a.rate, a.warmup, 2, a.joint)
-    got = drive(peer, a.rate, a.count, 3, a.joint)
+        drive_interleaved([peer], peer.ws, a.rate, a.warmup, 2, a.joint)
+    got = drive_interleaved([peer], peer.ws, a.rate, a.count, 3, a.joint)[0]
     lat = [x for x in got if x is not None]
     if a.samples_out:
         with open(a.samples_out, "w") as f:
@@ -391,61 +356,6 @@ def run_bench(args):
     return {"ok": True, "rate": a.rate, "sent": a.count, "received": len(lat),
             "median_ms": quantile(lat, 0.5), "p99_ms": quantile(lat, 0.99),
             "max_ms": lat[-1] if lat else None}
-
-
-def run_rounds(args):
-    """Interleaved rounds against several nodes at once, each in its own ROS domain (e.g.
-    the relay, the replay and the node), from one peer process: each node is first driven
-    at `rate` for `warmup_s` seconds (to its steady state: RustDDS, for one, keeps every
-    sample for 6 s before its first cache cleaning), then every round drives each node in
-    turn (the order rotates from one round to the next) with `round_warmup` unmeasured
-    inputs and `count` measured ones. A drift of the machine's speed then falls on every
-    node alike. Writes {target: [[latency ms, ...] per round]} to `samples_out`."""
-    import argparse
-
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--rate", type=float, required=True)
-    ap.add_argument("--target", action="append", required=True, metavar="NAME=DOMAIN",
-                    help="a node to drive: a name and its ROS_DOMAIN_ID (repeatable)")
-    ap.add_argument("--rounds", type=int, required=True)
-    ap.add_argument("--count", type=int, required=True)
-    ap.add_argument("--round-warmup", type=int, default=50)
-    ap.add_argument("--warmup-s", type=float, default=8.0)
-    ap.add_argument("--node", default="/axode")
-    ap.add_argument("--joint", default="crank_joint")
-    ap.add_argument("--samples-out", metavar="FILE", required=True)
-    a = ap.parse_args(args)
-    targets = []
-    for t in a.target:
-        name, _, dom = t.partition("=")
-        targets.append((name, Peer(a.node, axes=False, raw_markers=True, domain=int(dom))))
-    for name, peer in targets:
-        if not discover(peer, a.joint):
-            return {"ok": False, "errors": [f"no reply from {name}"]}
-    for name, peer in targets:
-        drive(peer, a.rate, max(1, int(a.rate * a.warmup_s)), 2, a.joint)
-    samples = {name: [] for name, _ in targets}
-    lost = {name: 0 for name, _ in targets}
-    t0 = time.monotonic()
-    for r in range(a.rounds):
-        k = r % len(targets)
-        for name, peer in targets[k:] + targets[:k]:
-            if a.round_warmup:
-                drive(peer, a.rate, a.round_warmup, 10 + 2 * r, a.joint, drain=0.2)
-            got = drive(peer, a.rate, a.count, 11 + 2 * r, a.joint)
-            samples[name].append([x for x in got if x is not None])
-            lost[name] += sum(x is None for x in got)
-        print(f"round {r + 1}/{a.rounds} done ({time.monotonic() - t0:.0f} s)", file=sys.stderr,
-              flush=True)
-    with open(a.samples_out, "w") as f:
-        json.dump(samples, f)
-    out = {"ok": True, "rate": a.rate, "rounds": a.rounds, "count": a.count, "modes": {}}
-    for name, rounds in samples.items():
-        lat = sorted(x for rr in rounds for x in rr)
-        out["modes"][name] = {"received": len(lat), "unanswered": lost[name],
-                              "median_ms": quantile(lat, 0.5), "p99_ms": quantile(lat, 0.99),
-                              "max_ms": lat[-1] if lat else None}
-    return out
 
 
 def drive_interleaved(peers, ws, rate, count, sec, joint, drain=2.0):
@@ -463,7 +373,7 @@ def drive_interleaved(peers, ws, rate, count, sec, joint, drain=2.0):
     def pump(timeout):
         ws.wait(duration(microseconds=max(1, int(timeout * 1e6))))
         now = time.monotonic()
-        return sum(p._take_raw_markers(p.readers["markers"], now) for p in peers)
+        return sum(p.take_all(now) for p in peers)
 
     t0 = time.monotonic() + 0.01
     for i in range(count):
@@ -523,8 +433,8 @@ def run_interleave(args):
     `rounds` rounds of `round_warmup` unmeasured and `count` measured inputs per node.
     Every node's samples of a round come from the same seconds, so a drift or stall of the
     machine falls on all of them alike. With `sequential`, each round drives the nodes
-    one at a time instead (rotating order), as `rounds` does. Writes {target: [[latency ms, ...] per round]} to
-    `samples_out` (the same layout as `rounds`)."""
+    one at a time instead (rotating order). Writes {target: [[latency ms, ...] per round]} to
+    `samples_out`."""
     import argparse
 
     ap = argparse.ArgumentParser()
@@ -590,15 +500,13 @@ def run_interleave(args):
 
 
 def main():
-    if len(sys.argv) < 2 or sys.argv[1] not in ("script", "bench", "rounds", "interleave"):
+    if len(sys.argv) < 2 or sys.argv[1] not in ("script", "bench", "interleave"):
         print(__doc__, file=sys.stderr)
         return 2
     if sys.argv[1] == "script":
         report = run_script(json.load(sys.stdin))
     elif sys.argv[1] == "bench":
         report = run_bench(sys.argv[2:])
-    elif sys.argv[1] == "rounds":
-        report = run_rounds(sys.argv[2:])
     else:
         report = run_interleave(sys.argv[2:])
     json.dump(report, sys.stdout)
