@@ -7,64 +7,35 @@
 //! Run: `cargo bench --bench node_update` (feature `ros`, on by default).
 
 use axode::msg::cdr::Encoded;
-use axode::msg::sensor::JointState;
-use axode::msg::std::{Header, Time};
+use axode::msg::std::Header;
 use axode::msg::visualization::MarkerArray;
 use axode::msg::{to_cdr, Shared};
-use axode::node::engine::Engine;
 use axode::node::markers::MarkerBuilder;
 use axode::node::params::{defaults, NodeParams};
 use criterion::{criterion_group, criterion_main, Criterion};
+
+mod common;
 use std::hint::black_box;
-use std::path::PathBuf;
 
 fn bench(c: &mut Criterion) {
     let p = NodeParams::from_params(&defaults()).unwrap();
     let mut group = c.benchmark_group("node_update");
-    for (file, crank, range) in [
-        ("fourbar.urdf", "crank_joint", 0.5),
-        ("planar_single_flyer.urdf", "J12", 0.05),
-    ] {
-        let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-            .join("urdf")
-            .join(file);
-        let model = axode::urdf::load_file(&path).unwrap();
-        let mut engine = Engine::new(model, &p.base_frame, &p.pairs).unwrap();
+    for (file, crank, range) in common::MECHANISMS {
+        let mut engine = common::engine(file, &p);
         let mut builder = MarkerBuilder::new(p.marker.clone());
-        // Oscillate within +-range so every step is a small step on one branch.
-        let mut angle = 0.0_f64;
-        let mut dir = 1.0;
-        let mut js = JointState {
-            header: Header {
-                stamp: Time { sec: 1, nanosec: 0 },
-                frame_id: String::new(),
-            },
-            name: vec![crank.to_string()],
-            position: vec![0.0],
-            ..Default::default()
-        };
-        let mut next = move |js: &mut JointState| {
-            if angle.abs() > range {
-                dir = -dir;
-            }
-            angle += 0.01 * dir;
-            js.position[0] = angle;
-            js.header.stamp.nanosec = (js.header.stamp.nanosec + 1) % 1_000_000_000;
-        };
+        let mut input = common::Input::new(crank, range);
         let name = file.trim_end_matches(".urdf");
         // A computed instant, whichever cases a filter selects.
-        next(&mut js);
-        engine.ingest(&js).unwrap();
+        engine.ingest(input.next()).unwrap();
         engine.compute().unwrap();
         group.bench_function(format!("{name}/ingest+compute"), |b| {
             b.iter(|| {
-                next(&mut js);
-                engine.ingest(black_box(&js)).unwrap();
+                engine.ingest(black_box(input.next())).unwrap();
                 black_box(engine.compute().unwrap());
             })
         });
         let header = Header {
-            stamp: js.header.stamp,
+            stamp: input.last().header.stamp,
             frame_id: engine.base_frame().to_string(),
         };
         group.bench_function(format!("{name}/markers build"), |b| {
@@ -116,8 +87,7 @@ fn bench(c: &mut Criterion) {
         });
         group.bench_function(format!("{name}/full update"), |b| {
             b.iter(|| {
-                next(&mut js);
-                engine.ingest(&js).unwrap();
+                engine.ingest(input.next()).unwrap();
                 let c = engine.compute().unwrap();
                 builder.encode_into(&engine, &header, cdr.reuse());
                 black_box(to_cdr(&cdr).unwrap());

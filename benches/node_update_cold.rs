@@ -9,15 +9,14 @@
 //! Run: `cargo bench --bench node_update_cold` (feature `ros`, on by default).
 
 use axode::msg::cdr::Encoded;
-use axode::msg::sensor::JointState;
-use axode::msg::std::{Header, Time};
+use axode::msg::std::Header;
 use axode::msg::visualization::MarkerArray;
-use axode::node::engine::Engine;
 use axode::node::markers::MarkerBuilder;
 use axode::node::params::{defaults, NodeParams};
 use std::hint::black_box;
-use std::path::PathBuf;
 use std::time::{Duration, Instant};
+
+mod common;
 
 const UPDATES: usize = 4000;
 
@@ -41,47 +40,26 @@ fn main() {
         "{:<34} {:>16} {:>18} {:>18}",
         "median / p99 µs", "warm", "data cold", "data+code cold"
     );
-    for (file, crank, range) in [
-        ("fourbar.urdf", "crank_joint", 0.5),
-        ("planar_single_flyer.urdf", "J12", 0.05),
-    ] {
+    let other = common::urdf("planar_single_flyer.urdf");
+    for (file, crank, range) in common::MECHANISMS {
         let name = file.trim_end_matches(".urdf");
         if filter.as_deref().is_some_and(|f| !name.contains(f)) {
             continue;
         }
-        let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-            .join("urdf")
-            .join(file);
-        let model = axode::urdf::load_file(&path).unwrap();
-        let other = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("urdf/planar_single_flyer.urdf");
-        let mut engine = Engine::new(model, &p.base_frame, &p.pairs).unwrap();
+        let mut engine = common::engine(file, &p);
         let mut builder = MarkerBuilder::new(p.marker.clone());
         let mut out = Encoded::<MarkerArray>::default();
-        let mut js = JointState {
-            header: Header {
-                stamp: Time { sec: 1, nanosec: 0 },
-                frame_id: String::new(),
-            },
-            name: vec![crank.to_string()],
-            position: vec![0.0],
-            ..Default::default()
-        };
+        let mut input = common::Input::new(crank, range);
         let header = Header {
-            stamp: js.header.stamp,
+            stamp: input.last().header.stamp,
             frame_id: engine.base_frame().to_string(),
         };
-        let mut angle = 0.0_f64;
-        let mut dir = 1.0;
         let mut row = Vec::new();
         for cold in [0, 1, 2] {
             let mut analysis = Vec::with_capacity(UPDATES);
             let mut encoding = Vec::with_capacity(UPDATES);
             for i in 0..UPDATES + 100 {
-                if angle.abs() > range {
-                    dir = -dir;
-                }
-                angle += 0.01 * dir;
-                js.position[0] = angle;
+                input.next();
                 if cold >= 1 {
                     // Read-modify-write every cache line of the sweep buffer.
                     for w in sweep.iter_mut().step_by(8) {
@@ -95,7 +73,7 @@ fn main() {
                     black_box(axode::urdf::load_file(&other).unwrap());
                 }
                 let t0 = Instant::now();
-                engine.ingest(black_box(&js)).unwrap();
+                engine.ingest(black_box(input.last())).unwrap();
                 black_box(engine.compute().unwrap());
                 let t1 = Instant::now();
                 builder.encode_into(&engine, &header, &mut out);
@@ -106,29 +84,13 @@ fn main() {
                     encoding.push(t2 - t1);
                 }
             }
-            row.push((quantiles(analysis), quantiles(encoding)));
+            row.push([quantiles(analysis), quantiles(encoding)]);
         }
-        for (part, pick) in [("ingest+compute", 0), ("markers encode_into", 1)] {
-            let q = |c: usize| {
-                let (a, e) = row[c];
-                if pick == 0 {
-                    a
-                } else {
-                    e
-                }
-            };
-            let (wm, wp) = q(0);
-            let (cm, cp) = q(1);
-            let (om, op) = q(2);
+        for (part, k) in [("ingest+compute", 0), ("markers encode_into", 1)] {
+            let [(wm, wp), (cm, cp), (om, op)] = [row[0][k], row[1][k], row[2][k]];
             println!(
-                "{:<34} {:>7.2} / {:>6.2} {:>9.2} / {:>6.2} {:>9.2} / {:>6.2}",
+                "{:<34} {wm:>7.2} / {wp:>6.2} {cm:>9.2} / {cp:>6.2} {om:>9.2} / {op:>6.2}",
                 format!("{name}/{part}"),
-                wm,
-                wp,
-                cm,
-                cp,
-                om,
-                op
             );
         }
     }

@@ -308,9 +308,7 @@ impl PositionSolver {
                 self.wq[c] = v;
             }
             apply_mimic(model, &mut self.wq);
-            model.link_poses(&self.wq, &self.wsph, &mut self.tposes);
-            residual_into(model, &self.wq, &self.wsph, &self.tposes, &mut self.r);
-            self.work_current = true;
+            self.evaluate_work(model);
             report.initial_residual = norm(&self.r);
             report.substeps = 1;
             if report.initial_residual <= self.opts.tol {
@@ -348,9 +346,7 @@ impl PositionSolver {
             apply_mimic(model, &mut self.wq);
             self.work_current = false;
             if s == 1 {
-                model.link_poses(&self.wq, &self.wsph, &mut self.tposes);
-                residual_into(model, &self.wq, &self.wsph, &self.tposes, &mut self.r);
-                self.work_current = true;
+                self.evaluate_work(model);
                 report.initial_residual = norm(&self.r);
             }
             self.iterate_into(model, &mut report)?;
@@ -391,6 +387,14 @@ impl PositionSolver {
         }
     }
 
+    /// The link poses (into `tposes`) and the residual (into `r`) of the work
+    /// configuration (wq, wsph).
+    fn evaluate_work(&mut self, model: &KinematicModel) {
+        model.link_poses(&self.wq, &self.wsph, &mut self.tposes);
+        residual_into(model, &self.wq, &self.wsph, &self.tposes, &mut self.r);
+        self.work_current = true;
+    }
+
     fn commit(&mut self, model: &KinematicModel) {
         self.q.copy_from_slice(&self.wq);
         self.sph.copy_from_slice(&self.wsph);
@@ -420,9 +424,7 @@ impl PositionSolver {
         let m = 6 * model.closures().len();
         let nf = self.free.len();
         if !self.work_current {
-            model.link_poses(&self.wq, &self.wsph, &mut self.tposes);
-            residual_into(model, &self.wq, &self.wsph, &self.tposes, &mut self.r);
-            self.work_current = true;
+            self.evaluate_work(model);
         }
         let mut res = norm(&self.r);
         let fine = self.opts.tol * 1e-3;

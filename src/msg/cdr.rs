@@ -49,7 +49,7 @@ impl<'a> CdrWriter<'a> {
         }
     }
 
-    /// `N` `float64`s in a row (a Point, a Vector3, a Quaternion), aligned once.
+    /// `N` `float64`s in a row (one, or a Point, a Vector3, a Quaternion), aligned once.
     #[inline]
     pub fn f64s<const N: usize>(&mut self, v: [f64; N]) {
         self.align(8);
@@ -59,7 +59,7 @@ impl<'a> CdrWriter<'a> {
         }
     }
 
-    /// `N` `float32`s in a row (a ColorRGBA), aligned once.
+    /// `N` `float32`s in a row (one, or a ColorRGBA, a UVCoordinate), aligned once.
     #[inline]
     pub fn f32s<const N: usize>(&mut self, v: [f32; N]) {
         self.align(4);
@@ -109,20 +109,6 @@ impl<'a> CdrWriter<'a> {
     #[inline]
     pub fn u32(&mut self, v: u32) {
         self.align(4);
-        self.buf.extend_from_slice(&v.to_le_bytes());
-    }
-
-    /// A `float32`.
-    #[inline]
-    pub fn f32(&mut self, v: f32) {
-        self.align(4);
-        self.buf.extend_from_slice(&v.to_le_bytes());
-    }
-
-    /// A `float64`.
-    #[inline]
-    pub fn f64(&mut self, v: f64) {
-        self.align(8);
         self.buf.extend_from_slice(&v.to_le_bytes());
     }
 
@@ -265,8 +251,7 @@ impl CdrEncode for CompressedImage {
 
 impl CdrEncode for UVCoordinate {
     fn encode(&self, w: &mut CdrWriter) {
-        w.f32(self.u);
-        w.f32(self.v);
+        w.f32s([self.u, self.v]);
     }
 }
 
@@ -365,8 +350,7 @@ impl CdrEncode for ScrewAxis {
         w.bool(*has_axis);
         direction.encode(w);
         point.encode(w);
-        w.f64(*pitch);
-        w.f64(*rate);
+        w.f64s([*pitch, *rate]);
         twist.encode(w);
     }
 }

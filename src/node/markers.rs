@@ -364,10 +364,7 @@ impl MarkerBuilder {
             d.scale.encode(&mut w);
             d.color.encode(&mut w);
             w.raw(&LIFETIME_TO_POINTS); // 4-aligned, after the colour
-            w.u32(d.n_points.into());
-            for p in d.points() {
-                p.encode(&mut w);
-            }
+            w.seq(d.points());
             w.raw(&COLORS_TO_UV); // 4-aligned, after the points or their count
             match d.label {
                 Some(label) => w.str_fmt(|t| label.write(t, ns)),

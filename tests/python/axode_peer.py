@@ -347,7 +347,7 @@ def run_bench(args):
         return {"ok": False, "errors": ["no reply from the node"]}
     if a.warmup:
         drive_interleaved([peer], peer.ws, a.rate, a.warmup, 2, a.joint)
-    got = drive_interleaved([peer], peer.ws, a.rate, a.count, 3, a.joint)[0]
+    got, _ = drive_interleaved([peer], peer.ws, a.rate, a.count, 3, a.joint)[0]
     lat = [x for x in got if x is not None]
     if a.samples_out:
         with open(a.samples_out, "w") as f:
@@ -363,7 +363,8 @@ def drive_interleaved(peers, ws, rate, count, sec, joint, drain=2.0):
     within the period (node k's i-th input at t0 + (i + k / n) / rate): a stall of the
     machine falls on neighbouring samples of every node alike. `peers` share one
     participant and `ws` waits on all their marker readers. Returns, per peer, the
-    latency of each input (ms; None if unanswered within `drain` s of the last)."""
+    latency of each input (ms, see `superseded_latencies`; None if unanswered within
+    `drain` s of the last) and how many inputs had no reply of their own (coalesced)."""
     n = len(peers)
     period = 1.0 / rate
     sent = [{} for _ in peers]
@@ -398,8 +399,7 @@ def drive_interleaved(peers, ws, rate, count, sec, joint, drain=2.0):
     out = []
     for peer, ss in zip(peers, sent):
         arrival = peer.arrival["markers"]
-        out.append(superseded_latencies(ss, arrival))
-        peer.last_coalesced = sum(st not in arrival for st in ss)
+        out.append((superseded_latencies(ss, arrival), sum(st not in arrival for st in ss)))
         for st in ss:
             arrival.pop(st, None)
     if gc_was_enabled:
@@ -480,11 +480,10 @@ def run_interleave(args):
             if a.round_warmup:
                 drive_interleaved(ps, ws, a.rate, a.round_warmup, 10 + 2 * r, a.joint, drain=0.2)
             got = drive_interleaved(ps, ws, a.rate, a.count, 11 + 2 * r, a.joint)
-            for (name, _), lat in zip(group, got):
+            for (name, _), (lat, merged) in zip(group, got):
                 samples[name].append([x for x in lat if x is not None])
                 lost[name] += sum(x is None for x in lat)
-            for (name, peer) in group:
-                coalesced[name] += peer.last_coalesced
+                coalesced[name] += merged
         print(f"round {r + 1}/{a.rounds} done ({time.monotonic() - t0:.0f} s)", file=sys.stderr,
               flush=True)
     with open(a.samples_out, "w") as f:
