@@ -12,9 +12,8 @@ fn axode(args: &[&str]) -> Output {
         .expect("run axode")
 }
 
-fn write_tmp(name: &str, text: &str) -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("axode-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+/// `text` written to `name` in `dir`.
+fn write_tmp(dir: &common::TempDir, name: &str, text: &str) -> std::path::PathBuf {
     let p = dir.join(name);
     std::fs::write(&p, text).unwrap();
     p
@@ -112,6 +111,7 @@ fn assert_fails(args: &[&str], needle: &str) {
 
 #[test]
 fn bad_input_names_the_offending_item() {
+    let dir = common::TempDir::new("cli");
     assert_fails(
         &["axes", "/no/such/file.json"],
         "cannot read `/no/such/file.json`",
@@ -147,11 +147,11 @@ fn bad_input_names_the_offending_item() {
         ),
     ];
     for (name, text, needle) in cases {
-        let p = write_tmp(name, &text);
+        let p = write_tmp(&dir, name, &text);
         assert_fails(&["axes", p.to_str().unwrap()], needle);
     }
     // The base case itself is fine (so each failure above is due to its one change).
-    let ok = write_tmp("ok.json", FOUR_BAR);
+    let ok = write_tmp(&dir, "ok.json", FOUR_BAR);
     assert!(axode(&["axes", ok.to_str().unwrap()]).status.success());
 }
 

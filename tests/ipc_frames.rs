@@ -4,22 +4,24 @@
 //! settings. Every test uses its own iceoryx2 root, prefix and service name.
 #![cfg(feature = "ipc")]
 
+mod common;
+
 use axode::frame::{AxisFrame, FrameStamp};
 use axode::ipc::{FramePublisher, FrameSubscriber, IpcConfig, IpcError, SequenceCheck};
 use axode::logger::source::FixtureSource;
 use axode::logger::{Config, Format, LoggerConfig, LoggerThread};
+use common::TempDir;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
 static COUNTER: AtomicU64 = AtomicU64::new(0);
 
-/// A private iceoryx2 root, prefix and service for one test.
-fn private_ipc(tag: &str) -> (IpcConfig, PathBuf) {
+/// A private iceoryx2 root (in a directory removed after the test), prefix and service
+/// for one test.
+fn private_ipc(tag: &str) -> (IpcConfig, TempDir) {
     let k = COUNTER.fetch_add(1, Ordering::Relaxed);
-    let dir = std::env::temp_dir().join(format!("axode_ipc_{}_{}_{k}", tag, std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = TempDir::new(&format!("ipc_{tag}"));
     let cfg = IpcConfig {
         service_name: format!("axode/test/{tag}/{k}"),
         root_path: Some(dir.join("iox").display().to_string()),
@@ -278,14 +280,14 @@ fn separate_process_subscriber_receives_every_frame() {
 }
 
 /// Publishes `n` single-flyer frames `gap` apart to a logger thread with `rotation` and
-/// returns its summary.
+/// returns its summary and the directory holding its files.
 fn record_with_rotation(
     tag: &str,
     rotation: axode::logger::Rotation,
     formats: Vec<Format>,
     n: u64,
     gap: Duration,
-) -> axode::logger::LoggerSummary {
+) -> (axode::logger::LoggerSummary, TempDir) {
     let (cfg, dir) = private_ipc(tag);
     let config = Config {
         ipc: cfg.clone(),
@@ -307,7 +309,7 @@ fn record_with_rotation(
         std::thread::sleep(gap);
     }
     assert_eq!(publisher.stats().undelivered, 0);
-    logger.stop().unwrap()
+    (logger.stop().unwrap(), dir)
 }
 
 #[test]
@@ -316,7 +318,7 @@ fn files_rotate_by_size_and_together_hold_every_message() {
         max_bytes: 400_000,
         max_seconds: 0,
     };
-    let s = record_with_rotation(
+    let (s, _dir) = record_with_rotation(
         "rot_size",
         rotation,
         vec![Format::Mcap],
@@ -344,7 +346,7 @@ fn files_rotate_by_time() {
         max_seconds: 1,
     };
     // 2.6 s of frames: at least three files.
-    let s = record_with_rotation(
+    let (s, _dir) = record_with_rotation(
         "rot_time",
         rotation,
         vec![Format::Rosbag2],

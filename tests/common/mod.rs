@@ -27,3 +27,40 @@ pub fn fixture_files() -> Vec<PathBuf> {
     );
     files
 }
+
+/// A private directory under the system temp dir, removed (with what the test wrote)
+/// when dropped; kept, with its path printed, when the test fails, for a look inside.
+pub struct TempDir(PathBuf);
+
+impl TempDir {
+    /// `$TMPDIR/axode_<tag>_<pid>_<k>`, fresh (a stale one of the same name is removed).
+    pub fn new(tag: &str) -> TempDir {
+        use std::sync::atomic::{AtomicU64, Ordering};
+        static COUNTER: AtomicU64 = AtomicU64::new(0);
+        let k = COUNTER.fetch_add(1, Ordering::Relaxed);
+        let dir = std::env::temp_dir().join(format!("axode_{tag}_{}_{k}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir)
+            .unwrap_or_else(|e| panic!("cannot create {}: {e}", dir.display()));
+        TempDir(dir)
+    }
+
+    pub fn path(&self) -> &std::path::Path {
+        &self.0
+    }
+
+    /// A path inside the directory.
+    pub fn join(&self, name: &str) -> PathBuf {
+        self.0.join(name)
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        if std::thread::panicking() {
+            eprintln!("kept the failed test's files in {}", self.0.display());
+        } else {
+            let _ = std::fs::remove_dir_all(&self.0);
+        }
+    }
+}
