@@ -16,6 +16,10 @@
     max_rate: 100.0
     # sensor_data (best effort, matches every publisher) | reliable
     joint_states_qos: sensor_data
+    # SCHED_FIFO priority of every thread of the node (as `chrt -f`; ros2_control's
+    # controller_manager has the same parameter): 1..99, 0 = normal scheduling. Needs
+    # CAP_SYS_NICE or an rtprio limit; otherwise a warning, and normal scheduling.
+    thread_priority: 0
     marker:
       # Length of each drawn axis segment in metres; 0 = twice the mechanism's size.
       axis_length: 0.0

@@ -24,7 +24,7 @@ use std::sync::mpsc::{channel, Receiver};
 use std::time::Duration;
 
 /// Every parameter of the node.
-const ALL: [&str; 23] = [
+const ALL: [&str; 24] = [
     "base_frame",
     "demo.joint",
     "demo.rate",
@@ -47,10 +47,12 @@ const ALL: [&str; 23] = [
     "pairs",
     "robot_description",
     "robot_description_topic",
+    "thread_priority",
     "urdf_path",
 ];
 
 // rcl_interfaces/msg/ParameterType
+const INTEGER: u64 = 2;
 const DOUBLE: u64 = 3;
 const STRING: u64 = 4;
 const BOOL: u64 = 1;
@@ -305,18 +307,20 @@ fn parameters_are_listed_typed_gettable_and_described() {
     assert_eq!(ty("pairs"), STRING_ARRAY);
     assert_eq!(ty("ipc.enabled"), BOOL);
     assert_eq!(ty("base_frame"), STRING);
+    assert_eq!(ty("thread_priority"), INTEGER);
 
     let d = c.call(
         "describe_parameters",
-        json!({"names": ["joint_states_qos", "ipc.enabled", "max_rate", "pairs"]}),
+        json!({"names": ["joint_states_qos", "ipc.enabled", "max_rate", "pairs", "thread_priority"]}),
     );
     let d = d["descriptors"].as_array().unwrap();
-    assert_eq!(d.len(), 4);
+    assert_eq!(d.len(), 5);
     for (k, name, read_only, ty) in [
         (0, "joint_states_qos", true, STRING),
         (1, "ipc.enabled", true, BOOL),
         (2, "max_rate", false, DOUBLE),
         (3, "pairs", false, STRING_ARRAY),
+        (4, "thread_priority", true, INTEGER),
     ] {
         assert_eq!(d[k]["name"], name);
         assert_eq!(d[k]["read_only"], read_only, "{name}: {}", d[k]);
@@ -324,6 +328,12 @@ fn parameters_are_listed_typed_gettable_and_described() {
         assert!(!d[k]["description"].as_str().unwrap().is_empty());
     }
     assert_eq!(d[3]["dynamic_typing"], true);
+    assert_eq!(
+        d[4]["integer_range"],
+        json!([{"from_value": 0, "to_value": 99, "step": 1}]),
+        "{}",
+        d[4]
+    );
     let err = node.stderr();
     assert!(
         err.contains("parameter services on /robot1/isa/* (service mapping Cyclone"),
@@ -645,4 +655,57 @@ fn enhanced_mapping_answers_a_client_without_related_sample_identity() {
     );
     assert!(err.contains("parameter set: max_rate = 50.0"), "{err}");
     assert!(err.contains("refused to set max_rate: "), "{err}");
+}
+
+/// The scheduling policy (0 SCHED_OTHER, 1 SCHED_FIFO) and RT priority of every thread of
+/// process `pid`: fields 41 and 40 of /proc/PID/task/TID/stat (counted after the command
+/// name in parentheses, which may hold spaces).
+fn sched_of_threads(pid: u32) -> Vec<(String, u32, u32)> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir(format!("/proc/{pid}/task")).unwrap() {
+        let dir = e.unwrap().path();
+        let Ok(stat) = std::fs::read_to_string(dir.join("stat")) else {
+            continue; // the thread ended meanwhile
+        };
+        let (head, rest) = stat.rsplit_once(')').unwrap();
+        let name = head.split_once('(').unwrap().1.to_string();
+        let f: Vec<&str> = rest.split_whitespace().collect();
+        // rest starts with field 3 (state).
+        out.push((name, f[41 - 3].parse().unwrap(), f[40 - 3].parse().unwrap()));
+    }
+    out
+}
+
+/// `thread_priority` puts every thread of the node (main loop, RustDDS, spinner) on
+/// SCHED_FIFO at that priority, as `chrt -f` would; where the machine does not permit it
+/// (no CAP_SYS_NICE, no rtprio limit) the node says so and runs them all normally.
+#[test]
+fn thread_priority_runs_every_thread_of_the_node_sched_fifo() {
+    let domain = 195;
+    let node = Node::start(
+        domain,
+        &[
+            "-p",
+            "urdf_path:=urdf/fourbar.urdf",
+            "-p",
+            "thread_priority:=7",
+        ],
+    );
+    let mut c = Client::start(domain, "/axode");
+    c.wait_services();
+    let threads = sched_of_threads(node.pid());
+    assert!(threads.len() >= 3, "{threads:?}");
+    let err = node.stderr();
+    if err.contains("cannot run SCHED_FIFO at priority 7") {
+        assert!(threads.iter().all(|t| (t.1, t.2) == (0, 0)), "{threads:?}");
+    } else {
+        assert!(
+            err.contains("the node's threads run SCHED_FIFO at priority 7"),
+            "{err}"
+        );
+        assert!(threads.iter().all(|t| (t.1, t.2) == (1, 7)), "{threads:?}");
+    }
+    // Read-only: refused while the node runs.
+    let (ok, reason) = c.set("thread_priority", json!({"integer": 20}));
+    assert!(!ok && reason.starts_with("read-only"), "{reason}");
 }

@@ -19,7 +19,6 @@ use crate::msg::cdr::{CdrEncode, Encoded};
 use crate::msg::geometry::{Point, Vector3};
 use crate::msg::std::{ColorRGBA, Header, Time};
 use crate::msg::visualization::{Marker, MarkerArray};
-use std::collections::BTreeMap;
 use std::fmt::Write;
 
 const ID_AXIS: i32 = 0;
@@ -39,13 +38,14 @@ pub const MAX_COORD: Real = 1e5;
 #[derive(Debug, Default)]
 pub struct MarkerBuilder {
     style: Option<MarkerStyle>,
-    /// Namespace -> (bit i set: id i drawn in the last array, the build that drew it).
-    drawn: BTreeMap<String, (u8, u64)>,
-    /// Builds so far.
-    epoch: u64,
     /// The namespaces `a/b` of the selected pairs, in order.
     labels: Vec<String>,
-    /// The namespaces cleared (DELETEALL) by this build.
+    /// Per selected pair (as `labels`): bit i set if its id i is in the last array.
+    drawn: Vec<u8>,
+    /// Namespaces drawn and no longer selected (with their masks): the next build clears
+    /// them (DELETEALL).
+    stale: Vec<(String, u8)>,
+    /// The namespaces of pairs no longer selected cleared by this build.
     removed: Vec<String>,
     /// This build's deletions (they go first in the array), then its markers.
     deletions: Vec<Draft>,
@@ -83,7 +83,8 @@ fn finite(v: &Vec3) -> bool {
 enum Ns {
     /// That of selected pair i (`MarkerBuilder::labels[i]`).
     Pair(usize),
-    /// One cleared by this build (`MarkerBuilder::removed[i]`).
+    /// One of a pair no longer selected, cleared by this build
+    /// (`MarkerBuilder::removed[i]`).
     Removed(usize),
 }
 
@@ -96,14 +97,54 @@ enum Label {
 }
 
 impl Label {
-    /// The text of the label of namespace `ns`.
+    /// The text of the label of namespace `ns`: `a/b h=0.0125` (the pitch in m/rad, four
+    /// decimals), `a/b (joint axis, at rest)`, `a/b translation`.
     fn write(self, out: &mut impl Write, ns: &str) -> std::fmt::Result {
+        out.write_str(ns)?;
         match self {
-            Label::Pitch(h) => write!(out, "{ns} h={h:.4}"),
-            Label::AtRest => write!(out, "{ns} (joint axis, at rest)"),
-            Label::Translation => write!(out, "{ns} translation"),
+            Label::Pitch(h) if h.abs() < FIXED4_MAX => {
+                out.write_str(" h=")?;
+                let mut buf = [0; FIXED4_LEN];
+                out.write_str(fixed4(h, &mut buf))
+            }
+            Label::Pitch(h) => write!(out, " h={h:.4}"),
+            Label::AtRest => out.write_str(" (joint axis, at rest)"),
+            Label::Translation => out.write_str(" translation"),
         }
     }
+}
+
+/// Magnitudes [`fixed4`] writes: 11 integer digits (so that `|x| 10^4` stays below
+/// 2^53, where every integer is a double and the rounding is that of the product).
+const FIXED4_MAX: Real = 1e11;
+/// Room for [`fixed4`]: a sign, 11 integer digits, the point and 4 decimals.
+const FIXED4_LEN: usize = 17;
+
+/// `x` (|x| < [`FIXED4_MAX`]) with four decimals (`-0.0125`, `3.0000`; no sign when it
+/// rounds to zero), written from the integer `round(|x| 10^4)`: the labels of every
+/// update without the float formatting machinery of `core::fmt` (a cold path in the
+/// node, whose caches are cold at each input).
+fn fixed4(x: Real, buf: &mut [u8; FIXED4_LEN]) -> &str {
+    debug_assert!(x.abs() < FIXED4_MAX);
+    let mut n = (x.abs() * 1e4).round() as u64;
+    let negative = x < 0.0 && n != 0;
+    let mut at = FIXED4_LEN;
+    let mut digits = 0;
+    while digits < 5 || n > 0 {
+        if digits == 4 {
+            at -= 1;
+            buf[at] = b'.';
+        }
+        at -= 1;
+        buf[at] = b'0' + (n % 10) as u8;
+        n /= 10;
+        digits += 1;
+    }
+    if negative {
+        at -= 1;
+        buf[at] = b'-';
+    }
+    std::str::from_utf8(&buf[at..]).expect("ASCII digits")
 }
 
 /// The CDR of `pose.orientation` left at its default (x, y, z = 0, w = 1), at an 8-aligned
@@ -419,31 +460,37 @@ impl MarkerBuilder {
                 .zip(pairs)
                 .any(|(l, p)| !is_label_of(l, p))
         {
-            self.labels = pairs.iter().map(SelectedPair::label).collect();
+            self.reselect(pairs);
         }
-        self.epoch += 1;
-        let epoch = self.epoch;
         self.drafts.clear();
         self.deletions.clear();
+        // First the namespaces of pairs no longer selected, cleared whole.
         self.removed.clear();
+        for (ns, _) in self.stale.drain(..) {
+            self.deletions.push(Draft::delete(
+                Ns::Removed(self.removed.len()),
+                0,
+                Marker::DELETEALL,
+            ));
+            self.removed.push(ns);
+        }
         let draw = Draw {
             style: &style,
             len,
             width,
             planar,
         };
-        for (i, (p, ns)) in pairs.iter().zip(&self.labels).enumerate() {
+        for (i, p) in pairs.iter().enumerate() {
             let mask = pair_markers(engine, p, i, &draw, &mut self.drafts);
+            let before = std::mem::replace(&mut self.drawn[i], mask);
             if mask == 0 {
-                continue; // not drawn now: a namespace drawn before is cleared below
-            }
-            let before = match self.drawn.get_mut(ns.as_str()) {
-                Some(entry) => std::mem::replace(entry, (mask, epoch)).0,
-                None => {
-                    self.drawn.insert(ns.clone(), (mask, epoch));
-                    0
+                // Nothing drawable now: a namespace drawn before is cleared whole.
+                if before != 0 {
+                    self.deletions
+                        .push(Draft::delete(Ns::Pair(i), 0, Marker::DELETEALL));
                 }
-            };
+                continue;
+            }
             for id in [ID_AXIS, ID_CENTRE, ID_LABEL] {
                 if before & bit(id) != 0 && mask & bit(id) == 0 {
                     self.deletions
@@ -451,27 +498,42 @@ impl MarkerBuilder {
                 }
             }
         }
-        // Then the namespaces drawn before and not now, cleared whole.
-        let (removed, deletions) = (&mut self.removed, &mut self.deletions);
-        self.drawn.retain(|ns, (_, drawn_at)| {
-            if *drawn_at == epoch {
-                return true;
-            }
-            deletions.push(Draft::delete(
-                Ns::Removed(removed.len()),
-                0,
-                Marker::DELETEALL,
-            ));
-            removed.push(ns.clone());
-            false
-        });
+    }
+
+    /// A new selection of pairs: the namespaces and what each drew are carried over
+    /// (a pair selected again keeps its masks), those drawn and no longer selected become
+    /// `stale`, cleared by the next build. Only when the selection or the model changes.
+    fn reselect(&mut self, pairs: &[SelectedPair]) {
+        let mut pool: Vec<(String, u8)> = self
+            .labels
+            .drain(..)
+            .zip(self.drawn.drain(..))
+            .filter(|(_, mask)| *mask != 0)
+            .collect();
+        pool.append(&mut self.stale);
+        self.labels = pairs.iter().map(SelectedPair::label).collect();
+        self.drawn = self
+            .labels
+            .iter()
+            .map(|l| {
+                pool.iter()
+                    .position(|(ns, _)| ns == l)
+                    .map_or(0, |k| pool.swap_remove(k).1)
+            })
+            .collect();
+        self.stale = pool;
     }
 
     /// DELETEALL for every namespace drawn so far (on shutdown or a model change).
     pub fn clear(&mut self, header: &Header) -> MarkerArray {
-        let markers = self
-            .drawn
-            .keys()
+        let drawn = self
+            .labels
+            .iter()
+            .zip(&self.drawn)
+            .filter(|(_, mask)| **mask != 0)
+            .map(|(ns, _)| ns);
+        let markers = drawn
+            .chain(self.stale.iter().map(|(ns, _)| ns))
             .map(|ns| Marker {
                 header: header.clone(),
                 ns: ns.clone(),
@@ -479,7 +541,8 @@ impl MarkerBuilder {
                 ..Default::default()
             })
             .collect();
-        self.drawn.clear();
+        self.drawn.iter_mut().for_each(|mask| *mask = 0);
+        self.stale.clear();
         MarkerArray { markers }
     }
 }
@@ -624,4 +687,61 @@ pub fn validate(arr: &MarkerArray) -> Result<(), String> {
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pitches_are_written_with_four_decimals_as_core_fmt_rounds_them() {
+        let mut buf = [0; FIXED4_LEN];
+        for (x, want) in [
+            (0.0, "0.0000"),
+            (-0.0, "0.0000"),
+            (-1e-9, "0.0000"),
+            (0.0125, "0.0125"),
+            (-0.0125, "-0.0125"),
+            (3.0, "3.0000"),
+            (12.34567, "12.3457"),
+            (-0.00049, "-0.0005"),
+            (99_999_999_999.98, "99999999999.9800"),
+        ] {
+            assert_eq!(fixed4(x, &mut buf), want, "{x}");
+        }
+        // Away from exact ties, the same text as `{:.4}` (sign of zero aside).
+        let mut k = 0u64;
+        for i in 0..20_000 {
+            k = k
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let x = ((k >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 10f64.powi(i % 12 - 4);
+            let fmt = format!("{x:.4}");
+            let fmt = fmt
+                .strip_prefix('-')
+                .filter(|r| r.bytes().all(|b| b == b'0' || b == b'.'))
+                .unwrap_or(&fmt);
+            let tie = ((x.abs() * 1e4).fract() - 0.5).abs() < 1e-6;
+            if !tie {
+                assert_eq!(fixed4(x, &mut buf), fmt, "{x:e}");
+            }
+        }
+    }
+
+    #[test]
+    fn labels_say_the_pair_and_the_pitch() {
+        let text = |l: Label| {
+            let mut s = String::new();
+            l.write(&mut s, "ground/crank").unwrap();
+            s
+        };
+        assert_eq!(text(Label::Pitch(-0.25)), "ground/crank h=-0.2500");
+        assert_eq!(
+            text(Label::Pitch(2e15)),
+            "ground/crank h=2000000000000000.0000"
+        );
+        assert_eq!(text(Label::Pitch(1e11)), "ground/crank h=100000000000.0000");
+        assert_eq!(text(Label::AtRest), "ground/crank (joint axis, at rest)");
+        assert_eq!(text(Label::Translation), "ground/crank translation");
+    }
 }

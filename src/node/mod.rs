@@ -34,6 +34,7 @@ pub mod param_services;
 pub mod params;
 pub mod publish;
 pub mod qos;
+pub mod sched;
 pub mod signals;
 
 use crate::msg::sensor::JointState;
@@ -420,6 +421,20 @@ fn run(args: args::NodeArgs) -> Result<(), String> {
         _ => None,
     };
 
+    // Before the DDS participant, the spinner and the logger: their threads inherit it.
+    if p.thread_priority > 0 {
+        match sched::set_fifo_priority(p.thread_priority) {
+            Ok(()) => node_info!(
+                "the node's threads run SCHED_FIFO at priority {}",
+                p.thread_priority
+            ),
+            Err(e) => node_warn!(
+                "cannot run SCHED_FIFO at priority {} ({e}): it needs CAP_SYS_NICE or an \
+                 rtprio limit (/etc/security/limits.conf); running with normal scheduling",
+                p.thread_priority
+            ),
+        }
+    }
     let mut dds = publish::Dds::new(&names, &p, args.demo)?;
     node_info!(
         "node {} on ROS_DOMAIN_ID {}{}; subscribed to {}",

@@ -97,6 +97,13 @@ pub enum Kind {
     Bool,
     /// A double (an integer is taken and stored as a double, as on the command line).
     Double,
+    /// An integer in `min..=max` (given in the descriptor's `integer_range`).
+    Integer {
+        /// Smallest value.
+        min: i64,
+        /// Largest value.
+        max: i64,
+    },
     /// A string.
     String,
     /// A string or a string array (`pairs`, `logger.formats`): dynamically typed.
@@ -152,6 +159,9 @@ pub const SPECS: &[Spec] = &[
         "highest update rate in Hz (bursts are coalesced); 0 = every message", ">= 0"),
     spec("joint_states_qos", Kind::String, false,
         "QoS of the joint_states subscription", "sensor_data | reliable"),
+    spec("thread_priority", Kind::Integer { min: 0, max: 99 }, false,
+        "SCHED_FIFO priority of the node's threads, as chrt -f (needs CAP_SYS_NICE or an rtprio limit); 0 = normal scheduling",
+        "0..99"),
     spec("marker.axis_length", Kind::Double, true,
         "length of each drawn axis segment in m; 0 = twice the mechanism's size", ">= 0"),
     spec("marker.line_width", Kind::Double, true,
@@ -261,6 +271,7 @@ fn kind_name(k: Kind) -> &'static str {
     match k {
         Kind::Bool => "a bool",
         Kind::Double => "a double",
+        Kind::Integer { .. } => "an integer",
         Kind::String => "a string",
         Kind::StringOrList => "a string or a string array",
     }
@@ -273,6 +284,7 @@ fn coerce(k: Kind, v: ParamValue) -> Option<ParamValue> {
         (Kind::Bool, v @ ParamValue::Bool(_)) => Some(v),
         (Kind::Double, v @ ParamValue::Double(_)) => Some(v),
         (Kind::Double, ParamValue::Integer(i)) => Some(ParamValue::Double(i as f64)),
+        (Kind::Integer { .. }, v @ ParamValue::Integer(_)) => Some(v),
         (Kind::String, v @ ParamValue::String(_)) => Some(v),
         (Kind::StringOrList, v @ (ParamValue::String(_) | ParamValue::StringArray(_))) => Some(v),
         (Kind::StringOrList, ParamValue::BoolArray(a)) if a.is_empty() => {
@@ -414,7 +426,14 @@ impl ParamStore {
                     read_only: !s.runtime,
                     dynamic_typing: s.kind == Kind::StringOrList,
                     floating_point_range: vec![],
-                    integer_range: vec![],
+                    integer_range: match s.kind {
+                        Kind::Integer { min, max } => vec![raw::IntegerRange {
+                            from_value: min,
+                            to_value: max,
+                            step: 1,
+                        }],
+                        _ => vec![],
+                    },
                 },
                 _ => raw::ParameterDescriptor {
                     name: n.clone(),

@@ -200,6 +200,17 @@ impl Params {
         }
     }
 
+    fn integer(&self, name: &str) -> Result<i64, String> {
+        match self.get(name) {
+            Some(ParamValue::Integer(i)) => Ok(*i),
+            Some(other) => Err(format!(
+                "parameter `{name}` must be an integer, not a {}",
+                other.type_name()
+            )),
+            None => Err(format!("parameter `{name}` is missing")),
+        }
+    }
+
     fn bool(&self, name: &str) -> Result<bool, String> {
         match self.get(name) {
             Some(ParamValue::Bool(b)) => Ok(*b),
@@ -293,6 +304,8 @@ pub struct NodeParams {
     pub max_rate: f64,
     /// joint_states QoS.
     pub joint_states_qos: JointStatesQos,
+    /// SCHED_FIFO priority of the node's threads (1..=99); 0 = normal scheduling.
+    pub thread_priority: u8,
     /// Marker style.
     pub marker: MarkerStyle,
     /// Demo: rate of the published joint states (Hz).
@@ -318,6 +331,7 @@ pub fn defaults() -> Params {
     p.set("pairs", s("all"));
     p.set("max_rate", ParamValue::Double(100.0));
     p.set("joint_states_qos", s("sensor_data"));
+    p.set("thread_priority", ParamValue::Integer(0));
     p.set("marker.axis_length", ParamValue::Double(0.0));
     p.set("marker.line_width", ParamValue::Double(0.0));
     p.set("marker.color_by_pitch", ParamValue::Bool(true));
@@ -404,6 +418,13 @@ impl NodeParams {
                 ))
             }
         };
+        let thread_priority = p.integer("thread_priority")?;
+        let thread_priority = u8::try_from(thread_priority)
+            .ok()
+            .filter(|x| *x <= super::sched::MAX_PRIORITY)
+            .ok_or_else(|| {
+                format!("parameter `thread_priority` must be in 0..=99, not {thread_priority}")
+            })?;
         let nonneg = |name: &str| -> Result<f64, String> {
             let v = p.double(name)?;
             if v.is_finite() && v >= 0.0 {
@@ -430,6 +451,7 @@ impl NodeParams {
             pairs,
             max_rate,
             joint_states_qos,
+            thread_priority,
             marker: MarkerStyle {
                 axis_length: nonneg("marker.axis_length")?,
                 line_width: nonneg("marker.line_width")?,
@@ -547,5 +569,36 @@ mod tests {
         assert!(Params::default()
             .merge_params_file("axode: {x: 1}", "/axode")
             .is_err());
+    }
+
+    #[test]
+    fn thread_priority_is_an_integer_from_0_to_99() {
+        assert_eq!(
+            NodeParams::from_params(&defaults())
+                .unwrap()
+                .thread_priority,
+            0
+        );
+        for (v, ok) in [
+            (0, Some(0)),
+            (1, Some(1)),
+            (99, Some(99)),
+            (100, None),
+            (-1, None),
+        ] {
+            let mut p = defaults();
+            p.set("thread_priority", ParamValue::Integer(v));
+            match (NodeParams::from_params(&p), ok) {
+                (Ok(np), Some(want)) => assert_eq!(np.thread_priority, want),
+                (Err(e), None) => {
+                    assert!(e.contains("thread_priority") && e.contains("0..=99"), "{e}")
+                }
+                (got, want) => panic!("{v}: {got:?}, expected {want:?}"),
+            }
+        }
+        let mut p = defaults();
+        p.set("thread_priority", ParamValue::Double(50.0));
+        let e = NodeParams::from_params(&p).unwrap_err();
+        assert!(e.contains("must be an integer"), "{e}");
     }
 }
