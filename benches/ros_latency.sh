@@ -21,7 +21,8 @@
 #   three alike (this VM's speed drifts by half within minutes);
 # - 1 kHz, sequential: interleaved inputs would overlap the others' replies, so each round
 #   drives the nodes one at a time, the order rotating: AXODE_BENCH_ROUNDS1000 rounds
-#   (default 200) of 20 unmeasured and AXODE_BENCH_N1000 measured inputs (default 200).
+#   (default 600: 120,000 samples per node; with 200 the p99 intervals were twice as wide)
+#   of 20 unmeasured and AXODE_BENCH_N1000 measured inputs (default 200).
 # The summary pools the samples of every round and gives the p99 relative to the relay's
 # with a 90% interval from a paired two-stage bootstrap (AXODE_BENCH_BOOTSTRAP replicates,
 # default 400: rounds resampled, the same rounds for every mode, then the samples within
@@ -33,7 +34,7 @@
 # in it); its parts (analysis, markers encoded, markers handed to the writer) follow the
 # table, and the node's p99 relative to the replay's (what the computation alone adds).
 #   benches/ros_latency.sh [URDF]        (default urdf/fourbar.urdf; deploy build)
-# Needs the venv of tests/run (.venv with cyclonedds). Loopback only. About 9 minutes (and the deploy build).
+# Needs the venv of tests/run (.venv with cyclonedds). Loopback only. About 17 minutes (and the deploy build).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 urdf="${1:-urdf/fourbar.urdf}"
@@ -75,7 +76,7 @@ echo "axode_node latency ($bin), $urdf, $(nproc) cores, $(date -u +%Y-%m-%dT%H:%
      "a ${warmup_s} s warm-up per rate"
 d=150
 for spec in "100 ${AXODE_BENCH_N100:-200} ${AXODE_BENCH_ROUNDS100:-120}" \
-            "1000 ${AXODE_BENCH_N1000:-200} ${AXODE_BENCH_ROUNDS1000:-200} --sequential"; do
+            "1000 ${AXODE_BENCH_N1000:-200} ${AXODE_BENCH_ROUNDS1000:-600} --sequential"; do
   set -- $spec
   rate=$1 count=$2 rounds=$3 how=${4:-}
   d=$((d + 1))
