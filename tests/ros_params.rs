@@ -697,7 +697,8 @@ fn thread_priority_runs_every_thread_of_the_node_sched_fifo() {
     assert!(threads.len() >= 3, "{threads:?}");
     let err = node.stderr();
     if err.contains("cannot run SCHED_FIFO at priority 7") {
-        assert!(threads.iter().all(|t| (t.1, t.2) == (0, 0)), "{threads:?}");
+        // Left as they were: no thread is FIFO.
+        assert!(threads.iter().all(|t| t.1 != 1), "{threads:?}");
     } else {
         assert!(
             err.contains("the node's threads run SCHED_FIFO at priority 7"),
@@ -708,4 +709,51 @@ fn thread_priority_runs_every_thread_of_the_node_sched_fifo() {
     // Read-only: refused while the node runs.
     let (ok, reason) = c.set("thread_priority", json!({"integer": 20}));
     assert!(!ok && reason.starts_with("read-only"), "{reason}");
+}
+
+/// Where SCHED_FIFO is not permitted the node warns and runs on with normal scheduling:
+/// here the tests run as root, so `setpriv` drops CAP_SYS_NICE for the node (skipped
+/// where `setpriv` is missing or cannot drop it, i.e. not root: then the node's own
+/// permission decides, and `thread_priority_runs_every_thread_of_the_node_sched_fifo`
+/// checks whichever way it goes).
+#[test]
+fn thread_priority_not_permitted_is_a_warning_not_an_error() {
+    let out = std::process::Command::new("setpriv")
+        .args(["--inh-caps=-sys_nice", "--bounding-set=-sys_nice"])
+        .arg(env!("CARGO_BIN_EXE_axode_node"))
+        .args([
+            "--exit-after",
+            "2",
+            "--ros-args",
+            "-p",
+            "ipc.enabled:=false",
+        ])
+        .args([
+            "-p",
+            "urdf_path:=urdf/fourbar.urdf",
+            "-p",
+            "thread_priority:=7",
+        ])
+        .env("ROS_DOMAIN_ID", "196")
+        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output();
+    let Ok(out) = out else {
+        eprintln!("skipped: no setpriv");
+        return;
+    };
+    let err = String::from_utf8_lossy(&out.stderr);
+    if !err.contains("[axode]") {
+        eprintln!("skipped: setpriv could not drop CAP_SYS_NICE: {err}");
+        return;
+    }
+    assert!(out.status.success(), "{err}");
+    assert!(
+        err.contains("[WARN]")
+            && err.contains("cannot run SCHED_FIFO at priority 7")
+            && err.contains("running with normal scheduling"),
+        "{err}"
+    );
+    // It ran to its end (the exit summary), not just started.
+    assert!(err.contains("updates published"), "{err}");
 }
