@@ -42,10 +42,8 @@ pub struct MarkerBuilder {
     labels: Vec<String>,
     /// Per selected pair (as `labels`): bit i set if its id i is in the last array.
     drawn: Vec<u8>,
-    /// Namespaces drawn and no longer selected (with their masks): the next build clears
-    /// them (DELETEALL).
-    stale: Vec<(String, u8)>,
-    /// The namespaces of pairs no longer selected cleared by this build.
+    /// The namespaces drawn before and no longer selected, cleared (DELETEALL) by this
+    /// build.
     removed: Vec<String>,
     /// This build's deletions (they go first in the array), then its markers.
     deletions: Vec<Draft>,
@@ -453,6 +451,7 @@ impl MarkerBuilder {
         };
         let planar = style.instant_centres && planar(engine);
         let pairs = engine.pairs();
+        self.removed.clear();
         if self.labels.len() != pairs.len()
             || self
                 .labels
@@ -465,14 +464,9 @@ impl MarkerBuilder {
         self.drafts.clear();
         self.deletions.clear();
         // First the namespaces of pairs no longer selected, cleared whole.
-        self.removed.clear();
-        for (ns, _) in self.stale.drain(..) {
-            self.deletions.push(Draft::delete(
-                Ns::Removed(self.removed.len()),
-                0,
-                Marker::DELETEALL,
-            ));
-            self.removed.push(ns);
+        for k in 0..self.removed.len() {
+            self.deletions
+                .push(Draft::delete(Ns::Removed(k), 0, Marker::DELETEALL));
         }
         let draw = Draw {
             style: &style,
@@ -500,9 +494,9 @@ impl MarkerBuilder {
         }
     }
 
-    /// A new selection of pairs: the namespaces and what each drew are carried over
-    /// (a pair selected again keeps its masks), those drawn and no longer selected become
-    /// `stale`, cleared by the next build. Only when the selection or the model changes.
+    /// A new selection of pairs: what each pair still selected drew is carried over, the
+    /// namespaces drawn and no longer selected go to `removed` (this build clears them).
+    /// Only when the selection or the model changes.
     fn reselect(&mut self, pairs: &[SelectedPair]) {
         let mut pool: Vec<(String, u8)> = self
             .labels
@@ -510,7 +504,6 @@ impl MarkerBuilder {
             .zip(self.drawn.drain(..))
             .filter(|(_, mask)| *mask != 0)
             .collect();
-        pool.append(&mut self.stale);
         self.labels = pairs.iter().map(SelectedPair::label).collect();
         self.drawn = self
             .labels
@@ -521,20 +514,17 @@ impl MarkerBuilder {
                     .map_or(0, |k| pool.swap_remove(k).1)
             })
             .collect();
-        self.stale = pool;
+        self.removed.extend(pool.into_iter().map(|(ns, _)| ns));
     }
 
     /// DELETEALL for every namespace drawn so far (on shutdown or a model change).
     pub fn clear(&mut self, header: &Header) -> MarkerArray {
-        let drawn = self
+        let markers = self
             .labels
             .iter()
             .zip(&self.drawn)
             .filter(|(_, mask)| **mask != 0)
-            .map(|(ns, _)| ns);
-        let markers = drawn
-            .chain(self.stale.iter().map(|(ns, _)| ns))
-            .map(|ns| Marker {
+            .map(|(ns, _)| Marker {
                 header: header.clone(),
                 ns: ns.clone(),
                 action: Marker::DELETEALL,
@@ -542,7 +532,6 @@ impl MarkerBuilder {
             })
             .collect();
         self.drawn.iter_mut().for_each(|mask| *mask = 0);
-        self.stale.clear();
         MarkerArray { markers }
     }
 }

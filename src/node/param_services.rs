@@ -159,7 +159,7 @@ pub const SPECS: &[Spec] = &[
         "highest update rate in Hz (bursts are coalesced); 0 = every message", ">= 0"),
     spec("joint_states_qos", Kind::String, false,
         "QoS of the joint_states subscription", "sensor_data | reliable"),
-    spec("thread_priority", Kind::Integer { min: 0, max: 99 }, false,
+    spec("thread_priority", Kind::Integer { min: 0, max: super::sched::MAX_PRIORITY as i64 }, false,
         "SCHED_FIFO priority of the node's threads, as chrt -f (needs CAP_SYS_NICE or an rtprio limit); 0 = normal scheduling",
         "0..99"),
     spec("marker.axis_length", Kind::Double, true,

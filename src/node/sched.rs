@@ -33,20 +33,20 @@ pub fn set_fifo_priority(priority: u8) -> std::io::Result<()> {
     }
 }
 
-/// The calling thread's policy and priority: `(SCHED_FIFO, P)`, `(SCHED_OTHER, 0)`, ...
-pub fn current() -> (i32, i32) {
-    let mut param = libc::sched_param { sched_priority: 0 };
-    // SAFETY: pid 0 is the calling thread; `param` is written by the kernel.
-    unsafe {
-        let policy = libc::sched_getscheduler(0);
-        libc::sched_getparam(0, &mut param);
-        (policy, param.sched_priority)
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The calling thread's policy and priority: `(SCHED_FIFO, P)`, `(SCHED_OTHER, 0)`, ...
+    fn current() -> (i32, i32) {
+        let mut param = libc::sched_param { sched_priority: 0 };
+        // SAFETY: pid 0 is the calling thread; `param` is written by the kernel.
+        unsafe {
+            let policy = libc::sched_getscheduler(0);
+            libc::sched_getparam(0, &mut param);
+            (policy, param.sched_priority)
+        }
+    }
 
     #[test]
     fn out_of_range_priorities_are_refused_before_the_kernel() {
