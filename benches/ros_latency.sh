@@ -34,6 +34,7 @@
 # in it); its parts (analysis, markers encoded, markers handed to the writer) follow the
 # table, and the node's p99 relative to the replay's (what the computation alone adds).
 #   benches/ros_latency.sh [URDF]        (default urdf/fourbar.urdf; deploy build)
+#   AXODE_BENCH_CPUS=1 benches/ros_latency.sh   (every mode pinned to CPU 1: cpu_affinity)
 # Needs the venv of tests/run (.venv with cyclonedds). Loopback only. About 17 minutes (and the deploy build).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -61,6 +62,9 @@ trap cleanup EXIT
 start_node() { # mode domain log
   local mode=$1 domain=$2 log=$3
   local ns=(-r "__ns:=/$mode")
+  # AXODE_BENCH_CPUS=LIST (e.g. 1): every mode, the relay too, runs on those CPUs
+  # (parameter cpu_affinity, as taskset -c).
+  if [ -n "${AXODE_BENCH_CPUS:-}" ]; then ns+=(-p "cpu_affinity:=[${AXODE_BENCH_CPUS}]"); fi
   case "$mode" in
     relay) ROS_DOMAIN_ID=$domain "$bin" --relay --exit-after 900 --ros-args "${ns[@]}" 2>"$log" & ;;
     # AXODE_NODE_ARGS: extra node parameters, e.g. "-p ipc.enabled:=false".
@@ -73,7 +77,7 @@ start_node() { # mode domain log
 }
 
 echo "axode_node latency ($bin), $urdf, $(nproc) cores, $(date -u +%Y-%m-%dT%H:%MZ)," \
-     "a ${warmup_s} s warm-up per rate"
+     "a ${warmup_s} s warm-up per rate${AXODE_BENCH_CPUS:+, every mode on CPU $AXODE_BENCH_CPUS}"
 d=150
 for spec in "100 ${AXODE_BENCH_N100:-200} ${AXODE_BENCH_ROUNDS100:-120}" \
             "1000 ${AXODE_BENCH_N1000:-200} ${AXODE_BENCH_ROUNDS1000:-600} --sequential"; do

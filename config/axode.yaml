@@ -20,6 +20,9 @@
     # controller_manager has the same parameter): 1..99, 0 = normal scheduling. Needs
     # CAP_SYS_NICE or an rtprio limit; otherwise a warning, and normal scheduling.
     thread_priority: 0
+    # CPUs every thread of the node runs on, as `taskset -c` (ros2_control's controller_manager
+    # has the same parameter); read at start-up. Not set (the default, []) = every CPU.
+    # cpu_affinity: [1]
     marker:
       # Length of each drawn axis segment in metres; 0 = twice the mechanism's size.
       axis_length: 0.0

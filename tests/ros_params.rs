@@ -24,8 +24,9 @@ use std::sync::mpsc::{channel, Receiver};
 use std::time::Duration;
 
 /// Every parameter of the node.
-const ALL: [&str; 24] = [
+const ALL: [&str; 25] = [
     "base_frame",
+    "cpu_affinity",
     "demo.joint",
     "demo.rate",
     "demo.speed",
@@ -57,6 +58,7 @@ const DOUBLE: u64 = 3;
 const STRING: u64 = 4;
 const BOOL: u64 = 1;
 const STRING_ARRAY: u64 = 9;
+const INTEGER_ARRAY: u64 = 7;
 // visualization_msgs/msg/Marker actions
 const ADD: i64 = 0;
 const DELETEALL: i64 = 3;
@@ -308,6 +310,7 @@ fn parameters_are_listed_typed_gettable_and_described() {
     assert_eq!(ty("ipc.enabled"), BOOL);
     assert_eq!(ty("base_frame"), STRING);
     assert_eq!(ty("thread_priority"), INTEGER);
+    assert_eq!(ty("cpu_affinity"), INTEGER_ARRAY);
 
     let d = c.call(
         "describe_parameters",
@@ -755,5 +758,86 @@ fn thread_priority_not_permitted_is_a_warning_not_an_error() {
         "{err}"
     );
     // It ran to its end (the exit summary), not just started.
+    assert!(err.contains("updates published"), "{err}");
+}
+
+/// The CPUs thread TID of `pid` may run on: `Cpus_allowed_list` of its status ("1",
+/// "0-1", "0,2-3") expanded.
+fn cpus_of_thread(pid: u32, tid: &str) -> Option<Vec<usize>> {
+    let status = std::fs::read_to_string(format!("/proc/{pid}/task/{tid}/status")).ok()?;
+    let list = status
+        .lines()
+        .find_map(|l| l.strip_prefix("Cpus_allowed_list:"))?
+        .trim();
+    let mut out = Vec::new();
+    for part in list.split(',') {
+        match part.split_once('-') {
+            Some((a, b)) => out.extend(a.parse::<usize>().ok()?..=b.parse::<usize>().ok()?),
+            None => out.push(part.parse().ok()?),
+        }
+    }
+    Some(out)
+}
+
+/// `cpu_affinity` puts every thread of the node (main loop, RustDDS, spinner, iceoryx2)
+/// on the CPUs it lists, as `taskset -c` would; a CPU the machine does not have is the
+/// kernel's refusal: a warning, and the node runs on every CPU.
+#[test]
+fn cpu_affinity_pins_every_thread_of_the_node() {
+    let me = cpus_of_thread(std::process::id(), &std::process::id().to_string()).unwrap();
+    let last = *me.last().unwrap();
+    let domain = 197;
+    let arg = format!("cpu_affinity:=[{last}]");
+    let node = Node::start(domain, &["-p", "urdf_path:=urdf/fourbar.urdf", "-p", &arg]);
+    let mut c = Client::start(domain, "/axode");
+    c.wait_services();
+    let pid = node.pid();
+    let threads: Vec<(String, Vec<usize>)> = std::fs::read_dir(format!("/proc/{pid}/task"))
+        .unwrap()
+        .filter_map(|e| {
+            let tid = e.unwrap().file_name().into_string().unwrap();
+            cpus_of_thread(pid, &tid).map(|cpus| (tid, cpus))
+        })
+        .collect();
+    assert!(threads.len() >= 3, "{threads:?}");
+    assert!(threads.iter().all(|t| t.1 == [last]), "{threads:?}");
+    let err = node.stderr();
+    assert!(
+        err.contains(&format!("the node's threads run on CPU [{last}]")),
+        "{err}"
+    );
+    let (ok, reason) = c.set("cpu_affinity", json!({"integer_array": [0]}));
+    assert!(!ok && reason.starts_with("read-only"), "{reason}");
+    drop(c);
+    drop(node);
+
+    // CPU 1023 (the last a CPU set names), which this machine does not have.
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_axode_node"))
+        .args([
+            "--exit-after",
+            "2",
+            "--ros-args",
+            "-p",
+            "ipc.enabled:=false",
+        ])
+        .args([
+            "-p",
+            "urdf_path:=urdf/fourbar.urdf",
+            "-p",
+            "cpu_affinity:=[1023]",
+        ])
+        .env("ROS_DOMAIN_ID", "198")
+        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(
+        err.contains("[WARN]")
+            && err.contains("cannot run on CPU [1023]")
+            && err.contains("running on every CPU"),
+        "{err}"
+    );
     assert!(err.contains("updates published"), "{err}");
 }

@@ -421,7 +421,7 @@ fn run(args: args::NodeArgs) -> Result<(), String> {
         _ => None,
     };
 
-    // Before the DDS participant, the spinner and the logger: their threads inherit it.
+    // Before the DDS participant, the spinner and the logger: their threads inherit these.
     if p.thread_priority > 0 {
         match sched::set_fifo_priority(p.thread_priority) {
             Ok(()) => node_info!(
@@ -432,6 +432,21 @@ fn run(args: args::NodeArgs) -> Result<(), String> {
                 "cannot run SCHED_FIFO at priority {} ({e}): it needs CAP_SYS_NICE or an \
                  rtprio limit (/etc/security/limits.conf); running with normal scheduling",
                 p.thread_priority
+            ),
+        }
+    }
+    if !p.cpu_affinity.is_empty() {
+        match sched::set_cpu_affinity(&p.cpu_affinity) {
+            Ok(cpus) if p.cpu_affinity.iter().all(|c| cpus.contains(c)) => {
+                node_info!("the node's threads run on CPU {cpus:?}")
+            }
+            Ok(cpus) => node_warn!(
+                "cpu_affinity {:?}: the machine lets the node run on CPU {cpus:?} of them only",
+                p.cpu_affinity
+            ),
+            Err(e) => node_warn!(
+                "cannot run on CPU {:?} ({e}); running on every CPU",
+                p.cpu_affinity
             ),
         }
     }

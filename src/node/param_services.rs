@@ -104,6 +104,14 @@ pub enum Kind {
         /// Largest value.
         max: i64,
     },
+    /// A list of integers, each in `min..=max` (the descriptor's `integer_range`, which
+    /// ROS 2 applies to each element of an integer array).
+    IntegerList {
+        /// Smallest element.
+        min: i64,
+        /// Largest element.
+        max: i64,
+    },
     /// A string.
     String,
     /// A string or a string array (`pairs`, `logger.formats`): dynamically typed.
@@ -162,6 +170,9 @@ pub const SPECS: &[Spec] = &[
     spec("thread_priority", Kind::Integer { min: 0, max: super::sched::MAX_PRIORITY as i64 }, false,
         "SCHED_FIFO priority of the node's threads, as chrt -f (needs CAP_SYS_NICE or an rtprio limit); 0 = normal scheduling",
         "0..99"),
+    spec("cpu_affinity", Kind::IntegerList { min: 0, max: super::sched::MAX_CPUS as i64 - 1 }, false,
+        "CPUs the node's threads run on, as taskset -c (e.g. [1]); [] = every CPU",
+        "CPU numbers of this machine"),
     spec("marker.axis_length", Kind::Double, true,
         "length of each drawn axis segment in m; 0 = twice the mechanism's size", ">= 0"),
     spec("marker.line_width", Kind::Double, true,
@@ -272,19 +283,24 @@ fn kind_name(k: Kind) -> &'static str {
         Kind::Bool => "a bool",
         Kind::Double => "a double",
         Kind::Integer { .. } => "an integer",
+        Kind::IntegerList { .. } => "an integer array",
         Kind::String => "a string",
         Kind::StringOrList => "a string or a string array",
     }
 }
 
 /// `v` as a value of kind `k` (an integer for a double becomes a double; `[]`, which
-/// YAML does not type, becomes an empty string array); `None` if it is not one.
+/// YAML does not type, becomes an empty array of the kind's type); `None` if it is not one.
 fn coerce(k: Kind, v: ParamValue) -> Option<ParamValue> {
     match (k, v) {
         (Kind::Bool, v @ ParamValue::Bool(_)) => Some(v),
         (Kind::Double, v @ ParamValue::Double(_)) => Some(v),
         (Kind::Double, ParamValue::Integer(i)) => Some(ParamValue::Double(i as f64)),
         (Kind::Integer { .. }, v @ ParamValue::Integer(_)) => Some(v),
+        (Kind::IntegerList { .. }, v @ ParamValue::IntegerArray(_)) => Some(v),
+        (Kind::IntegerList { .. }, ParamValue::BoolArray(a)) if a.is_empty() => {
+            Some(ParamValue::IntegerArray(Vec::new()))
+        }
         (Kind::String, v @ ParamValue::String(_)) => Some(v),
         (Kind::StringOrList, v @ (ParamValue::String(_) | ParamValue::StringArray(_))) => Some(v),
         (Kind::StringOrList, ParamValue::BoolArray(a)) if a.is_empty() => {
@@ -427,11 +443,13 @@ impl ParamStore {
                     dynamic_typing: s.kind == Kind::StringOrList,
                     floating_point_range: vec![],
                     integer_range: match s.kind {
-                        Kind::Integer { min, max } => vec![raw::IntegerRange {
-                            from_value: min,
-                            to_value: max,
-                            step: 1,
-                        }],
+                        Kind::Integer { min, max } | Kind::IntegerList { min, max } => {
+                            vec![raw::IntegerRange {
+                                from_value: min,
+                                to_value: max,
+                                step: 1,
+                            }]
+                        }
                         _ => vec![],
                     },
                 },

@@ -211,6 +211,19 @@ impl Params {
         }
     }
 
+    /// An integer array (`[]`, which YAML leaves untyped, is an empty one).
+    fn integers(&self, name: &str) -> Result<Vec<i64>, String> {
+        match self.get(name) {
+            Some(ParamValue::IntegerArray(v)) => Ok(v.clone()),
+            Some(ParamValue::BoolArray(v)) if v.is_empty() => Ok(Vec::new()),
+            Some(other) => Err(format!(
+                "parameter `{name}` must be an integer array, not a {}",
+                other.type_name()
+            )),
+            None => Err(format!("parameter `{name}` is missing")),
+        }
+    }
+
     fn bool(&self, name: &str) -> Result<bool, String> {
         match self.get(name) {
             Some(ParamValue::Bool(b)) => Ok(*b),
@@ -306,6 +319,8 @@ pub struct NodeParams {
     pub joint_states_qos: JointStatesQos,
     /// SCHED_FIFO priority of the node's threads (1..=99); 0 = normal scheduling.
     pub thread_priority: u8,
+    /// CPUs the node's threads run on; empty = every CPU.
+    pub cpu_affinity: Vec<usize>,
     /// Marker style.
     pub marker: MarkerStyle,
     /// Demo: rate of the published joint states (Hz).
@@ -332,6 +347,7 @@ pub fn defaults() -> Params {
     p.set("max_rate", ParamValue::Double(100.0));
     p.set("joint_states_qos", s("sensor_data"));
     p.set("thread_priority", ParamValue::Integer(0));
+    p.set("cpu_affinity", ParamValue::IntegerArray(Vec::new()));
     p.set("marker.axis_length", ParamValue::Double(0.0));
     p.set("marker.line_width", ParamValue::Double(0.0));
     p.set("marker.color_by_pitch", ParamValue::Bool(true));
@@ -425,6 +441,21 @@ impl NodeParams {
             .ok_or_else(|| {
                 format!("parameter `thread_priority` must be in 0..=99, not {thread_priority}")
             })?;
+        let cpu_affinity = p
+            .integers("cpu_affinity")?
+            .into_iter()
+            .map(|c| {
+                usize::try_from(c)
+                    .ok()
+                    .filter(|c| *c < super::sched::MAX_CPUS)
+                    .ok_or_else(|| {
+                        format!(
+                            "parameter `cpu_affinity` must list CPU numbers in 0..{}, not {c}",
+                            super::sched::MAX_CPUS
+                        )
+                    })
+            })
+            .collect::<Result<Vec<usize>, String>>()?;
         let nonneg = |name: &str| -> Result<f64, String> {
             let v = p.double(name)?;
             if v.is_finite() && v >= 0.0 {
@@ -452,6 +483,7 @@ impl NodeParams {
             max_rate,
             joint_states_qos,
             thread_priority,
+            cpu_affinity,
             marker: MarkerStyle {
                 axis_length: nonneg("marker.axis_length")?,
                 line_width: nonneg("marker.line_width")?,
@@ -600,5 +632,34 @@ mod tests {
         p.set("thread_priority", ParamValue::Double(50.0));
         let e = NodeParams::from_params(&p).unwrap_err();
         assert!(e.contains("must be an integer"), "{e}");
+    }
+
+    #[test]
+    fn cpu_affinity_is_a_list_of_cpu_numbers() {
+        assert!(NodeParams::from_params(&defaults())
+            .unwrap()
+            .cpu_affinity
+            .is_empty());
+        for (text, ok) in [
+            ("[]", Some(vec![])),
+            ("[1]", Some(vec![1])),
+            ("[0, 3]", Some(vec![0, 3])),
+            ("[-1]", None),
+            ("[1024]", None),
+        ] {
+            let mut p = defaults();
+            p.set("cpu_affinity", ParamValue::parse_cli(text));
+            match (NodeParams::from_params(&p), ok) {
+                (Ok(np), Some(want)) => assert_eq!(np.cpu_affinity, want, "{text}"),
+                (Err(e), None) => {
+                    assert!(e.contains("cpu_affinity") && e.contains("0..1024"), "{e}")
+                }
+                (got, want) => panic!("{text}: {got:?}, expected {want:?}"),
+            }
+        }
+        let mut p = defaults();
+        p.set("cpu_affinity", ParamValue::Integer(1));
+        let e = NodeParams::from_params(&p).unwrap_err();
+        assert!(e.contains("must be an integer array"), "{e}");
     }
 }
