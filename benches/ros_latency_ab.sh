@@ -11,11 +11,12 @@
 # wrapper script such as `exec chrt -f 10 target/deploy/axode_node "$@"` measures a way of
 # running it). RELAY: the relay's binary (default A). AXODE_AB_ROUNDS100 (default 60) and
 # AXODE_AB_ROUNDS1000 (default 200) rounds of 200 inputs; AXODE_AB_ARGS: extra node
-# parameters for A and B. About 6 minutes. Needs the venv of tests/run.
+# parameters for A and B; AXODE_AB_CPUS=LIST: the relay, A and B all on those CPUs
+# (parameter cpu_affinity). About 6 minutes. Needs the venv of tests/run.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 if [ $# -lt 2 ]; then
-  sed -n '2,14p' "$0" >&2
+  sed -n '2,15p' "$0" >&2
   exit 2
 fi
 a=$1 b=$2 relay=${3:-$1}
@@ -29,21 +30,23 @@ cleanup() {
   rm -rf "$work"
 }
 trap cleanup EXIT
-echo "A = $a, B = $b, relay = $relay; $urdf, $(nproc) cores, $(date -u +%Y-%m-%dT%H:%MZ)"
+pin=()
+if [ -n "${AXODE_AB_CPUS:-}" ]; then pin=(-p "cpu_affinity:=[${AXODE_AB_CPUS}]"); fi
+echo "A = $a, B = $b, relay = $relay; $urdf, $(nproc) cores, $(date -u +%Y-%m-%dT%H:%MZ)${AXODE_AB_CPUS:+, all on CPU $AXODE_AB_CPUS}"
 d=224
 for spec in "100 ${AXODE_AB_ROUNDS100:-60}" "1000 ${AXODE_AB_ROUNDS1000:-200} --sequential"; do
   set -- $spec
   rate=$1 rounds=$2 how=${3:-}
   d=$((d + 1))
   pids=()
-  ROS_DOMAIN_ID=$d "$relay" --relay --exit-after 900 --ros-args -r __ns:=/relay \
+  ROS_DOMAIN_ID=$d "$relay" --relay --exit-after 900 --ros-args -r __ns:=/relay "${pin[@]}" \
     2>"$work/relay-$rate.log" &
   pids+=($!)
   for n in a b; do
     bin=$a
     [ "$n" = b ] && bin=$b
     # shellcheck disable=SC2086
-    ROS_DOMAIN_ID=$d "$bin" --exit-after 900 --ros-args -r "__ns:=/$n" -p "urdf_path:=$urdf" \
+    ROS_DOMAIN_ID=$d "$bin" --exit-after 900 --ros-args -r "__ns:=/$n" "${pin[@]}" -p "urdf_path:=$urdf" \
       -p max_rate:=0 ${AXODE_AB_ARGS:-} 2>"$work/$n-$rate.log" &
     pids+=($!)
   done
