@@ -35,6 +35,7 @@
 # table, and the node's p99 relative to the replay's (what the computation alone adds).
 #   benches/ros_latency.sh [URDF]        (default urdf/fourbar.urdf; deploy build)
 #   AXODE_BENCH_CPUS=1 benches/ros_latency.sh   (every mode pinned to CPU 1: cpu_affinity)
+#   AXODE_BENCH_PRIORITY=10 ...                  (every mode SCHED_FIFO 10: thread_priority)
 # Needs the venv of tests/run (.venv with cyclonedds). Loopback only. About 17 minutes (and the deploy build).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -65,6 +66,8 @@ start_node() { # mode domain log
   # AXODE_BENCH_CPUS=LIST (e.g. 1): every mode, the relay too, runs on those CPUs
   # (parameter cpu_affinity, as taskset -c).
   if [ -n "${AXODE_BENCH_CPUS:-}" ]; then ns+=(-p "cpu_affinity:=[${AXODE_BENCH_CPUS}]"); fi
+  # AXODE_BENCH_PRIORITY=P (1..99): every mode SCHED_FIFO at P (parameter thread_priority).
+  if [ -n "${AXODE_BENCH_PRIORITY:-}" ]; then ns+=(-p "thread_priority:=${AXODE_BENCH_PRIORITY}"); fi
   case "$mode" in
     relay) ROS_DOMAIN_ID=$domain "$bin" --relay --exit-after 900 --ros-args "${ns[@]}" 2>"$log" & ;;
     # AXODE_NODE_ARGS: extra node parameters, e.g. "-p ipc.enabled:=false".
@@ -77,7 +80,7 @@ start_node() { # mode domain log
 }
 
 echo "axode_node latency ($bin), $urdf, $(nproc) cores, $(date -u +%Y-%m-%dT%H:%MZ)," \
-     "a ${warmup_s} s warm-up per rate${AXODE_BENCH_CPUS:+, every mode on CPU $AXODE_BENCH_CPUS}"
+     "a ${warmup_s} s warm-up per rate${AXODE_BENCH_CPUS:+, every mode on CPU $AXODE_BENCH_CPUS}${AXODE_BENCH_PRIORITY:+, every mode SCHED_FIFO $AXODE_BENCH_PRIORITY}"
 d=150
 for spec in "100 ${AXODE_BENCH_N100:-200} ${AXODE_BENCH_ROUNDS100:-120}" \
             "1000 ${AXODE_BENCH_N1000:-200} ${AXODE_BENCH_ROUNDS1000:-600} --sequential"; do
