@@ -314,16 +314,17 @@ fn parameters_are_listed_typed_gettable_and_described() {
 
     let d = c.call(
         "describe_parameters",
-        json!({"names": ["joint_states_qos", "ipc.enabled", "max_rate", "pairs", "thread_priority"]}),
+        json!({"names": ["joint_states_qos", "ipc.enabled", "max_rate", "pairs", "thread_priority", "cpu_affinity"]}),
     );
     let d = d["descriptors"].as_array().unwrap();
-    assert_eq!(d.len(), 5);
+    assert_eq!(d.len(), 6);
     for (k, name, read_only, ty) in [
         (0, "joint_states_qos", true, STRING),
         (1, "ipc.enabled", true, BOOL),
         (2, "max_rate", false, DOUBLE),
         (3, "pairs", false, STRING_ARRAY),
         (4, "thread_priority", true, INTEGER),
+        (5, "cpu_affinity", true, INTEGER_ARRAY),
     ] {
         assert_eq!(d[k]["name"], name);
         assert_eq!(d[k]["read_only"], read_only, "{name}: {}", d[k]);
@@ -336,6 +337,13 @@ fn parameters_are_listed_typed_gettable_and_described() {
         json!([{"from_value": 0, "to_value": 99, "step": 1}]),
         "{}",
         d[4]
+    );
+    // The range of each element (ROS 2 checks an integer array's elements against it).
+    assert_eq!(
+        d[5]["integer_range"],
+        json!([{"from_value": 0, "to_value": 1023, "step": 1}]),
+        "{}",
+        d[5]
     );
     let err = node.stderr();
     assert!(
