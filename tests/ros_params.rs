@@ -722,6 +722,27 @@ fn thread_priority_runs_every_thread_of_the_node_sched_fifo() {
     assert!(!ok && reason.starts_with("read-only"), "{reason}");
 }
 
+/// Runs `cmd` (the node, or a wrapper given the node's path) for 2 s on the four-bar in
+/// `domain` with the parameter `param` (`name:=value`), no frames over iceoryx2.
+fn two_second_run(
+    mut cmd: std::process::Command,
+    domain: u16,
+    param: &str,
+) -> std::io::Result<std::process::Output> {
+    cmd.args([
+        "--exit-after",
+        "2",
+        "--ros-args",
+        "-p",
+        "ipc.enabled:=false",
+    ])
+    .args(["-p", "urdf_path:=urdf/fourbar.urdf", "-p", param])
+    .env("ROS_DOMAIN_ID", domain.to_string())
+    .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    .current_dir(env!("CARGO_MANIFEST_DIR"))
+    .output()
+}
+
 /// Where SCHED_FIFO is not permitted the node warns and runs on with normal scheduling:
 /// here the tests run as root, so `setpriv` drops CAP_SYS_NICE for the node (skipped
 /// where `setpriv` is missing or cannot drop it, i.e. not root: then the node's own
@@ -729,26 +750,11 @@ fn thread_priority_runs_every_thread_of_the_node_sched_fifo() {
 /// checks whichever way it goes).
 #[test]
 fn thread_priority_not_permitted_is_a_warning_not_an_error() {
-    let out = std::process::Command::new("setpriv")
+    let mut setpriv = std::process::Command::new("setpriv");
+    setpriv
         .args(["--inh-caps=-sys_nice", "--bounding-set=-sys_nice"])
-        .arg(env!("CARGO_BIN_EXE_axode_node"))
-        .args([
-            "--exit-after",
-            "2",
-            "--ros-args",
-            "-p",
-            "ipc.enabled:=false",
-        ])
-        .args([
-            "-p",
-            "urdf_path:=urdf/fourbar.urdf",
-            "-p",
-            "thread_priority:=7",
-        ])
-        .env("ROS_DOMAIN_ID", "196")
-        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output();
+        .arg(env!("CARGO_BIN_EXE_axode_node"));
+    let out = two_second_run(setpriv, 196, "thread_priority:=7");
     let Ok(out) = out else {
         eprintln!("skipped: no setpriv");
         return;
@@ -820,25 +826,8 @@ fn cpu_affinity_pins_every_thread_of_the_node() {
     drop(node);
 
     // CPU 1023 (the last a CPU set names), which this machine does not have.
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_axode_node"))
-        .args([
-            "--exit-after",
-            "2",
-            "--ros-args",
-            "-p",
-            "ipc.enabled:=false",
-        ])
-        .args([
-            "-p",
-            "urdf_path:=urdf/fourbar.urdf",
-            "-p",
-            "cpu_affinity:=[1023]",
-        ])
-        .env("ROS_DOMAIN_ID", "198")
-        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap();
+    let node = std::process::Command::new(env!("CARGO_BIN_EXE_axode_node"));
+    let out = two_second_run(node, 198, "cpu_affinity:=[1023]").unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{err}");
     assert!(
