@@ -668,23 +668,33 @@ fn enhanced_mapping_answers_a_client_without_related_sample_identity() {
     assert!(err.contains("refused to set max_rate: "), "{err}");
 }
 
+/// The file `name` of every thread of process `pid` (/proc/PID/task/TID/NAME), with the
+/// thread id; a thread that ended meanwhile is left out.
+fn thread_files(pid: u32, name: &str) -> Vec<(String, String)> {
+    std::fs::read_dir(format!("/proc/{pid}/task"))
+        .unwrap()
+        .filter_map(|e| {
+            let dir = e.unwrap().path();
+            let text = std::fs::read_to_string(dir.join(name)).ok()?;
+            Some((dir.file_name()?.to_string_lossy().into_owned(), text))
+        })
+        .collect()
+}
+
 /// The scheduling policy (0 SCHED_OTHER, 1 SCHED_FIFO) and RT priority of every thread of
 /// process `pid`: fields 41 and 40 of /proc/PID/task/TID/stat (counted after the command
 /// name in parentheses, which may hold spaces).
 fn sched_of_threads(pid: u32) -> Vec<(String, u32, u32)> {
-    let mut out = Vec::new();
-    for e in std::fs::read_dir(format!("/proc/{pid}/task")).unwrap() {
-        let dir = e.unwrap().path();
-        let Ok(stat) = std::fs::read_to_string(dir.join("stat")) else {
-            continue; // the thread ended meanwhile
-        };
-        let (head, rest) = stat.rsplit_once(')').unwrap();
-        let name = head.split_once('(').unwrap().1.to_string();
-        let f: Vec<&str> = rest.split_whitespace().collect();
-        // rest starts with field 3 (state).
-        out.push((name, f[41 - 3].parse().unwrap(), f[40 - 3].parse().unwrap()));
-    }
-    out
+    thread_files(pid, "stat")
+        .into_iter()
+        .map(|(_, stat)| {
+            let (head, rest) = stat.rsplit_once(')').unwrap();
+            let name = head.split_once('(').unwrap().1.to_string();
+            let f: Vec<&str> = rest.split_whitespace().collect();
+            // rest starts with field 3 (state).
+            (name, f[41 - 3].parse().unwrap(), f[40 - 3].parse().unwrap())
+        })
+        .collect()
 }
 
 /// `thread_priority` puts every thread of the node (main loop, RustDDS, spinner) on
@@ -764,21 +774,18 @@ fn thread_priority_not_permitted_is_a_warning_not_an_error() {
         eprintln!("skipped: setpriv could not drop CAP_SYS_NICE: {err}");
         return;
     }
-    assert!(out.status.success(), "{err}");
-    assert!(
-        err.contains("[WARN]")
-            && err.contains("cannot run SCHED_FIFO at priority 7")
-            && err.contains("running with normal scheduling"),
-        "{err}"
+    assert_warned_and_ran(
+        &out,
+        &[
+            "cannot run SCHED_FIFO at priority 7",
+            "running with normal scheduling",
+        ],
     );
-    // It ran to its end (the exit summary), not just started.
-    assert!(err.contains("updates published"), "{err}");
 }
 
-/// The CPUs thread TID of `pid` may run on: `Cpus_allowed_list` of its status ("1",
-/// "0-1", "0,2-3") expanded.
-fn cpus_of_thread(pid: u32, tid: &str) -> Option<Vec<usize>> {
-    let status = std::fs::read_to_string(format!("/proc/{pid}/task/{tid}/status")).ok()?;
+/// The CPUs a thread may run on: `Cpus_allowed_list` of its /proc status ("1", "0-1",
+/// "0,2-3") expanded.
+fn cpus_allowed(status: &str) -> Option<Vec<usize>> {
     let list = status
         .lines()
         .find_map(|l| l.strip_prefix("Cpus_allowed_list:"))?
@@ -793,12 +800,24 @@ fn cpus_of_thread(pid: u32, tid: &str) -> Option<Vec<usize>> {
     Some(out)
 }
 
+/// A short run's stderr holds a warning with each of `says` and the exit summary (it ran
+/// to its end, not just started), and the run succeeded.
+fn assert_warned_and_ran(out: &std::process::Output, says: &[&str]) {
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(
+        err.contains("[WARN]") && says.iter().all(|s| err.contains(s)),
+        "{says:?}: {err}"
+    );
+    assert!(err.contains("updates published"), "{err}");
+}
+
 /// `cpu_affinity` puts every thread of the node (main loop, RustDDS, spinner, iceoryx2)
 /// on the CPUs it lists, as `taskset -c` would; a CPU the machine does not have is the
 /// kernel's refusal: a warning, and the node runs on every CPU.
 #[test]
 fn cpu_affinity_pins_every_thread_of_the_node() {
-    let me = cpus_of_thread(std::process::id(), &std::process::id().to_string()).unwrap();
+    let me = cpus_allowed(&std::fs::read_to_string("/proc/thread-self/status").unwrap()).unwrap();
     let last = *me.last().unwrap();
     let domain = 197;
     let arg = format!("cpu_affinity:=[{last}]");
@@ -806,15 +825,15 @@ fn cpu_affinity_pins_every_thread_of_the_node() {
     let mut c = Client::start(domain, "/axode");
     c.wait_services();
     let pid = node.pid();
-    let threads: Vec<(String, Vec<usize>)> = std::fs::read_dir(format!("/proc/{pid}/task"))
-        .unwrap()
-        .filter_map(|e| {
-            let tid = e.unwrap().file_name().into_string().unwrap();
-            cpus_of_thread(pid, &tid).map(|cpus| (tid, cpus))
-        })
+    let threads: Vec<(String, Option<Vec<usize>>)> = thread_files(pid, "status")
+        .into_iter()
+        .map(|(tid, status)| (tid, cpus_allowed(&status)))
         .collect();
     assert!(threads.len() >= 3, "{threads:?}");
-    assert!(threads.iter().all(|t| t.1 == [last]), "{threads:?}");
+    assert!(
+        threads.iter().all(|t| t.1 == Some(vec![last])),
+        "{threads:?}"
+    );
     let err = node.stderr();
     assert!(
         err.contains(&format!("the node's threads run on CPU [{last}]")),
@@ -828,13 +847,5 @@ fn cpu_affinity_pins_every_thread_of_the_node() {
     // CPU 1023 (the last a CPU set names), which this machine does not have.
     let node = std::process::Command::new(env!("CARGO_BIN_EXE_axode_node"));
     let out = two_second_run(node, 198, "cpu_affinity:=[1023]").unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "{err}");
-    assert!(
-        err.contains("[WARN]")
-            && err.contains("cannot run on CPU [1023]")
-            && err.contains("running on every CPU"),
-        "{err}"
-    );
-    assert!(err.contains("updates published"), "{err}");
+    assert_warned_and_ran(&out, &["cannot run on CPU [1023]", "running on every CPU"]);
 }

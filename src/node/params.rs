@@ -439,7 +439,10 @@ impl NodeParams {
             .ok()
             .filter(|x| *x <= super::sched::MAX_PRIORITY)
             .ok_or_else(|| {
-                format!("parameter `thread_priority` must be in 0..=99, not {thread_priority}")
+                format!(
+                    "parameter `thread_priority` must be in 0..={}, not {thread_priority}",
+                    super::sched::MAX_PRIORITY
+                )
             })?;
         let cpu_affinity = p
             .integers("cpu_affinity")?
