@@ -23,6 +23,11 @@
     # CPUs every thread of the node runs on, as `taskset -c` (ros2_control's controller_manager
     # has the same parameter); read at start-up. Not set (the default, []) = every CPU.
     # cpu_affinity: [1]
+    # ROS time from /clock (rosgraph_msgs/Clock, e.g. a simulator or `ros2 bag play --clock`)
+    # instead of the system clock, as every rclcpp node has it: it stamps what the node
+    # originates (the demo's joint states, parameter events, marker deletions); the computed
+    # outputs carry the stamp of the JointState they answer either way.
+    use_sim_time: false
     marker:
       # Length of each drawn axis segment in metres; 0 = twice the mechanism's size.
       axis_length: 0.0

@@ -5,7 +5,8 @@ rviz2 with launch_scripts/axode.rviz.
     ros2 launch launch_scripts/axode.launch.py urdf:=urdf/fourbar.urdf demo:=true
 
 `demo:=true` makes axode_node publish /joint_states itself (driving the first actuated
-joint). axode_node is the cargo-built binary (target/release/axode_node unless
+joint). `use_sim_time:=true` gives all three nodes the ROS time of /clock (a simulator,
+`ros2 bag play --clock`). axode_node is the cargo-built binary (target/release/axode_node unless
 `node_bin:=PATH`); robot_state_publisher and rviz2 come from the ROS 2 installation.
 """
 
@@ -31,16 +32,18 @@ def _setup(context):
     node_bin = LaunchConfiguration("node_bin").perform(context)
     demo = LaunchConfiguration("demo").perform(context).lower() in ("1", "true", "yes")
     params = LaunchConfiguration("params").perform(context)
+    sim = LaunchConfiguration("use_sim_time").perform(context).lower() in ("1", "true", "yes")
     cmd = [node_bin]
     if demo:
         cmd.append("--demo")
     # axode_node reads the URDF from robot_state_publisher's latched /robot_description.
-    cmd += ["--ros-args", "--params-file", params, "-p", "urdf_path:=" + urdf_path]
+    cmd += ["--ros-args", "--params-file", params, "-p", "urdf_path:=" + urdf_path,
+            "-p", "use_sim_time:=" + ("true" if sim else "false")]
     return [
         Node(
             package="robot_state_publisher",
             executable="robot_state_publisher",
-            parameters=[{"robot_description": description}],
+            parameters=[{"robot_description": description, "use_sim_time": sim}],
             output="screen",
         ),
         ExecuteProcess(cmd=cmd, output="screen", name="axode"),
@@ -48,6 +51,7 @@ def _setup(context):
             package="rviz2",
             executable="rviz2",
             arguments=["-d", os.path.join(HERE, "axode.rviz")],
+            parameters=[{"use_sim_time": sim}],
             condition=IfCondition(LaunchConfiguration("rviz")),
             output="screen",
         ),
@@ -60,6 +64,7 @@ def generate_launch_description():
             DeclareLaunchArgument("urdf", default_value=os.path.join(REPO, "urdf", "fourbar.urdf")),
             DeclareLaunchArgument("demo", default_value="true"),
             DeclareLaunchArgument("rviz", default_value="true"),
+            DeclareLaunchArgument("use_sim_time", default_value="false"),
             DeclareLaunchArgument("params", default_value=os.path.join(REPO, "config", "axode.yaml")),
             DeclareLaunchArgument(
                 "node_bin", default_value=os.path.join(REPO, "target", "release", "axode_node")

@@ -10,7 +10,7 @@
 //!
 //! Loopback only (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST for the node, a Cyclone config
 //! on `lo` without multicast for the client); each test on its own ROS_DOMAIN_ID
-//! (191..); every process is bounded in time (`--exit-after` for the node, a timeout on
+//! (189, 191..); every process is bounded in time (`--exit-after` for the node, a timeout on
 //! every answer of the client, which is killed on drop).
 #![cfg(feature = "ros")]
 
@@ -24,7 +24,7 @@ use std::sync::mpsc::{channel, Receiver};
 use std::time::Duration;
 
 /// Every parameter of the node.
-const ALL: [&str; 25] = [
+const ALL: [&str; 26] = [
     "base_frame",
     "cpu_affinity",
     "demo.joint",
@@ -50,6 +50,7 @@ const ALL: [&str; 25] = [
     "robot_description_topic",
     "thread_priority",
     "urdf_path",
+    "use_sim_time",
 ];
 
 // rcl_interfaces/msg/ParameterType
@@ -191,6 +192,30 @@ impl Client {
         r["events"].as_array().unwrap().clone()
     }
 
+    /// Publishes one rosgraph_msgs/Clock on /clock.
+    fn clock(&mut self, stamp: [u32; 2]) {
+        let r = self.cmd(
+            json!({"op": "clock", "stamp": stamp}),
+            Duration::from_secs(10),
+        );
+        assert_eq!(r["ok"], true, "{r}");
+    }
+
+    /// The stamps of the /joint_states received since the last call (at least `count`,
+    /// waiting up to `timeout_s`).
+    fn joint_state_stamps(&mut self, count: usize, timeout_s: f64) -> Vec<[u64; 2]> {
+        let r = self.cmd(
+            json!({"op": "joint_states", "count": count, "timeout": timeout_s}),
+            Duration::from_secs_f64(timeout_s + 10.0),
+        );
+        r["stamps"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|s| [s[0].as_u64().unwrap(), s[1].as_u64().unwrap()])
+            .collect()
+    }
+
     fn wait_services(&mut self) {
         let r = self.cmd(
             json!({"op": "wait_services", "timeout": 30}),
@@ -311,13 +336,14 @@ fn parameters_are_listed_typed_gettable_and_described() {
     assert_eq!(ty("base_frame"), STRING);
     assert_eq!(ty("thread_priority"), INTEGER);
     assert_eq!(ty("cpu_affinity"), INTEGER_ARRAY);
+    assert_eq!(ty("use_sim_time"), BOOL);
 
     let d = c.call(
         "describe_parameters",
-        json!({"names": ["joint_states_qos", "ipc.enabled", "max_rate", "pairs", "thread_priority", "cpu_affinity"]}),
+        json!({"names": ["joint_states_qos", "ipc.enabled", "max_rate", "pairs", "thread_priority", "cpu_affinity", "use_sim_time"]}),
     );
     let d = d["descriptors"].as_array().unwrap();
-    assert_eq!(d.len(), 6);
+    assert_eq!(d.len(), 7);
     for (k, name, read_only, ty) in [
         (0, "joint_states_qos", true, STRING),
         (1, "ipc.enabled", true, BOOL),
@@ -325,6 +351,7 @@ fn parameters_are_listed_typed_gettable_and_described() {
         (3, "pairs", false, STRING_ARRAY),
         (4, "thread_priority", true, INTEGER),
         (5, "cpu_affinity", true, INTEGER_ARRAY),
+        (6, "use_sim_time", false, BOOL),
     ] {
         assert_eq!(d[k]["name"], name);
         assert_eq!(d[k]["read_only"], read_only, "{name}: {}", d[k]);
@@ -848,4 +875,82 @@ fn cpu_affinity_pins_every_thread_of_the_node() {
     let node = std::process::Command::new(env!("CARGO_BIN_EXE_axode_node"));
     let out = two_second_run(node, 198, "cpu_affinity:=[1023]").unwrap();
     assert_warned_and_ran(&out, &["cannot run on CPU [1023]", "running on every CPU"]);
+}
+
+/// `use_sim_time`: what the node stamps itself (here the demo's joint states and the
+/// parameter events) follows /clock, and is zero before the first message, as in rclcpp;
+/// switched off at runtime, the system clock again.
+#[test]
+fn use_sim_time_stamps_the_nodes_own_messages_from_clock() {
+    let domain = 189;
+    let node = NodeProcess::spawn(
+        domain,
+        &["--demo"],
+        &[
+            "-p",
+            "ipc.enabled:=false",
+            "-p",
+            "use_sim_time:=true",
+            "-p",
+            "demo.rate:=20",
+        ],
+        &[("RMW_IMPLEMENTATION", Some("rmw_cyclonedds_cpp"))],
+    );
+    let mut c = Client::start(domain, "/axode");
+    c.wait_services();
+    assert_eq!(typed(&c.get(&["use_sim_time"])[0]), (BOOL, json!(true)));
+
+    // No /clock yet: ROS time is zero.
+    let before = c.joint_state_stamps(3, 20.0);
+    assert!(before.len() >= 3, "{before:?}");
+    assert!(before.iter().all(|s| *s == [0, 0]), "{before:?}");
+
+    // The clock's time, held until the next message.
+    let follow = |c: &mut Client, t: [u32; 2]| {
+        let want = [u64::from(t[0]), u64::from(t[1])];
+        for _ in 0..100 {
+            c.clock(t);
+            if c.joint_state_stamps(1, 0.2).contains(&want) {
+                let after = c.joint_state_stamps(3, 10.0);
+                assert!(after.len() >= 3, "{after:?}");
+                assert!(after.iter().all(|s| *s == want), "{after:?}");
+                return;
+            }
+        }
+        panic!("the demo's joint states never carried the /clock time {t:?}");
+    };
+    follow(&mut c, [1000, 500]);
+    follow(&mut c, [1001, 0]);
+
+    // A parameter event is stamped with the simulated time.
+    c.events(0, 0.0);
+    let (ok, reason) = c.set("max_rate", json!({"double": 40.0}));
+    assert!(ok, "{reason}");
+    let ev = c.events(1, 10.0);
+    assert_eq!(ev[0]["stamp"], json!([1001, 0]), "{ev:?}");
+
+    // Off at runtime: the system clock (and the event of the set is stamped by it).
+    let (ok, reason) = c.set("use_sim_time", json!({"bool": false}));
+    assert!(ok, "{reason}");
+    let ev = c.events(1, 10.0);
+    let wall = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap()
+        .as_secs();
+    let near_wall = |sec: u64| sec + 60 > wall && sec < wall + 60;
+    assert!(near_wall(ev[0]["stamp"][0].as_u64().unwrap()), "{ev:?}");
+    c.joint_state_stamps(0, 0.5);
+    let after = c.joint_state_stamps(3, 10.0);
+    assert!(after.len() >= 3, "{after:?}");
+    assert!(after.iter().all(|s| near_wall(s[0])), "{after:?}");
+
+    let err = node.stderr();
+    assert!(
+        err.contains("use_sim_time: the node's own stamps follow /clock"),
+        "{err}"
+    );
+    assert!(
+        err.contains("use_sim_time off: the node's own stamps follow the system clock"),
+        "{err}"
+    );
 }

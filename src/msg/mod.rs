@@ -16,6 +16,7 @@
 pub mod axode;
 pub mod cdr;
 pub mod geometry;
+pub mod rosgraph;
 pub mod sensor;
 pub mod std;
 pub mod visualization;

@@ -24,6 +24,22 @@ fn round_trip<M: RosMessage + PartialEq + ::std::fmt::Debug>(m: &M) -> Vec<u8> {
 }
 
 #[test]
+fn clock_bytes_are_ros2_cdr() {
+    let c = super::rosgraph::Clock {
+        clock: Time {
+            sec: 42,
+            nanosec: 7,
+        },
+    };
+    assert_eq!(round_trip(&c), [0, 1, 0, 0, 42, 0, 0, 0, 7, 0, 0, 0]);
+    assert_eq!(
+        super::rosgraph::Clock::dds_type_name(),
+        "rosgraph_msgs::msg::dds_::Clock_"
+    );
+    assert!(super::rosgraph::Clock::SCHEMA.contains("MSG: builtin_interfaces/Time"));
+}
+
+#[test]
 fn joint_state_bytes_are_ros2_cdr() {
     let js = JointState {
         header: header(),
@@ -154,6 +170,7 @@ fn schemas_list_every_dependency_once() {
         (TwistStamped::SCHEMA, 4),
         (MarkerArray::SCHEMA, 12),
         (ScrewAxisArray::SCHEMA, 6),
+        (super::rosgraph::Clock::SCHEMA, 1),
     ] {
         let d = deps(schema);
         let mut u = d.clone();

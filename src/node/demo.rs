@@ -52,8 +52,9 @@ impl Demo {
         })
     }
 
-    /// The next JointState (stamped now).
-    pub fn tick(&mut self) -> JointState {
+    /// The next JointState, stamped `stamp` (the node's ROS time now). The motion
+    /// follows the system clock (the demo's own steady time) either way.
+    pub fn tick(&mut self, stamp: Time) -> JointState {
         let now = Instant::now();
         self.next += self.period;
         if self.next < now {
@@ -62,7 +63,7 @@ impl Demo {
         let t = now.duration_since(self.start).as_secs_f64();
         JointState {
             header: Header {
-                stamp: Time::now(),
+                stamp,
                 frame_id: String::new(),
             },
             name: vec![self.joint.clone()],

@@ -23,6 +23,7 @@
 //! effect at once, see [`Live`]).
 
 pub mod args;
+pub mod clock;
 pub mod demo;
 pub mod engine;
 pub mod frames;
@@ -283,7 +284,7 @@ impl Live<'_> {
 /// (a model change, a new selection, shutdown); nothing is sent if it drew none.
 fn clear_markers(builder: &mut markers::MarkerBuilder, dds: &publish::Dds, e: &Engine) {
     let header = Header {
-        stamp: Time::now(),
+        stamp: dds.now(),
         frame_id: e.base_frame().to_string(),
     };
     let cleared = builder.clear(&header);
@@ -295,6 +296,12 @@ fn clear_markers(builder: &mut markers::MarkerBuilder, dds: &publish::Dds, e: &E
 impl param_services::Apply for Live<'_> {
     fn apply(&mut self, old: &NodeParams, new: &NodeParams) -> Result<(), String> {
         // Everything that can fail first, changing nothing.
+        let clock_changed = old.use_sim_time != new.use_sim_time;
+        let clock_sub = if clock_changed && new.use_sim_time {
+            Some(self.dds.clock_subscription(self.names)?)
+        } else {
+            None
+        };
         let source_changed =
             old.robot_description != new.robot_description || old.urdf_path != new.urdf_path;
         let mut loaded = None;
@@ -318,6 +325,10 @@ impl param_services::Apply for Live<'_> {
             }
         }
         // From here on nothing fails.
+        if clock_changed {
+            self.dds.set_clock_source(clock_sub);
+            node_info!("{}", clock_line(new.use_sim_time));
+        }
         let style_changed = old.marker != new.marker;
         if loaded.is_some() || style_changed {
             self.clear_markers();
@@ -357,6 +368,19 @@ impl param_services::Apply for Live<'_> {
         *self.min_period = min_period(new.max_rate);
         *self.p = new.clone();
         Ok(())
+    }
+
+    fn now(&self) -> Time {
+        self.dds.now()
+    }
+}
+
+/// What the node's clock is, for the log.
+fn clock_line(use_sim_time: bool) -> &'static str {
+    if use_sim_time {
+        "use_sim_time: the node's own stamps follow /clock (zero until the first message)"
+    } else {
+        "use_sim_time off: the node's own stamps follow the system clock"
     }
 }
 
@@ -472,7 +496,10 @@ fn run(args: args::NodeArgs) -> Result<(), String> {
         names.fully_qualified(),
         std::env::var("RMW_IMPLEMENTATION").unwrap_or_else(|_| "unset".into())
     );
-    servers.publish_initial(&store);
+    if p.use_sim_time {
+        node_info!("{}", clock_line(true));
+    }
+    servers.publish_initial(&store, dds.now());
     let mut frames = if args.relay {
         let mut off = p.clone();
         off.ipc.enabled = false;
@@ -538,7 +565,7 @@ fn run(args: args::NodeArgs) -> Result<(), String> {
         dds.take_joint_states(&mut js_buf, 100_000);
         if let Some(d) = demo.as_mut() {
             if Instant::now() >= d.next {
-                let js = d.tick();
+                let js = d.tick(dds.now());
                 dds.publish_joint_state(&js);
                 if !dds.self_delivery {
                     js_buf.push(js);

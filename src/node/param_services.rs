@@ -173,6 +173,9 @@ pub const SPECS: &[Spec] = &[
     spec("cpu_affinity", Kind::IntegerList { min: 0, max: super::sched::MAX_CPUS as i64 - 1 }, false,
         "CPUs the node's threads run on, as taskset -c (e.g. [1]); [] = every CPU",
         "CPU numbers of this machine"),
+    spec("use_sim_time", Kind::Bool, true,
+        "ROS time from /clock (rosgraph_msgs/Clock) instead of the system clock, as rclcpp: stamps the demo's joint states, the parameter events and marker deletions; the outputs carry their input's stamp either way",
+        ""),
     spec("marker.axis_length", Kind::Double, true,
         "length of each drawn axis segment in m; 0 = twice the mechanism's size", ">= 0"),
     spec("marker.line_width", Kind::Double, true,
@@ -330,6 +333,12 @@ pub fn show(v: &ParamValue) -> String {
 pub trait Apply {
     /// From `old` to `new` (only the runtime parameters differ).
     fn apply(&mut self, old: &NodeParams, new: &NodeParams) -> Result<(), String>;
+
+    /// The node's ROS time, which stamps the parameter events (the system clock unless
+    /// the node follows `/clock`).
+    fn now(&self) -> crate::msg::std::Time {
+        crate::msg::std::Time::now()
+    }
 }
 
 /// Accepts everything (a node without a model to check against).
@@ -671,9 +680,14 @@ impl ParamServers {
         r(&mut self.describe, 5)
     }
 
-    fn event(&self, new: Vec<raw::Parameter>, changed: Vec<raw::Parameter>) {
+    fn event(
+        &self,
+        stamp: crate::msg::std::Time,
+        new: Vec<raw::Parameter>,
+        changed: Vec<raw::Parameter>,
+    ) {
         let ev = raw::ParameterEvent {
-            stamp: ros2_client::builtin_interfaces::Time::now(),
+            stamp: ros2_client::builtin_interfaces::Time::new(stamp.sec, stamp.nanosec),
             node: self.fq_name.clone(),
             new_parameters: new,
             changed_parameters: changed,
@@ -686,8 +700,8 @@ impl ParamServers {
 
     /// The start-up event: every parameter in `new_parameters`, as rclcpp publishes
     /// when it declares them.
-    pub fn publish_initial(&self, store: &ParamStore) {
-        self.event(store.all_raw(), vec![]);
+    pub fn publish_initial(&self, store: &ParamStore, stamp: crate::msg::std::Time) {
+        self.event(stamp, store.all_raw(), vec![]);
     }
 
     fn set_one(
@@ -711,7 +725,9 @@ impl ParamServers {
                     })
                     .collect();
                 crate::node_info!("parameter set: {}", shown.join(", "));
-                self.event(vec![], set);
+                // Stamped after the set (a set of use_sim_time already takes the new
+                // clock).
+                self.event(apply.now(), vec![], set);
                 ok()
             }
             Err(reason) => {
@@ -1221,7 +1237,7 @@ mod tests {
             let t0 = std::time::Instant::now();
             assert!(!s.poll(&mut store.clone(), &mut AcceptAll, 4));
             assert!(t0.elapsed() < std::time::Duration::from_secs(1));
-            s.publish_initial(&store);
+            s.publish_initial(&store, crate::msg::std::Time::now());
         }
     }
 }

@@ -321,6 +321,9 @@ pub struct NodeParams {
     pub thread_priority: u8,
     /// CPUs the node's threads run on; empty = every CPU.
     pub cpu_affinity: Vec<usize>,
+    /// ROS time from `/clock` instead of the system clock (for what the node stamps
+    /// itself; see [`super::clock`]).
+    pub use_sim_time: bool,
     /// Marker style.
     pub marker: MarkerStyle,
     /// Demo: rate of the published joint states (Hz).
@@ -348,6 +351,7 @@ pub fn defaults() -> Params {
     p.set("joint_states_qos", s("sensor_data"));
     p.set("thread_priority", ParamValue::Integer(0));
     p.set("cpu_affinity", ParamValue::IntegerArray(Vec::new()));
+    p.set("use_sim_time", ParamValue::Bool(false));
     p.set("marker.axis_length", ParamValue::Double(0.0));
     p.set("marker.line_width", ParamValue::Double(0.0));
     p.set("marker.color_by_pitch", ParamValue::Bool(true));
@@ -487,6 +491,7 @@ impl NodeParams {
             joint_states_qos,
             thread_priority,
             cpu_affinity,
+            use_sim_time: p.bool("use_sim_time")?,
             marker: MarkerStyle {
                 axis_length: nonneg("marker.axis_length")?,
                 line_width: nonneg("marker.line_width")?,

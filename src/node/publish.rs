@@ -2,6 +2,7 @@
 //! loopback only when `ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST` or `ROS_LOCALHOST_ONLY=1`),
 //! the subscriptions, the publishers, and the `impl Message` of the message structs.
 
+use super::clock::NodeClock;
 use super::engine::{Computed, Engine};
 use super::names::{token, Names};
 use super::params::NodeParams;
@@ -9,8 +10,9 @@ use super::qos;
 use crate::msg::axode::ScrewAxisArray;
 use crate::msg::cdr::Encoded;
 use crate::msg::geometry::TwistStamped;
+use crate::msg::rosgraph::Clock;
 use crate::msg::sensor::JointState;
-use crate::msg::std::{Header, RosString};
+use crate::msg::std::{Header, RosString, Time};
 use crate::msg::visualization::{Marker, MarkerArray};
 use crate::msg::{RosMessage, Shared};
 use ros2_client::dds::rustdds::mio1::{Events, Interest, Poll, Token};
@@ -114,6 +116,8 @@ pub struct Dds {
     twist_msg: TwistStamped,
     demo_pub: Option<Publisher<JointState>>,
     demo_gid: Option<Gid>,
+    /// ROS time: the system clock, or `/clock` with `use_sim_time`.
+    clock: NodeClock,
     /// The node (None only while dropping: it goes first, which stops the spinner).
     node: Option<Node>,
     /// ros2-client's spinner: it keeps the node's record of which remote readers match
@@ -122,6 +126,18 @@ pub struct Dds {
     spinner: Option<std::thread::JoinHandle<()>>,
     // Dropped last.
     _ctx: Context,
+}
+
+/// The reader of `/clock` (remappable, `-r /clock:=...`), with rclcpp's clock QoS.
+fn clock_subscription(node: &mut Node, names: &Names) -> Result<Subscription<Clock>, String> {
+    let full = names.resolve("/clock")?;
+    let n = Name::parse(&full).map_err(err("topic name"))?;
+    let q = qos::clock();
+    let t = node
+        .create_topic(&n, type_name::<Clock>(), &q)
+        .map_err(err("cannot create the /clock topic"))?;
+    node.create_subscription::<Clock>(&t, Some(q))
+        .map_err(err("cannot subscribe to /clock"))
 }
 
 fn err<E: std::fmt::Debug>(what: &str) -> impl FnOnce(E) -> String + '_ {
@@ -237,6 +253,10 @@ impl Dds {
             None
         };
         let demo_gid = demo_pub.as_ref().map(|p| p.gid());
+        let mut clock = NodeClock::system();
+        if p.use_sim_time {
+            clock.set_source(Some(clock_subscription(&mut node, names)?));
+        }
         Ok(Dds {
             domain_id,
             localhost_only,
@@ -254,10 +274,28 @@ impl Dds {
             twist_msg: TwistStamped::default(),
             demo_pub,
             demo_gid,
+            clock,
             node: Some(node),
             spinner: Some(spinner),
             _ctx: ctx,
         })
+    }
+
+    /// ROS time now (see [`NodeClock::now`]).
+    pub fn now(&self) -> Time {
+        self.clock.now()
+    }
+
+    /// A `/clock` reader for `use_sim_time` (not yet the clock's source: see
+    /// [`Dds::set_clock_source`]).
+    pub fn clock_subscription(&mut self, names: &Names) -> Result<Subscription<Clock>, String> {
+        clock_subscription(self.node_mut(), names)
+    }
+
+    /// The clock's source: `/clock` (`Some`, from [`Dds::clock_subscription`]) or the
+    /// system clock (`None`).
+    pub fn set_clock_source(&mut self, sub: Option<Subscription<Clock>>) {
+        self.clock.set_source(sub);
     }
 
     /// Creates one TwistStamped publisher per selected pair, `~/twist/<a>/<b>`.

@@ -43,3 +43,13 @@ pub fn output() -> QosProfile {
         .durability(Durability::Volatile)
         .history(History::KeepLast { depth: 10 })
 }
+
+/// /clock as rclcpp's TimeSource reads it (`rclcpp::ClockQoS`): best effort, volatile,
+/// keep last 1. A best-effort reader matches the best-effort `/clock` of
+/// `ros2 bag play --clock` and a reliable one (a simulator's bridge) alike.
+pub fn clock() -> QosProfile {
+    QosProfile::subscription_default()
+        .reliability(Reliability::BestEffort)
+        .durability(Durability::Volatile)
+        .history(History::KeepLast { depth: 1 })
+}

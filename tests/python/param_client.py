@@ -55,7 +55,14 @@ Commands ({"op": ...}):
                                              pairs of that axes message, every marker
                                              array and twist stamp received since the
                                              previous publish_js
+  {"op": "clock", "stamp": [sec, nsec]}      publish rosgraph_msgs/Clock on /clock (best
+                                             effort, keep last 1: rclcpp's ClockQoS)
+  {"op": "joint_states", "count": N, "timeout": S}   the stamps of the /joint_states
+                                             received since the last call (the node's demo;
+                                             at least N, waiting up to S)
   {"op": "quit"}
+
+Every ParameterEvent in an answer carries its "stamp": [sec, nsec].
 """
 
 import json
@@ -426,6 +433,7 @@ class Client:
         for e in self.events_reader.take(N=256):
             if isinstance(e, ParameterEvent):
                 self.events.append({
+                    "stamp": [e.stamp.sec, e.stamp.nanosec],
                     "node": e.node,
                     "new": [{"name": p.name, "value": value_to_json(p.value)} for p in e.new_parameters],
                     "changed": [{"name": p.name, "value": value_to_json(p.value)} for p in e.changed_parameters],
@@ -439,6 +447,33 @@ class Client:
             self.pump_events(0.05)
         out, self.events = self.events, []
         return {"ok": len(out) >= count, "events": out}
+
+    # ---- the clock and the demo's joint states ----
+
+    def publish_clock(self, stamp):
+        if not hasattr(self, "clock_writer"):
+            self.clock_writer = DataWriter(
+                self.dp, Topic(self.dp, "rt/clock", R.Clock), qos=R.best_effort(1))
+        self.clock_writer.write(R.Clock(clock=R.Time(sec=stamp[0], nanosec=stamp[1])))
+        return {"ok": True}
+
+    def take_joint_states(self, count, timeout):
+        if not hasattr(self, "js_reader"):
+            self.js_reader = DataReader(
+                self.dp, Topic(self.dp, "rt/joint_states", R.JointState), qos=READER_QOS)
+            self.js_ws = WaitSet(self.dp)
+            self.js_ws.attach(
+                ReadCondition(self.js_reader, SampleState.Any | ViewState.Any | InstanceState.Any))
+        deadline = time.monotonic() + timeout
+        out = []
+        while True:
+            out += [[m.header.stamp.sec, m.header.stamp.nanosec]
+                    for m in self.js_reader.take(N=256) if isinstance(m, R.JointState)]
+            left = deadline - time.monotonic()
+            if len(out) >= count or left <= 0:
+                break
+            self.js_ws.wait(duration(microseconds=max(1, int(min(left, 0.05) * 1e6))))
+        return {"ok": len(out) >= count, "stamps": out}
 
     # ---- the node's outputs ----
 
@@ -529,6 +564,10 @@ def main():
                 out = client.watch(cmd.get("twists", []))
             elif op == "publish_js":
                 out = client.publish_js(cmd)
+            elif op == "clock":
+                out = client.publish_clock(cmd["stamp"])
+            elif op == "joint_states":
+                out = client.take_joint_states(cmd.get("count", 1), cmd.get("timeout", 10))
             elif op == "quit":
                 print(json.dumps({"ok": True}), flush=True)
                 return 0

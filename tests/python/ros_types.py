@@ -21,6 +21,16 @@ def reliable(depth, latched=False):
     )
 
 
+def best_effort(depth):
+    """Best-effort, volatile QoS keeping the last `depth` samples (rclcpp's ClockQoS with
+    depth 1, SensorDataQoS with 5)."""
+    return Qos(
+        Policy.Reliability.BestEffort,
+        Policy.Durability.Volatile,
+        Policy.History.KeepLast(depth),
+    )
+
+
 def _n(pkg, name):
     return f"{pkg}::msg::dds_::{name}_"
 
@@ -30,6 +40,12 @@ def _n(pkg, name):
 class Time(IdlStruct, typename=_n("builtin_interfaces", "Time")):
     sec: t.int32 = 0
     nanosec: t.uint32 = 0
+
+
+@dataclass
+@annotate.final
+class Clock(IdlStruct, typename=_n("rosgraph_msgs", "Clock")):
+    clock: Time = field(default_factory=Time)
 
 
 @dataclass

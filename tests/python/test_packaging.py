@@ -158,7 +158,8 @@ def test_launch_file_starts_the_three_processes_and_the_node_accepts_its_command
             else:
                 sys.modules[k] = v
     args = {a.args[0]: a.kwargs.get("default_value") for a in desc if isinstance(a, Declare)}
-    assert set(args) >= {"urdf", "demo", "rviz", "params", "node_bin"}
+    assert set(args) >= {"urdf", "demo", "rviz", "params", "node_bin", "use_sim_time"}
+    assert args["use_sim_time"] == "false"
     assert Path(args["params"]) == ROOT / "config" / "axode.yaml"
     (setup,) = [a for a in desc if isinstance(a, Opaque)]
     context = dict(args, node_bin=str(NODE_BIN))
@@ -172,6 +173,14 @@ def test_launch_file_starts_the_three_processes_and_the_node_accepts_its_command
     assert Path(rviz.kwargs["arguments"][1]) == ROOT / "launch_scripts" / "axode.rviz"
     cmd = axode.kwargs["cmd"]
     assert cmd[0] == str(NODE_BIN) and "--demo" in cmd
+    # use_sim_time reaches all three nodes.
+    assert rsp.kwargs["parameters"][0]["use_sim_time"] is False
+    assert rviz.kwargs["parameters"] == [{"use_sim_time": False}]
+    assert "use_sim_time:=false" in cmd
+    sim = setup.kwargs["function"](dict(context, use_sim_time="true"))
+    assert sim[0].kwargs["parameters"][0]["use_sim_time"] is True
+    assert sim[2].kwargs["parameters"] == [{"use_sim_time": True}]
+    assert "use_sim_time:=true" in sim[1].kwargs["cmd"]
     # The node accepts that command line: it loads the URDF and the params file, runs the
     # demo for two seconds and exits cleanly. Loopback only, its own domain, no iceoryx2.
     env = dict(os.environ, ROS_DOMAIN_ID="199", ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
