@@ -4,7 +4,9 @@
 //! (median and p99 of each): warm (nothing between updates); data cold (a sweep over a
 //! buffer larger than the core's L2 cache before each update, AXODE_COLD_MB, default 8
 //! MiB); data and code cold (the sweep and a URDF parsed and loaded, other code that
-//! evicts the analysis's instructions and branch history).
+//! evicts the analysis's instructions and branch history); idle (a sleep of AXODE_IDLE_MS,
+//! default 10 ms, the gap between two inputs at 100 Hz, before each update and nothing
+//! else: what the core and the hypervisor do to an idle CPU's caches).
 //!
 //! Run: `cargo bench --bench node_update_cold` (feature `ros`, on by default).
 
@@ -19,6 +21,8 @@ use std::time::{Duration, Instant};
 mod common;
 
 const UPDATES: usize = 4000;
+/// Updates of the idle case (each after a sleep).
+const IDLE_UPDATES: usize = 1000;
 
 fn quantiles(mut v: Vec<Duration>) -> (f64, f64) {
     v.sort();
@@ -33,12 +37,21 @@ fn main() {
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or(8);
+    let idle = Duration::from_millis(
+        std::env::var("AXODE_IDLE_MS")
+            .ok()
+            .and_then(|s| s.parse().ok())
+            .unwrap_or(10),
+    );
     let mut sweep = vec![0u64; mb * 1024 * 1024 / 8];
     let p = NodeParams::from_params(&defaults()).unwrap();
-    println!("node_update_cold: {UPDATES} updates per case, a {mb} MiB sweep before each cold one");
     println!(
-        "{:<34} {:>16} {:>18} {:>18}",
-        "median / p99 µs", "warm", "data cold", "data+code cold"
+        "node_update_cold: {UPDATES} updates per case, a {mb} MiB sweep before each cold one; \
+         {IDLE_UPDATES} after a sleep of {idle:?} each"
+    );
+    println!(
+        "{:<34} {:>16} {:>18} {:>18} {:>18}",
+        "median / p99 µs", "warm", "data cold", "data+code cold", "idle"
     );
     let other = common::urdf("planar_single_flyer.urdf");
     for (file, crank, range) in common::MECHANISMS {
@@ -55,19 +68,23 @@ fn main() {
             frame_id: engine.base_frame().to_string(),
         };
         let mut row = Vec::new();
-        for cold in [0, 1, 2] {
-            let mut analysis = Vec::with_capacity(UPDATES);
-            let mut encoding = Vec::with_capacity(UPDATES);
-            for i in 0..UPDATES + 100 {
+        for cold in [0, 1, 2, 3] {
+            let updates = if cold == 3 { IDLE_UPDATES } else { UPDATES };
+            let mut analysis = Vec::with_capacity(updates);
+            let mut encoding = Vec::with_capacity(updates);
+            for i in 0..updates + 100 {
                 input.next();
-                if cold >= 1 {
+                if cold == 3 {
+                    std::thread::sleep(idle);
+                }
+                if cold == 1 || cold == 2 {
                     // Read-modify-write every cache line of the sweep buffer.
                     for w in sweep.iter_mut().step_by(8) {
                         *w = w.wrapping_add(1);
                     }
                     black_box(&sweep);
                 }
-                if cold >= 2 {
+                if cold == 2 {
                     // Other code, too: a URDF parsed and a model built (the caches of
                     // instructions and branch targets no longer hold the analysis's).
                     black_box(axode::urdf::load_file(&other).unwrap());
@@ -87,9 +104,10 @@ fn main() {
             row.push([quantiles(analysis), quantiles(encoding)]);
         }
         for (part, k) in [("ingest+compute", 0), ("markers encode_into", 1)] {
-            let [(wm, wp), (cm, cp), (om, op)] = [row[0][k], row[1][k], row[2][k]];
+            let [(wm, wp), (cm, cp), (om, op), (im, ip)] =
+                [row[0][k], row[1][k], row[2][k], row[3][k]];
             println!(
-                "{:<34} {wm:>7.2} / {wp:>6.2} {cm:>9.2} / {cp:>6.2} {om:>9.2} / {op:>6.2}",
+                "{:<34} {wm:>7.2} / {wp:>6.2} {cm:>9.2} / {cp:>6.2} {om:>9.2} / {op:>6.2} {im:>9.2} / {ip:>6.2}",
                 format!("{name}/{part}"),
             );
         }

@@ -23,6 +23,11 @@
     # CPUs every thread of the node runs on, as `taskset -c` (ros2_control's controller_manager
     # has the same parameter); read at start-up. Not set (the default, []) = every CPU.
     # cpu_affinity: [1]
+    # While no JointState arrives, re-run the analysis of the last instant this often (Hz;
+    # nothing is published) so that the node's code and data stay in the CPU's caches: an
+    # idle CPU loses them within milliseconds (README "ROS 2 latency"). 0 = never. Costs a
+    # wake-up and one analysis per period while idle (about 5 µs for the four-bar).
+    keep_warm_rate: 0.0
     # ROS time from /clock (rosgraph_msgs/Clock, e.g. a simulator or `ros2 bag play --clock`)
     # instead of the system clock, as every rclcpp node has it: it stamps what the node
     # originates (the demo's joint states, parameter events, marker deletions); the computed

@@ -24,7 +24,7 @@ use std::sync::mpsc::{channel, Receiver};
 use std::time::Duration;
 
 /// Every parameter of the node.
-const ALL: [&str; 26] = [
+const ALL: [&str; 27] = [
     "base_frame",
     "cpu_affinity",
     "demo.joint",
@@ -35,6 +35,7 @@ const ALL: [&str; 26] = [
     "ipc.root_path",
     "ipc.service_name",
     "joint_states_qos",
+    "keep_warm_rate",
     "logger.enabled",
     "logger.formats",
     "logger.output_dir",
@@ -952,5 +953,64 @@ fn use_sim_time_stamps_the_nodes_own_messages_from_clock() {
     assert!(
         err.contains("use_sim_time off: the node's own stamps follow the system clock"),
         "{err}"
+    );
+}
+
+/// `keep_warm_rate`: after an update the idle node re-runs its analysis at that rate (the
+/// exit summary counts the passes; nothing is published meanwhile), and its answers stay
+/// those of the normal node.
+#[test]
+fn keep_warm_passes_run_while_idle_and_publish_nothing() {
+    let domain = 190;
+    let mut node = Node::start(
+        domain,
+        &[
+            "-p",
+            "urdf_path:=urdf/fourbar.urdf",
+            "-p",
+            "keep_warm_rate:=200",
+        ],
+    );
+    let mut c = Client::start(domain, "/axode");
+    c.wait_services();
+    assert_eq!(
+        typed(&c.get(&["keep_warm_rate"])[0]),
+        (DOUBLE, json!(200.0))
+    );
+    let r = c.cmd(
+        json!({"op": "publish_js", "stamp": [7, 1], "name": ["crank_joint"], "position": [0.4],
+               "timeout": 20, "settle": 0.1}),
+        Duration::from_secs(40),
+    );
+    assert_eq!(r["ok"], true, "{r}");
+    // Idle for 2 s: about 400 passes at 200 Hz, and no message.
+    let idle = std::time::Instant::now();
+    let r = c.cmd(
+        json!({"op": "publish_js", "stamp": [7, 2], "name": ["nobody"], "position": [0.0],
+               "timeout": 2, "settle": 0.0}),
+        Duration::from_secs(20),
+    );
+    assert_eq!(r["ok"], false, "an unknown joint is no update: {r}");
+    assert_eq!(r["markers"], json!([]), "nothing published while idle: {r}");
+    let idle_s = idle.elapsed().as_secs_f64();
+    // The node still answers as before.
+    let r = c.cmd(
+        json!({"op": "publish_js", "stamp": [7, 3], "name": ["crank_joint"], "position": [0.5],
+               "timeout": 20, "settle": 0.1}),
+        Duration::from_secs(40),
+    );
+    assert_eq!(r["ok"], true, "{r}");
+    assert_eq!(r["axes"].as_array().unwrap().len(), 6, "{r}");
+    assert!(node.stop("TERM"));
+    let err = node.stderr();
+    let passes: f64 = err
+        .split("keep_warm_rate 200 Hz: ")
+        .nth(1)
+        .and_then(|s| s.split_whitespace().next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("no keep-warm count in {err}"));
+    assert!(
+        passes >= 0.5 * 200.0 * idle_s && passes <= 200.0 * (idle_s + 30.0),
+        "{passes} passes in {idle_s:.1} s idle: {err}"
     );
 }

@@ -68,7 +68,7 @@ closed-chain mechanism, from /joint_states, published as markers, twists and an 
 Environment: ROS_DOMAIN_ID, ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST or ROS_LOCALHOST_ONLY=1.
 Parameters (defaults in config/axode.yaml): robot_description, urdf_path,
 robot_description_topic, base_frame, pairs, max_rate, joint_states_qos, thread_priority,
-cpu_affinity, use_sim_time, marker.*, demo.*,
+cpu_affinity, keep_warm_rate, use_sim_time, marker.*, demo.*,
 logger_config, ipc.* (iceoryx2 frames: enabled, service_name, root_path, prefix),
 logger.* (built-in logger: enabled, output_dir, formats).";
 

@@ -37,6 +37,7 @@ pub mod publish;
 pub mod qos;
 pub mod sched;
 pub mod signals;
+pub mod warm;
 
 use crate::msg::sensor::JointState;
 use crate::msg::std::{Header, Time};
@@ -543,6 +544,14 @@ fn run(args: args::NodeArgs) -> Result<(), String> {
     let mut received_at = started;
     let mut js_buf: Vec<JointState> = Vec::with_capacity(64);
     let mut params_pending = false;
+    let mut warm = warm::KeepWarm::new(
+        if args.relay || args.replay {
+            0.0
+        } else {
+            p.keep_warm_rate
+        },
+        p.marker.clone(),
+    );
 
     signals_blocked.unblock();
     while !stop.load(Ordering::Relaxed) && deadline.map_or(true, |d| Instant::now() < d) {
@@ -557,6 +566,9 @@ fn run(args: args::NodeArgs) -> Result<(), String> {
         }
         if let Some(d) = &demo {
             timeout = timeout.min(d.next.saturating_duration_since(now));
+        }
+        if let Some(w) = warm.deadline() {
+            timeout = timeout.min(w.saturating_duration_since(now));
         }
         dds.wait(timeout);
 
@@ -648,9 +660,11 @@ fn run(args: args::NodeArgs) -> Result<(), String> {
                         dds.publish_twists(e, header);
                         frames.publish(e, stamp);
                         stats.record(received_at.elapsed());
+                        warm.updated(Instant::now(), true);
                     }
                     Err(ComputeError::NoInput) => {}
                     Err(err) => {
+                        warm.updated(now, false);
                         throttle.warn("compute", Duration::from_secs(2), || {
                             format!(
                                 "cannot compute this instant (keeping the last good state): {err}"
@@ -658,6 +672,13 @@ fn run(args: args::NodeArgs) -> Result<(), String> {
                         });
                     }
                 }
+            }
+        }
+
+        // Idle: a keep-warm pass when one is due (never while an update is pending).
+        if !dirty {
+            if let Some(e) = engine.as_mut() {
+                warm.tick(Instant::now(), e, &out_header);
             }
         }
 
@@ -685,6 +706,7 @@ fn run(args: args::NodeArgs) -> Result<(), String> {
                         }
                         engine = Some(e);
                         dirty = false;
+                        warm.updated(Instant::now(), false);
                     }
                     Err(e) => node_warn!("ignoring the new robot description: {e}"),
                 }
@@ -731,6 +753,13 @@ fn run(args: args::NodeArgs) -> Result<(), String> {
         eprintln!();
     }
     node_info!("{}", stats.summary());
+    if p.keep_warm_rate > 0.0 {
+        node_info!(
+            "keep_warm_rate {} Hz: {} keep-warm passes while idle",
+            p.keep_warm_rate,
+            warm.passes()
+        );
+    }
     node_info!("shutting down");
     if let Some(e) = &engine {
         clear_markers(&mut builder, &dds, e);

@@ -321,6 +321,9 @@ pub struct NodeParams {
     pub thread_priority: u8,
     /// CPUs the node's threads run on; empty = every CPU.
     pub cpu_affinity: Vec<usize>,
+    /// Keep-warm passes per second while no JointState arrives (see [`super::warm`]);
+    /// 0 = none.
+    pub keep_warm_rate: f64,
     /// ROS time from `/clock` instead of the system clock (for what the node stamps
     /// itself; see [`super::clock`]).
     pub use_sim_time: bool,
@@ -352,6 +355,7 @@ pub fn defaults() -> Params {
     p.set("thread_priority", ParamValue::Integer(0));
     p.set("cpu_affinity", ParamValue::IntegerArray(Vec::new()));
     p.set("use_sim_time", ParamValue::Bool(false));
+    p.set("keep_warm_rate", ParamValue::Double(0.0));
     p.set("marker.axis_length", ParamValue::Double(0.0));
     p.set("marker.line_width", ParamValue::Double(0.0));
     p.set("marker.color_by_pitch", ParamValue::Bool(true));
@@ -429,6 +433,12 @@ impl NodeParams {
         if !(max_rate.is_finite() && max_rate >= 0.0) {
             return Err(format!("parameter `max_rate` must be >= 0, not {max_rate}"));
         }
+        let keep_warm_rate = p.double("keep_warm_rate")?;
+        if !(keep_warm_rate.is_finite() && (0.0..=10_000.0).contains(&keep_warm_rate)) {
+            return Err(format!(
+                "parameter `keep_warm_rate` must be in [0, 10000], not {keep_warm_rate}"
+            ));
+        }
         let joint_states_qos = match p.string("joint_states_qos")?.as_str() {
             "sensor_data" | "best_effort" => JointStatesQos::SensorData,
             "reliable" => JointStatesQos::Reliable,
@@ -491,6 +501,7 @@ impl NodeParams {
             joint_states_qos,
             thread_priority,
             cpu_affinity,
+            keep_warm_rate,
             use_sim_time: p.bool("use_sim_time")?,
             marker: MarkerStyle {
                 axis_length: nonneg("marker.axis_length")?,

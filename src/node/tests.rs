@@ -428,3 +428,67 @@ fn axis_arrays_refilled_in_place_equal_fresh_ones() {
         assert_eq!(out.axes.len(), e.pairs().len(), "step {step}");
     }
 }
+
+#[test]
+fn keep_warm_passes_run_on_schedule_and_change_no_output() {
+    use super::warm::KeepWarm;
+    use crate::msg::cdr::Encoded;
+    use std::time::{Duration, Instant};
+    let style = NodeParams::from_params(&defaults()).unwrap().marker;
+    let mut e = engine("fourbar.urdf", PairSelection::All);
+    e.ingest(&js(&["crank_joint"], &[0.4], &[])).unwrap();
+    e.compute().unwrap();
+    let mut builder = MarkerBuilder::new(style.clone());
+    let mut before = Encoded::default();
+    builder.encode_into(&e, &header(), &mut before);
+
+    let ms = Duration::from_millis(1);
+    let t0 = Instant::now();
+    let mut warm = KeepWarm::new(1000.0, style.clone());
+    assert!(
+        !warm.tick(t0 + 5 * ms, &mut e, &header()),
+        "not armed before an update"
+    );
+    warm.updated(t0, true);
+    assert_eq!(warm.deadline(), Some(t0 + ms));
+    assert!(!warm.tick(t0 + ms / 2, &mut e, &header()));
+    assert!(warm.tick(t0 + ms, &mut e, &header()));
+    assert!(!warm.tick(t0 + ms + ms / 2, &mut e, &header()));
+    assert!(warm.tick(t0 + 2 * ms, &mut e, &header()));
+    assert_eq!(warm.passes(), 2);
+
+    // The instant is the same: the node's next array is the same, bit for bit.
+    let mut after = Encoded::default();
+    builder.encode_into(&e, &header(), &mut after);
+    assert_eq!(after.body(), before.body());
+
+    // A selection change owes DELETEALLs: a pass in between leaves them to the node's
+    // builder (the pass has a builder of its own).
+    e.reselect("", &PairSelection::Ground).unwrap();
+    let mut reference = engine("fourbar.urdf", PairSelection::All);
+    reference
+        .ingest(&js(&["crank_joint"], &[0.4], &[]))
+        .unwrap();
+    reference.compute().unwrap();
+    let mut ref_builder = MarkerBuilder::new(style.clone());
+    ref_builder.encode_into(&reference, &header(), &mut Encoded::default());
+    reference.reselect("", &PairSelection::Ground).unwrap();
+    let mut want = Encoded::default();
+    ref_builder.encode_into(&reference, &header(), &mut want);
+    assert!(warm.tick(t0 + 3 * ms, &mut e, &header()));
+    let mut got = Encoded::default();
+    builder.encode_into(&e, &header(), &mut got);
+    assert_eq!(got.body(), want.body());
+    let arr: crate::msg::visualization::MarkerArray =
+        crate::msg::from_cdr(&crate::msg::to_cdr(&got).unwrap()).unwrap();
+    assert!(arr.markers.iter().any(|m| m.action == Marker::DELETEALL));
+
+    // A failed (or no) update stops the passes; a rate of 0 never starts them.
+    warm.updated(t0 + 3 * ms, false);
+    assert_eq!(warm.deadline(), None);
+    assert!(!warm.tick(t0 + 10 * ms, &mut e, &header()));
+    let mut off = KeepWarm::new(0.0, style);
+    off.updated(t0, true);
+    assert_eq!(off.deadline(), None);
+    assert!(!off.tick(t0 + 10 * ms, &mut e, &header()));
+}
