@@ -36,6 +36,9 @@
 #   benches/ros_latency.sh [URDF]        (default urdf/fourbar.urdf; deploy build)
 #   AXODE_BENCH_CPUS=1 benches/ros_latency.sh   (every mode pinned to CPU 1: cpu_affinity)
 #   AXODE_BENCH_PRIORITY=10 ...                  (every mode SCHED_FIFO 10: thread_priority)
+#   AXODE_NODE_ARGS="-p keep_warm_rate:=1000" ... (extra parameters of the replay and the
+#                                                  node; the replay ignores keep_warm_rate)
+#   AXODE_BENCH_ROUNDS100=240 ...                (more rounds, narrower intervals)
 # Needs the venv of tests/run (.venv with cyclonedds). Loopback only. About 17 minutes (and the deploy build).
 set -euo pipefail
 cd "$(dirname "$0")/.."
