@@ -75,7 +75,8 @@ fn axis_table_evaluation_does_not_allocate() {
 /// MarkerArray encoded straight into the CDR buffer the publisher has let go of
 /// (`MarkerBuilder::encode_into`), or refilled in place (`build_into` on the previous
 /// array), the axis array refilled and encoded, and every pair's twist encoded, allocate
-/// nothing once the first instants have sized the buffers: the node's steady state.
+/// nothing once the first instants have sized the buffers: the node's steady state (with a
+/// keep-warm pass after each update).
 #[cfg(feature = "ros")]
 #[test]
 fn node_update_with_markers_refilled_in_place_does_not_allocate() {
@@ -121,6 +122,7 @@ fn node_update_with_markers_refilled_in_place_does_not_allocate() {
             ..Default::default()
         };
         let mut twist_cdr = Shared::<Encoded<TwistStamped>>::default();
+        let mut warm = axode::node::warm::KeepWarm::new(1000.0, p.marker.clone());
         let mut step = |i: usize,
                         engine: &mut Engine,
                         out: &mut MarkerArray,
@@ -142,6 +144,12 @@ fn node_update_with_markers_refilled_in_place_does_not_allocate() {
                 twist_cdr.reuse().encode(&twist);
                 drop(std::hint::black_box(twist_cdr.clone()));
             }
+            // A keep-warm pass before the next input (keep_warm_rate), as the idle main
+            // loop runs it.
+            let now = std::time::Instant::now();
+            warm.updated(now, true);
+            let due = now + std::time::Duration::from_millis(1);
+            assert!(warm.tick(due, engine, &header));
         };
         for i in 0..20 {
             step(i, &mut engine, &mut out, &mut cdr);
