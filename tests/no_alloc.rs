@@ -147,7 +147,7 @@ fn node_update_with_markers_refilled_in_place_does_not_allocate() {
             // A keep-warm pass before the next input (keep_warm_rate), as the idle main
             // loop runs it.
             let now = std::time::Instant::now();
-            warm.updated(now, true);
+            warm.arm(now);
             let due = now + std::time::Duration::from_millis(1);
             assert!(warm.tick(due, engine, &header));
         };

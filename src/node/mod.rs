@@ -660,11 +660,11 @@ fn run(args: args::NodeArgs) -> Result<(), String> {
                         dds.publish_twists(e, header);
                         frames.publish(e, stamp);
                         stats.record(received_at.elapsed());
-                        warm.updated(Instant::now(), true);
+                        warm.arm(Instant::now());
                     }
                     Err(ComputeError::NoInput) => {}
                     Err(err) => {
-                        warm.updated(now, false);
+                        warm.disarm();
                         throttle.warn("compute", Duration::from_secs(2), || {
                             format!(
                                 "cannot compute this instant (keeping the last good state): {err}"
@@ -706,7 +706,7 @@ fn run(args: args::NodeArgs) -> Result<(), String> {
                         }
                         engine = Some(e);
                         dirty = false;
-                        warm.updated(Instant::now(), false);
+                        warm.disarm();
                     }
                     Err(e) => node_warn!("ignoring the new robot description: {e}"),
                 }

@@ -449,7 +449,7 @@ fn keep_warm_passes_run_on_schedule_and_change_no_output() {
         !warm.tick(t0 + 5 * ms, &mut e, &header()),
         "not armed before an update"
     );
-    warm.updated(t0, true);
+    warm.arm(t0);
     assert_eq!(warm.deadline(), Some(t0 + ms));
     assert!(!warm.tick(t0 + ms / 2, &mut e, &header()));
     assert!(warm.tick(t0 + ms, &mut e, &header()));
@@ -484,11 +484,11 @@ fn keep_warm_passes_run_on_schedule_and_change_no_output() {
     assert!(arr.markers.iter().any(|m| m.action == Marker::DELETEALL));
 
     // A failed (or no) update stops the passes; a rate of 0 never starts them.
-    warm.updated(t0 + 3 * ms, false);
+    warm.disarm();
     assert_eq!(warm.deadline(), None);
     assert!(!warm.tick(t0 + 10 * ms, &mut e, &header()));
     let mut off = KeepWarm::new(0.0, style);
-    off.updated(t0, true);
+    off.arm(t0);
     assert_eq!(off.deadline(), None);
     assert!(!off.tick(t0 + 10 * ms, &mut e, &header()));
 }

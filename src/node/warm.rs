@@ -57,13 +57,14 @@ impl KeepWarm {
         self.next
     }
 
-    /// After an update at `now`: `ok` (it computed) arms the next pass a period later,
-    /// else (a failed update, a new model) passes stop until the next successful update.
-    pub fn updated(&mut self, now: Instant, ok: bool) {
-        self.next = match (ok, self.period) {
-            (true, Some(p)) => Some(now + p),
-            _ => None,
-        };
+    /// After a successful update at `now`: the next pass is due a period later.
+    pub fn arm(&mut self, now: Instant) {
+        self.next = self.period.map(|p| now + p);
+    }
+
+    /// After a failed update or a new model: no pass until the next successful update.
+    pub fn disarm(&mut self) {
+        self.next = None;
     }
 
     /// Runs a pass on `engine` if one is due at `now`; true if it ran.
