@@ -1,82 +1,28 @@
 //! # axode
 //!
-//! Instantaneous screw axes (ISAs) of every pair of links of a closed-chain mechanism:
-//! screw algebra, closed-chain velocity analysis and the axis table, after
-//! Valderrama Rodríguez (Universidad de Guanajuato, 2018).
+//! Instantaneous screw axes (ISAs) of every pair of links of a closed-chain mechanism,
+//! after Valderrama Rodríguez (Universidad de Guanajuato, 2018). This package re-exports
+//! the workspace's crates under one name and holds the binaries `axode`, `axode_node`
+//! and `axode_logger`:
 //!
-//! The model is immutable ([`Mechanism`]); every per-instant buffer lives in a
-//! reusable [`Workspace`] (Pinocchio's Model/Data split), so the steady state does not
-//! allocate:
+//! | path | crate | what |
+//! |---|---|---|
+//! | `axode::{screw, mechanism, velocity, ...}` | `axode-core` | the model and the analysis (no ROS) |
+//! | [`axode::msg`](msg), [`axode::frame`](frame) | `axode-msg` | ROS 2 messages, CDR, the iceoryx2 frame |
+//! | `axode::ipc`, `axode::logger` | `axode-log` | frame fan-out, the logger (feature `ipc`) |
+//! | `axode::node` | `axode-ros` | the ROS 2 node (feature `ros`) |
+//! | [`axode::cli`](cli) | `axode-cli` | the `axode` command |
 //!
-//! ```
-//! use axode::{JointKind, MechanismBuilder, Workspace, Input, math::vec3, Twist};
-//! use axode::{velocity, axis_table::compute_axis_table};
-//! // A planar four-bar: ground 1, crank 2, coupler 3, rocker 4.
-//! let mut b = MechanismBuilder::new("four_bar");
-//! for l in ["1", "2", "3", "4"] { b.link(l); }
-//! b.joint("J12", JointKind::Revolute, "1", "2")
-//!  .joint("J23", JointKind::Revolute, "2", "3")
-//!  .joint("J34", JointKind::Revolute, "3", "4")
-//!  .joint("J41", JointKind::Revolute, "4", "1");
-//! let mech = b.build()?;
-//! let mut ws = Workspace::new(&mech);
-//! let z = vec3(0.0, 0.0, 1.0);
-//! for (j, p) in [(0.0, 0.0), (0.0, 1.0), (2.0, 1.5), (2.0, 0.0)].iter().enumerate() {
-//!     ws.set_joint_screws(&mech, axode::JointId(j), &[Twist::rotation_about(z, vec3(p.0, p.1, 0.0))])?;
-//! }
-//! let analysis = velocity::analyse(&mech, &mut ws, Some(1))?;
-//! assert_eq!(analysis.mobility, 1);
-//! velocity::solve_rates(&mech, &mut ws, &[Input::unit(axode::JointId(0))])?;
-//! let table = compute_axis_table(&mech, &mut ws);
-//! // Instant centre 13 is where line 12-23 meets line 14-34 (here the x = 0 and x = 2 lines
-//! // are parallel, so it is at infinity: the coupler translates).
-//! let p13 = table.axis_between(mech.link_id("1").unwrap(), mech.link_id("3").unwrap());
-//! assert_eq!(p13.motion(), axode::MotionKind::Translation);
-//! # Ok::<(), Box<dyn std::error::Error>>(())
-//! ```
-//!
-//! ## Naming
-//! | name | meaning |
-//! |---|---|
-//! | `t_a_b` | pose of frame b in frame a (`t_a_c = t_a_b * t_b_c`) |
-//! | `twist_a_b`, `twist_between(a, b)` | twist of b relative to a, `[w; v_O]`, base frame |
-//! | `axis_a_b`, `axis_between(a, b)` | the ISA of that twist |
-//! | `twist_of(l)` | twist of link l relative to the ground |
-//!
-//! Twists are `[w; v]` (angular first) everywhere; a joint's screws give the twist of its
-//! second link relative to its first.
+//! A library user who needs only the mathematics depends on `axode-core`.
 #![warn(missing_docs)]
 
-pub mod axis_table;
-pub mod cli;
-pub mod draw;
-pub mod fixture;
-pub mod frame;
-#[cfg(feature = "ipc")]
-pub mod ipc;
-pub mod isa;
-pub mod joint;
-pub mod kennedy;
-pub mod kinematics;
-mod linalg;
-#[cfg(feature = "ipc")]
-pub mod logger;
-pub mod math;
-pub mod mechanism;
-pub mod msg;
-#[cfg(feature = "ros")]
-pub mod node;
-pub mod position;
-pub mod report;
-pub mod screw;
-pub mod urdf;
-pub mod velocity;
-pub mod workspace;
+pub use axode_core::*;
 
-pub use axis_table::{AxisTable, PairAxis};
-pub use isa::{Isa, MotionKind, MotionScale};
-pub use joint::{JointKind, ScrewSystem};
-pub use mechanism::{Joint, JointId, Link, LinkId, Mechanism, MechanismBuilder, ModelError};
-pub use screw::Twist;
-pub use velocity::{Analysis, Input, VelocityError};
-pub use workspace::Workspace;
+pub use axode_cli as cli;
+pub use axode_msg as msg;
+pub use axode_msg::frame;
+
+#[cfg(feature = "ipc")]
+pub use axode_log::{ipc, logger};
+#[cfg(feature = "ros")]
+pub use axode_ros as node;

@@ -1,0 +1,72 @@
+//! `axode kennedy FILE [--format table|json]`: every pair's axis by the thesis's
+//! geometric method, with its class and certificate.
+
+use super::{load_instant, CliError, Format};
+use axode_core::kennedy::{locate_axes_with, report::KennedyReport, KennedyError, Options, Seed};
+use axode_core::report::axes_report;
+use axode_core::VelocityError;
+use std::path::PathBuf;
+
+/// Arguments of `axode kennedy`.
+#[derive(clap::Args, Debug)]
+pub struct KennedyArgs {
+    /// A mechanism at one instant (fixture JSON, see shared/fixtures/SCHEMA.md).
+    pub file: PathBuf,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = Format::Table)]
+    pub format: Format,
+    /// A seed for the parameter process, tried first: `I,K,J` selects the pair I-K with
+    /// `x = lambda*axis(J,K) + (1-lambda)*axis(I,J)` (link names; repeatable). E.g. the
+    /// thesis's single flyer: `--seed 6,2,3`.
+    #[arg(long, value_name = "I,K,J")]
+    pub seed: Vec<String>,
+}
+
+/// Runs `axode kennedy`. The velocity analysis is run only to fill the mobility and
+/// the twists of the JSON; when it fails those fields stay zero.
+pub fn run(args: KennedyArgs) -> Result<(), CliError> {
+    let inst = load_instant(&args.file)?;
+    let file = args.file.display().to_string();
+    let mut options = Options::default();
+    for s in &args.seed {
+        let ids: Vec<Option<axode_core::LinkId>> = s
+            .split(',')
+            .map(|n| inst.mechanism.link_id(n.trim()))
+            .collect();
+        match ids.as_slice() {
+            [Some(i), Some(k), Some(j)] => options.seeds.push(Seed {
+                pair: (*i, *k),
+                via: *j,
+            }),
+            _ => eprintln!("axode: warning: ignoring seed `{s}` (expected three link names I,K,J)"),
+        }
+    }
+    // The engine's errors are the velocity analysis's input errors.
+    let table = locate_axes_with(&inst.mechanism, &inst.workspace, &options).map_err(|e| {
+        CliError::Velocity {
+            file: file.clone(),
+            source: match e {
+                KennedyError::ScrewsNotSet { joint } => VelocityError::ScrewsNotSet { joint },
+                KennedyError::NonFiniteScrew { joint, index } => {
+                    VelocityError::NonFiniteScrew { joint, index }
+                }
+            },
+        }
+    })?;
+    let mut ws = inst.workspace.clone();
+    let axes = axes_report(
+        &inst.mechanism,
+        &mut ws,
+        inst.driver.map(|d| d.0),
+        inst.nominal_mobility,
+    );
+    if let Err(e) = &axes {
+        eprintln!("axode: warning: velocity analysis failed ({e}); mobility and twists are zero");
+    }
+    let report = KennedyReport::new(&inst.mechanism, &table, axes.as_ref().ok());
+    match args.format {
+        Format::Json => println!("{}", report.to_json()),
+        Format::Table => print!("{}", report.to_table(&inst.mechanism)),
+    }
+    Ok(())
+}

@@ -1,0 +1,86 @@
+//! `axode_node --demo`: the node also publishes `/joint_states`, driving one joint of the
+//! built-in mechanism (or of the loaded URDF) at a constant speed, and prints a live
+//! status line on stderr.
+
+use super::engine::Engine;
+use super::params::NodeParams;
+use axode_msg::sensor::JointState;
+use axode_msg::std::{Header, Time};
+use std::io::{IsTerminal, Write};
+use std::time::{Duration, Instant};
+
+/// The built-in mechanism: the crank-rocker four-bar of urdf/fourbar.urdf.
+pub const BUILTIN_URDF: &str = include_str!("../../../urdf/fourbar.urdf");
+
+/// The demo's joint-state generator.
+#[derive(Debug)]
+pub struct Demo {
+    joint: String,
+    speed: f64,
+    period: Duration,
+    start: Instant,
+    /// When the next message is due.
+    pub next: Instant,
+}
+
+impl Demo {
+    /// Drives `demo.joint` (or the first actuated joint) at `demo.speed`, `demo.rate` Hz.
+    pub fn new(e: &Engine, p: &NodeParams) -> Result<Demo, String> {
+        let joint = if p.demo_joint.is_empty() {
+            e.actuated_joints()
+                .into_iter()
+                .next()
+                .ok_or("the model has no joint to drive")?
+        } else {
+            if e.model().joint_id(&p.demo_joint).is_none() {
+                return Err(format!("demo.joint `{}` is not a joint", p.demo_joint));
+            }
+            p.demo_joint.clone()
+        };
+        crate::node_info!(
+            "demo: driving `{joint}` at {} per second, {} Hz",
+            p.demo_speed,
+            p.demo_rate
+        );
+        let now = Instant::now();
+        Ok(Demo {
+            joint,
+            speed: p.demo_speed,
+            period: Duration::from_secs_f64(1.0 / p.demo_rate),
+            start: now,
+            next: now,
+        })
+    }
+
+    /// The next JointState, stamped `stamp` (the node's ROS time now). The motion
+    /// follows the system clock (the demo's own steady time) either way.
+    pub fn tick(&mut self, stamp: Time) -> JointState {
+        let now = Instant::now();
+        self.next += self.period;
+        if self.next < now {
+            self.next = now + self.period;
+        }
+        let t = now.duration_since(self.start).as_secs_f64();
+        JointState {
+            header: Header {
+                stamp,
+                frame_id: String::new(),
+            },
+            name: vec![self.joint.clone()],
+            position: vec![self.speed * t],
+            velocity: vec![self.speed],
+            effort: vec![],
+        }
+    }
+}
+
+/// Prints the status line: in place on a terminal, one line per call otherwise.
+pub fn status(line: &str) {
+    let mut err = std::io::stderr();
+    if err.is_terminal() {
+        let _ = write!(err, "\r\x1b[2Kaxode: {line}");
+        let _ = err.flush();
+    } else {
+        let _ = writeln!(err, "axode: {line}");
+    }
+}

@@ -1,0 +1,459 @@
+//! The hook between the node and the frame fan-out (issue 6): one
+//! [`axode_msg::frame::AxisFrame`] per update on the iceoryx2 service through
+//! [`axode_log::ipc::FramePublisher`], and optionally the built-in logger thread
+//! ([`axode_log::logger::LoggerThread`]) in this process.
+//!
+//! - The frame is filled in place in shared memory ([`Engine::fill_frame`]: the stamp of
+//!   the input JointState, every pair's ISA in `base_frame`, the node's class); sending
+//!   never blocks, frames a full subscriber queue could not take are counted
+//!   (`undelivered`, in the status line and the exit summary).
+//! - iceoryx2's signal handling is off: the node owns SIGINT/SIGTERM.
+//! - Settings: `logger_config` (a file in the format of config/logger.yaml, the one
+//!   `axode_logger --config` reads) and the overrides `ipc.service_name`, `ipc.root_path`,
+//!   `ipc.prefix`, `logger.output_dir`, `logger.formats` (see config/axode.yaml).
+//! - Nothing here stops the node: a service that cannot be opened (settings that differ
+//!   from a running logger's, a publisher limit) disables the fan-out with a warning; a
+//!   built-in logger that fails or panics is reported and the node keeps publishing, on
+//!   DDS and to the other subscribers. A bad `logger_config` file or override is an error
+//!   at start, like any bad parameter.
+//! - Dead subscribers (a logger killed with -9) are cleaned up every few seconds, so that
+//!   their full queues stop counting as undelivered; a restarted logger resumes (with
+//!   `ipc.history` > 0 it first gets the frames the publisher still holds).
+//!
+//! Without the `ipc` cargo feature the node still accepts the parameters and warns when
+//! `ipc.enabled` is true.
+
+use super::engine::Engine;
+use super::params::NodeParams;
+use axode_msg::std::Time;
+
+#[cfg(feature = "ipc")]
+pub use imp::{resolve_config, FrameOutput};
+
+/// The frame service of the node `fq_name` when nothing names one: `<fq_name>/frames`
+/// without the leading slash (`axode/frames`, the logger's default, for `/axode`).
+pub fn service_for_node(fq_name: &str) -> String {
+    format!("{}/frames", fq_name.trim_start_matches('/'))
+}
+#[cfg(not(feature = "ipc"))]
+pub use stub::FrameOutput;
+
+#[cfg(feature = "ipc")]
+mod imp {
+    use super::*;
+    use crate::{node_info, node_warn};
+    use axode_log::ipc::{FramePublisher, PublishStats};
+    use axode_log::logger::{Config, Format, LoggerThread};
+    use axode_msg::frame::{FrameModel, FrameStamp};
+    use std::path::{Path, PathBuf};
+    use std::time::{Duration, Instant};
+
+    /// The configuration the node `fq_name` uses: `logger_config` (or the built-in
+    /// defaults) with the non-empty overrides applied, checked. Without a file and without
+    /// `ipc.service_name`, the service is named after the node, `<fq_name>/frames` without
+    /// the leading slash: `axode/frames` (the logger's default) for the default node,
+    /// `robot1/isa/frames` for `/robot1/isa`, so that two nodes on one machine never share
+    /// a service by accident.
+    pub fn resolve_config(p: &NodeParams, fq_name: &str) -> Result<Config, String> {
+        let mut c = if p.ipc.config_file.is_empty() {
+            let mut c = Config::default();
+            c.ipc.service_name = service_for_node(fq_name);
+            c
+        } else {
+            Config::load(Path::new(&p.ipc.config_file))
+                .map_err(|e| format!("parameter `logger_config`: {e}"))?
+        };
+        if !p.ipc.service_name.is_empty() {
+            c.ipc.service_name = p.ipc.service_name.clone();
+        }
+        if !p.ipc.root_path.is_empty() {
+            c.ipc.root_path = Some(p.ipc.root_path.clone());
+        }
+        if !p.ipc.prefix.is_empty() {
+            c.ipc.prefix = p.ipc.prefix.clone();
+        }
+        if !p.logger.output_dir.is_empty() {
+            c.logger.output_dir = PathBuf::from(&p.logger.output_dir);
+        }
+        if !p.logger.formats.is_empty() {
+            c.logger.formats = p
+                .logger
+                .formats
+                .iter()
+                .map(|f| match f.as_str() {
+                    "rosbag2" => Ok(Format::Rosbag2),
+                    "mcap" => Ok(Format::Mcap),
+                    "csv" => Ok(Format::Csv),
+                    other => Err(format!("parameter `logger.formats`: unknown `{other}`")),
+                })
+                .collect::<Result<_, _>>()?;
+        }
+        c.ipc.validate().map_err(|e| e.to_string())?;
+        // The checks iceoryx2 would otherwise make later with a less clear error.
+        c.ipc.iceoryx_config().map_err(|e| e.to_string())?;
+        Ok(c)
+    }
+
+    /// The frame publisher, the frame model of the current mechanism and the built-in
+    /// logger thread, each optional.
+    pub struct FrameOutput {
+        publisher: Option<FramePublisher>,
+        model: Option<FrameModel>,
+        logger: Option<LoggerThread>,
+        service: String,
+        fill_errors: u64,
+        next_cleanup: Instant,
+    }
+
+    impl FrameOutput {
+        /// Opens the service (and starts the built-in logger) as the parameters say.
+        /// Errors only for bad settings; a service that cannot be opened is a warning.
+        pub fn start(
+            p: &NodeParams,
+            node_name: &str,
+            fq_name: &str,
+        ) -> Result<FrameOutput, String> {
+            let mut out = FrameOutput {
+                publisher: None,
+                model: None,
+                logger: None,
+                service: String::new(),
+                fill_errors: 0,
+                next_cleanup: Instant::now() + Duration::from_secs(2),
+            };
+            if !p.ipc.enabled {
+                if p.logger.enabled {
+                    node_warn!("logger.enabled needs ipc.enabled: the built-in logger is off");
+                }
+                return Ok(out);
+            }
+            let config = resolve_config(p, fq_name)?;
+            out.service = config.ipc.service_name.clone();
+            let pid = std::process::id();
+            match FramePublisher::new(&config.ipc, &format!("{node_name}_{pid}")) {
+                Ok(publ) => {
+                    node_info!(
+                        "publishing frames on iceoryx2 service `{}` (root {}, prefix {}){}",
+                        config.ipc.service_name,
+                        config
+                            .ipc
+                            .root_path
+                            .as_deref()
+                            .unwrap_or("iceoryx2's default"),
+                        config.ipc.prefix,
+                        match publ.cleaned_dead_nodes() {
+                            0 => String::new(),
+                            n => format!("; cleaned up {n} dead iceoryx2 node(s)"),
+                        }
+                    );
+                    out.publisher = Some(publ);
+                }
+                Err(e) => {
+                    node_warn!("no frame fan-out (the node keeps running on DDS): {e}");
+                    return Ok(out);
+                }
+            }
+            if p.logger.enabled {
+                match LoggerThread::spawn(config.clone(), &format!("{node_name}_logger_{pid}")) {
+                    Ok(t) => {
+                        node_info!(
+                            "built-in logger recording to {} ({:?}), session {}",
+                            config.logger.output_dir.display(),
+                            config.logger.formats,
+                            t.session()
+                        );
+                        out.logger = Some(t);
+                    }
+                    Err(e) => node_warn!(
+                        "the built-in logger did not start (the node keeps publishing): {e}"
+                    ),
+                }
+            }
+            Ok(out)
+        }
+
+        /// A new model: its frame model (a mechanism beyond the frame's limits gets no
+        /// frames, with a warning).
+        pub fn set_model(&mut self, e: &Engine) {
+            if self.publisher.is_none() {
+                return;
+            }
+            self.model = match e.frame_model() {
+                Ok(m) => Some(m),
+                Err(err) => {
+                    node_warn!("no frames for this model: {err}");
+                    None
+                }
+            };
+        }
+
+        /// Publishes the engine's last computed instant, stamped `stamp`. Never blocks.
+        pub fn publish(&mut self, e: &mut Engine, stamp: Time) {
+            let (Some(publ), Some(model)) = (self.publisher.as_mut(), self.model.as_ref()) else {
+                return;
+            };
+            let stamp = FrameStamp {
+                sec: stamp.sec,
+                nanosec: stamp.nanosec,
+            };
+            let mut filled = Ok(());
+            let sent = publ.publish_with(|f| filled = e.fill_frame(model, stamp, f));
+            if let Err(err) = filled {
+                self.fill_errors += 1;
+                if self.fill_errors == 1 {
+                    node_warn!("frame not filled: {err}");
+                }
+            }
+            if let Err(err) = sent {
+                let failed = publ.stats().failed;
+                if failed == 1 || failed.is_power_of_two() {
+                    node_warn!("frame not sent ({failed} so far): {err}");
+                }
+            }
+        }
+
+        /// Housekeeping, once per loop: a built-in logger that ended by itself is
+        /// reported (and dropped); dead subscribers are cleaned up every 2 s.
+        pub fn poll(&mut self) {
+            if self.logger.as_ref().is_some_and(|l| l.is_finished()) {
+                let t = self.logger.take().expect("checked");
+                match t.stop() {
+                    Ok(s) => node_warn!(
+                        "the built-in logger stopped by itself after {} frames; the node keeps publishing",
+                        s.frames
+                    ),
+                    Err(e) => node_warn!(
+                        "the built-in logger stopped: {e}; the node keeps publishing"
+                    ),
+                }
+            }
+            let now = Instant::now();
+            if now >= self.next_cleanup {
+                self.next_cleanup = now + Duration::from_secs(2);
+                if let Some(p) = &self.publisher {
+                    let (cleaned, _) = p.cleanup_dead_nodes();
+                    if cleaned > 0 {
+                        node_info!("cleaned up {cleaned} dead iceoryx2 node(s)");
+                    }
+                }
+            }
+        }
+
+        /// The publisher's counters, if it runs.
+        pub fn stats(&self) -> Option<PublishStats> {
+            self.publisher.as_ref().map(|p| p.stats())
+        }
+
+        /// `frames N published, M undelivered` for the status line.
+        pub fn status(&self) -> Option<String> {
+            let p = self.publisher.as_ref()?;
+            let s = p.stats();
+            let failed = if s.failed > 0 {
+                format!(", {} failed", s.failed)
+            } else {
+                String::new()
+            };
+            Some(format!(
+                "frames {} published, {} undelivered{failed}, {} subscriber(s)",
+                s.published,
+                s.undelivered,
+                p.subscriber_count()
+            ))
+        }
+
+        /// Stops the built-in logger (it drains its queue and finishes its files), then
+        /// prints the publisher's totals and closes the service.
+        pub fn finish(mut self) {
+            if let Some(t) = self.logger.take() {
+                match t.stop() {
+                    Ok(s) => node_info!(
+                        "built-in logger: {} frames, {} missing, files {:?}",
+                        s.frames,
+                        s.missing,
+                        s.files
+                    ),
+                    Err(e) => node_warn!("built-in logger: {e}"),
+                }
+            }
+            if let Some(p) = self.publisher.take() {
+                let s = p.stats();
+                node_info!(
+                    "frames: {} published, {} delivered, {} undelivered, {} failed (service `{}`)",
+                    s.published,
+                    s.deliveries,
+                    s.undelivered,
+                    s.failed,
+                    self.service
+                );
+            }
+        }
+    }
+}
+
+#[cfg(not(feature = "ipc"))]
+mod stub {
+    use super::*;
+
+    /// Without the `ipc` feature: no frames.
+    pub struct FrameOutput;
+
+    impl FrameOutput {
+        /// Warns when the parameters ask for frames.
+        pub fn start(
+            p: &NodeParams,
+            _node_name: &str,
+            _fq_name: &str,
+        ) -> Result<FrameOutput, String> {
+            if p.ipc.enabled || p.logger.enabled {
+                crate::node_warn!(
+                    "built without the `ipc` feature: no iceoryx2 frames, no built-in logger"
+                );
+            }
+            Ok(FrameOutput)
+        }
+        /// Nothing.
+        pub fn set_model(&mut self, _e: &Engine) {}
+        /// Nothing.
+        pub fn publish(&mut self, _e: &mut Engine, _stamp: Time) {}
+        /// Nothing.
+        pub fn poll(&mut self) {}
+        /// None.
+        pub fn status(&self) -> Option<String> {
+            None
+        }
+        /// Nothing.
+        pub fn finish(self) {}
+    }
+}
+
+#[cfg(all(test, feature = "ipc"))]
+mod tests {
+    use super::*;
+    use crate::params::{defaults, PairSelection, ParamValue};
+    use axode_core::isa::line_distance;
+    use axode_core::math::vec3;
+    use axode_msg::frame::{AxisFrame, FrameStamp, MOTION_SCREW, MOTION_TRANSLATION};
+    use axode_msg::sensor::JointState;
+
+    fn engine(urdf: &str, base: &str) -> Engine {
+        let path = format!("{}/../../urdf/{urdf}", env!("CARGO_MANIFEST_DIR"));
+        let model = axode_core::urdf::load_file(std::path::Path::new(&path)).unwrap();
+        Engine::new(model, base, &PairSelection::All).unwrap()
+    }
+
+    /// Every record of the frame is the node's `~/axes` entry of the same pair: in the
+    /// base frame, with the node's class, at the measured rate.
+    fn frame_matches_axes(urdf: &str, base: &str, joint: &str, q: f64, rate: f64) {
+        let mut e = engine(urdf, base);
+        e.ingest(&JointState {
+            name: vec![joint.into()],
+            position: vec![q],
+            velocity: vec![rate],
+            ..Default::default()
+        })
+        .unwrap();
+        let c = e.compute().unwrap();
+        assert!(!c.unit_rate);
+        let model = e.frame_model().unwrap();
+        let mut f = AxisFrame::zeroed();
+        e.fill_frame(&model, FrameStamp { sec: 5, nanosec: 6 }, &mut f)
+            .unwrap();
+        assert_eq!(f.frame_id(), e.base_frame());
+        assert_eq!(f.stamp, FrameStamp { sec: 5, nanosec: 6 });
+        assert_eq!(f.flags, 0, "measured rates");
+        let mech = e.model().mechanism();
+        assert_eq!(f.positions().len(), mech.freedoms());
+        let j = e.model().joints()[e.model().joint_id(joint).unwrap()]
+            .mech_joint
+            .unwrap();
+        assert_eq!(f.positions()[mech.joint(j).first_freedom], q);
+        let pairs = e.pairs().to_vec();
+        assert!(!pairs.is_empty());
+        for p in &pairs {
+            let m = e.screw_axis(p).unwrap();
+            let rec = f
+                .pairs()
+                .iter()
+                .find(|r| {
+                    (r.a as usize, r.b as usize) == (p.a.0, p.b.0)
+                        || (r.a as usize, r.b as usize) == (p.b.0, p.a.0)
+                })
+                .unwrap_or_else(|| panic!("{}: not in the frame", p.label()));
+            let d = vec3(rec.direction[0], rec.direction[1], rec.direction[2]);
+            let md = vec3(m.direction.x, m.direction.y, m.direction.z);
+            assert_eq!(rec.class, m.axis_class, "{}", p.label());
+            assert_eq!(rec.motion, m.motion, "{}", p.label());
+            assert!((rec.rate - m.rate).abs() < 1e-9, "{}", p.label());
+            if rec.motion == MOTION_SCREW {
+                assert!(d.cross(&md).norm() < 1e-9, "{}: direction", p.label());
+                let pt = vec3(rec.point[0], rec.point[1], rec.point[2]);
+                let mp = vec3(m.point.x, m.point.y, m.point.z);
+                assert!(line_distance(pt, d, mp, md) < 1e-9, "{}: axis", p.label());
+                assert!(pt.dot(&d).abs() < 1e-9, "{}: point is the foot", p.label());
+                assert!((rec.pitch - m.pitch).abs() < 1e-9);
+            } else if rec.motion == MOTION_TRANSLATION {
+                assert!(d.cross(&md).norm() < 1e-9, "{}: direction", p.label());
+            }
+        }
+    }
+
+    #[test]
+    fn frame_is_in_the_base_frame_with_the_nodes_class() {
+        frame_matches_axes("fourbar.urdf", "", "crank_joint", 0.4, 2.0);
+        frame_matches_axes("fourbar.urdf", "coupler", "crank_joint", 0.4, 2.0);
+        frame_matches_axes("slider_crank.urdf", "crank", "crank_joint", 0.7, -1.5);
+        frame_matches_axes("spherical_fourbar.urdf", "coupler", "crank_joint", 0.3, 1.0);
+    }
+
+    #[test]
+    fn config_file_and_overrides() {
+        let mut p = defaults();
+        p.set(
+            "logger_config",
+            ParamValue::String(
+                concat!(env!("CARGO_MANIFEST_DIR"), "/../../config/logger.yaml").into(),
+            ),
+        );
+        p.set("ipc.service_name", ParamValue::String("axode/x".into()));
+        p.set("ipc.root_path", ParamValue::String("/tmp/axode_x".into()));
+        p.set("logger.formats", ParamValue::parse_cli("[mcap, csv]"));
+        let np = NodeParams::from_params(&p).unwrap();
+        let c = resolve_config(&np, "/robot1/isa").unwrap();
+        assert_eq!(c.ipc.service_name, "axode/x");
+        assert_eq!(c.ipc.root_path.as_deref(), Some("/tmp/axode_x"));
+        assert_eq!(c.ipc.history, 256, "from the file");
+        assert_eq!(c.ipc.prefix, "axode_", "not overridden");
+        use axode_log::logger::Format;
+        assert_eq!(c.logger.formats, vec![Format::Mcap, Format::Csv]);
+        // Empty parameters: exactly the built-in defaults (axode_logger without --config).
+        let np = NodeParams::from_params(&defaults()).unwrap();
+        assert_eq!(
+            resolve_config(&np, "/axode").unwrap(),
+            axode_log::logger::Config::default()
+        );
+        // ... except the service, named after the node.
+        let c = resolve_config(&np, "/robot1/isa").unwrap();
+        assert_eq!(c.ipc.service_name, "robot1/isa/frames");
+        // With a file, the file's service (both sides read the same file).
+        let mut p = defaults();
+        p.set(
+            "logger_config",
+            ParamValue::String(
+                concat!(env!("CARGO_MANIFEST_DIR"), "/../../config/logger.yaml").into(),
+            ),
+        );
+        let np = NodeParams::from_params(&p).unwrap();
+        let c = resolve_config(&np, "/robot1/isa").unwrap();
+        assert_eq!(c.ipc.service_name, "axode/frames");
+        // Bad values are named.
+        let mut p = defaults();
+        p.set("logger.formats", ParamValue::String("rosbag2,bag".into()));
+        assert!(NodeParams::from_params(&p).unwrap_err().contains("bag"));
+        let mut p = defaults();
+        p.set("logger_config", ParamValue::String("/no/such.yaml".into()));
+        let np = NodeParams::from_params(&p).unwrap();
+        assert!(resolve_config(&np, "/axode")
+            .unwrap_err()
+            .contains("logger_config"));
+    }
+}
