@@ -6,10 +6,12 @@
 //!
 //! Run: `cargo bench --bench node_update` (feature `ros`, on by default).
 
+use axode::msg::axode::ScrewAxisArray;
 use axode::msg::cdr::Encoded;
 use axode::msg::std::Header;
 use axode::msg::visualization::MarkerArray;
 use axode::msg::{to_cdr, Shared};
+use axode::node::engine::IngestJointState;
 use axode::node::markers::MarkerBuilder;
 use axode::node::params::{defaults, NodeParams};
 use criterion::{criterion_group, criterion_main, Criterion};
@@ -26,11 +28,11 @@ fn bench(c: &mut Criterion) {
         let mut input = common::Input::new(crank, range);
         let name = file.trim_end_matches(".urdf");
         // A computed instant, whichever cases a filter selects.
-        engine.ingest(input.next()).unwrap();
+        engine.ingest_state(input.next()).unwrap();
         engine.compute().unwrap();
         group.bench_function(format!("{name}/ingest+compute"), |b| {
             b.iter(|| {
-                engine.ingest(black_box(input.next())).unwrap();
+                engine.ingest_state(black_box(input.next())).unwrap();
                 black_box(engine.compute().unwrap());
             })
         });
@@ -39,17 +41,17 @@ fn bench(c: &mut Criterion) {
             frame_id: engine.base_frame().to_string(),
         };
         group.bench_function(format!("{name}/markers build"), |b| {
-            b.iter(|| black_box(builder.build(&engine, black_box(&header))))
+            b.iter(|| black_box(builder.build(engine.snapshot().unwrap(), black_box(&header))))
         });
         // As the node does it: the previous array refilled in place (no allocation).
         let mut out = MarkerArray::default();
         group.bench_function(format!("{name}/markers build_into"), |b| {
             b.iter(|| {
-                builder.build_into(&engine, black_box(&header), &mut out);
+                builder.build_into(engine.snapshot().unwrap(), black_box(&header), &mut out);
                 black_box(&out);
             })
         });
-        let arr = builder.build(&engine, &header);
+        let arr = builder.build(engine.snapshot().unwrap(), &header);
         group.bench_function(format!("{name}/markers cdr"), |b| {
             b.iter(|| black_box(to_cdr(black_box(&arr)).unwrap()))
         });
@@ -71,27 +73,29 @@ fn bench(c: &mut Criterion) {
         // The node's path: the array's CDR bytes written straight from the drafts.
         group.bench_function(format!("{name}/markers encode_into"), |b| {
             b.iter(|| {
-                builder.encode_into(&engine, black_box(&header), cdr.reuse());
+                builder.encode_into(engine.snapshot().unwrap(), black_box(&header), cdr.reuse());
                 black_box(&cdr);
             })
         });
         group.bench_function(format!("{name}/markers build+cdr"), |b| {
             b.iter(|| {
-                let arr = builder.build(&engine, black_box(&header));
+                let arr = builder.build(engine.snapshot().unwrap(), black_box(&header));
                 black_box(to_cdr(&arr).unwrap());
             })
         });
-        let computed = engine.computed().unwrap();
         group.bench_function(format!("{name}/axes build+cdr"), |b| {
-            b.iter(|| black_box(to_cdr(&engine.axis_array(&header, computed)).unwrap()))
+            b.iter(|| {
+                let snap = engine.snapshot().unwrap();
+                black_box(to_cdr(&ScrewAxisArray::from_snapshot(&header, snap)).unwrap())
+            })
         });
         group.bench_function(format!("{name}/full update"), |b| {
             b.iter(|| {
-                engine.ingest(input.next()).unwrap();
-                let c = engine.compute().unwrap();
-                builder.encode_into(&engine, &header, cdr.reuse());
+                engine.ingest_state(input.next()).unwrap();
+                let snap = engine.compute().unwrap();
+                builder.encode_into(snap, &header, cdr.reuse());
                 black_box(to_cdr(&cdr).unwrap());
-                black_box(to_cdr(&engine.axis_array(&header, c)).unwrap());
+                black_box(to_cdr(&ScrewAxisArray::from_snapshot(&header, snap)).unwrap());
             })
         });
     }

@@ -13,6 +13,7 @@
 use axode::msg::cdr::Encoded;
 use axode::msg::std::Header;
 use axode::msg::visualization::MarkerArray;
+use axode::node::engine::IngestJointState;
 use axode::node::markers::MarkerBuilder;
 use axode::node::params::{defaults, NodeParams};
 use std::hint::black_box;
@@ -90,10 +91,10 @@ fn main() {
                     black_box(axode::urdf::load_file(&other).unwrap());
                 }
                 let t0 = Instant::now();
-                engine.ingest(black_box(input.last())).unwrap();
+                engine.ingest_state(black_box(input.last())).unwrap();
                 black_box(engine.compute().unwrap());
                 let t1 = Instant::now();
-                builder.encode_into(&engine, &header, &mut out);
+                builder.encode_into(engine.snapshot().unwrap(), &header, &mut out);
                 black_box(&out);
                 let t2 = Instant::now();
                 if i >= 100 {

@@ -87,7 +87,7 @@ fn node_update_with_markers_refilled_in_place_does_not_allocate() {
     use axode::msg::std::{Header, Time};
     use axode::msg::visualization::MarkerArray;
     use axode::msg::Shared;
-    use axode::node::engine::Engine;
+    use axode::node::engine::{Analyzer, IngestJointState};
     use axode::node::markers::{validate, MarkerBuilder};
     use axode::node::params::{defaults, NodeParams};
 
@@ -101,7 +101,7 @@ fn node_update_with_markers_refilled_in_place_does_not_allocate() {
             .join("urdf")
             .join(file);
         let model = axode::urdf::load_file(&path).unwrap();
-        let mut engine = Engine::new(model, &p.base_frame, &p.pairs).unwrap();
+        let mut engine = Analyzer::new(model, &p.base_frame, &p.pairs).unwrap();
         let mut builder = MarkerBuilder::new(p.marker.clone());
         let mut refill = MarkerBuilder::new(p.marker.clone());
         let mut out = MarkerArray::default();
@@ -124,23 +124,24 @@ fn node_update_with_markers_refilled_in_place_does_not_allocate() {
         let mut twist_cdr = Shared::<Encoded<TwistStamped>>::default();
         let mut warm = axode::node::warm::KeepWarm::new(1000.0, p.marker.clone());
         let mut step = |i: usize,
-                        engine: &mut Engine,
+                        engine: &mut Analyzer,
                         out: &mut MarkerArray,
                         cdr: &mut Shared<Encoded<MarkerArray>>| {
             // Small steps on one branch, back and forth.
             js.position[0] = -0.05 + 0.01 * (i % 10) as f64;
-            engine.ingest(&js).unwrap();
-            let c = engine.compute().unwrap();
-            builder.encode_into(engine, &header, cdr.reuse());
+            engine.ingest_state(&js).unwrap();
+            let snap = engine.compute().unwrap();
+            builder.encode_into(snap, &header, cdr.reuse());
             // What the publisher does with its clone: copy its bytes, then drop it.
             drop(std::hint::black_box(cdr.clone()));
-            refill.build_into(engine, &header, out);
+            refill.build_into(engine.snapshot().unwrap(), &header, out);
             // The axis array and the twists, as Dds::publish_axes / publish_twists do.
-            engine.axis_array_into(&header, c, &mut axes);
+            let snap = engine.snapshot().unwrap();
+            axes.set_snapshot(&header, snap);
             axes_cdr.reuse().encode(&axes);
             drop(std::hint::black_box(axes_cdr.clone()));
-            for p in engine.pairs() {
-                twist.twist = engine.twist(p).unwrap().into();
+            for p in &snap.pairs {
+                twist.twist = p.axis.twist.into();
                 twist_cdr.reuse().encode(&twist);
                 drop(std::hint::black_box(twist_cdr.clone()));
             }

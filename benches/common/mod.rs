@@ -4,7 +4,7 @@
 
 use axode::msg::sensor::JointState;
 use axode::msg::std::{Header, Time};
-use axode::node::engine::Engine;
+use axode::node::engine::Analyzer;
 use axode::node::params::NodeParams;
 use std::path::PathBuf;
 
@@ -22,9 +22,9 @@ pub fn urdf(file: &str) -> PathBuf {
 }
 
 /// The node's engine for a URDF of the repository, with the node's parameters `p`.
-pub fn engine(file: &str, p: &NodeParams) -> Engine {
+pub fn engine(file: &str, p: &NodeParams) -> Analyzer {
     let model = axode::urdf::load_file(&urdf(file)).unwrap();
-    Engine::new(model, &p.base_frame, &p.pairs).unwrap()
+    Analyzer::new(model, &p.base_frame, &p.pairs).unwrap()
 }
 
 /// The oscillating input of one joint.

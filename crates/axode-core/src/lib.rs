@@ -52,6 +52,7 @@
 #![warn(missing_docs)]
 #![forbid(unsafe_code)]
 
+pub mod analyzer;
 pub mod axis_table;
 pub mod draw;
 pub mod fixture;

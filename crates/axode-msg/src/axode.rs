@@ -4,8 +4,10 @@
 use super::geometry::{def_point, def_twist, def_vector3, Point, Twist, Vector3};
 use super::ros_message;
 use super::std::{def_header, def_time, Header};
+use axode_core::analyzer::{PairSnapshot, Snapshot};
 use axode_core::axis_table::PairAxis;
 use axode_core::isa::Isa;
+use axode_core::kennedy::AxisClass;
 use axode_core::mechanism::Mechanism;
 use serde::{Deserialize, Serialize};
 
@@ -65,6 +67,25 @@ impl ScrewAxis {
     /// Located by the indeterminate method.
     pub const CLASS_INDETERMINATE: u8 = 3;
 
+    /// The `CLASS_*` code of a class of the geometric engine.
+    pub fn class_code(class: AxisClass) -> u8 {
+        match class {
+            AxisClass::Primary => Self::CLASS_PRIMARY,
+            AxisClass::Direct => Self::CLASS_KENNEDY,
+            AxisClass::Indeterminate => Self::CLASS_INDETERMINATE,
+            AxisClass::Unresolved => Self::CLASS_SECONDARY,
+        }
+    }
+
+    /// Refills the message from one selected pair of a [`Snapshot`] (its strings reused:
+    /// no allocation once they are long enough).
+    pub fn set_pair(&mut self, p: &PairSnapshot) {
+        self.set_motion(&p.axis);
+        crate::set_str(&mut self.a, &p.pair.a_name);
+        crate::set_str(&mut self.b, &p.pair.b_name);
+        self.axis_class = Self::class_code(p.class);
+    }
+
     /// The message for one entry of an [`axode_core::AxisTable`], ordered as the entry is
     /// (`b` relative to `a`). A one-freedom pair at rest reports its joint's axis with
     /// `motion = MOTION_REST` and rate 0.
@@ -111,6 +132,29 @@ impl ScrewAxis {
             }
             self.pitch = axis.pitch().unwrap_or(0.0);
         }
+    }
+}
+
+impl ScrewAxisArray {
+    /// Refills the array from a [`Snapshot`] (the `~/axes` message of an instant),
+    /// stamped `header`: every selected pair, in selection order. Strings and axes keep
+    /// their buffers (no allocation once grown to the instant's size).
+    pub fn set_snapshot(&mut self, header: &Header, snap: &Snapshot) {
+        self.header.set(header.stamp, &header.frame_id);
+        crate::set_str(&mut self.mechanism, &snap.mechanism);
+        self.mobility = snap.mobility as u32;
+        self.unit_rate = snap.unit_rate;
+        self.axes.resize_with(snap.pairs.len(), ScrewAxis::default);
+        for (m, p) in self.axes.iter_mut().zip(&snap.pairs) {
+            m.set_pair(p);
+        }
+    }
+
+    /// [`ScrewAxisArray::set_snapshot`] into a new message.
+    pub fn from_snapshot(header: &Header, snap: &Snapshot) -> Self {
+        let mut m = ScrewAxisArray::default();
+        m.set_snapshot(header, snap);
+        m
     }
 }
 

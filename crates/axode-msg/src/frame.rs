@@ -44,6 +44,8 @@
 #[cfg(feature = "ipc")]
 use iceoryx2::prelude::ZeroCopySend;
 
+use crate::axode::ScrewAxis;
+use axode_core::analyzer::{transform_isa, Analyzer};
 use axode_core::axis_table::axis_table;
 use axode_core::isa::Isa;
 use axode_core::mechanism::Mechanism;
@@ -372,6 +374,9 @@ pub enum FrameError {
         /// Most bytes allowed.
         max: usize,
     },
+    /// `fill_frame_from` before the analyzer computed an instant.
+    #[error("no instant computed yet")]
+    NotComputed,
     /// `fill_frame` got a model built for another mechanism.
     #[error("frame model is for mechanism hash {model:#018x}, not {mechanism:#018x}")]
     WrongModel {
@@ -521,6 +526,46 @@ impl FrameModel {
     pub fn hash(&self) -> u64 {
         self.hash
     }
+}
+
+/// Writes the last computed instant of `analyzer` into `frame` (no allocation): the stamp,
+/// the joint positions and rates of its [`Snapshot`](axode_core::analyzer::Snapshot), and
+/// the ISA of every link pair (not only the selected ones) expressed in the analyzer's
+/// base frame, with the geometric engine's class. `model` is
+/// `FrameModel::new(analyzer.mechanism(), analyzer.base_frame())`.
+pub fn fill_frame_from(
+    analyzer: &Analyzer,
+    model: &FrameModel,
+    stamp: FrameStamp,
+    frame: &mut AxisFrame,
+) -> Result<(), FrameError> {
+    let (Some(snap), Some(table)) = (analyzer.snapshot(), analyzer.table()) else {
+        return Err(FrameError::NotComputed);
+    };
+    let mech = analyzer.mechanism();
+    fill_frame(
+        model,
+        mech,
+        analyzer.workspace(),
+        &snap.joint_positions,
+        stamp,
+        frame,
+    )?;
+    frame.flags = if snap.unit_rate {
+        FRAME_FLAG_UNIT_RATE
+    } else {
+        0
+    };
+    let t = (!analyzer.base_is_root()).then(|| analyzer.t_base_root());
+    let n = frame.pair_count as usize;
+    for (rec, p) in frame.pairs[..n].iter_mut().zip(table.pairs()) {
+        rec.class = ScrewAxis::class_code(analyzer.pair_class(p.a, p.b));
+        if let Some(t) = &t {
+            let primary = p.primary.map(|i| transform_isa(&i, t));
+            rec.set(&transform_isa(&p.isa, t), primary.as_ref());
+        }
+    }
+    Ok(())
 }
 
 /// Writes the current instant of `ws` into `frame`: the stamp, the model's identity and

@@ -2,7 +2,7 @@
 //! built-in mechanism (or of the loaded URDF) at a constant speed, and prints a live
 //! status line on stderr.
 
-use super::engine::Engine;
+use super::engine::Analyzer;
 use super::params::NodeParams;
 use axode_msg::sensor::JointState;
 use axode_msg::std::{Header, Time};
@@ -25,7 +25,7 @@ pub struct Demo {
 
 impl Demo {
     /// Drives `demo.joint` (or the first actuated joint) at `demo.speed`, `demo.rate` Hz.
-    pub fn new(e: &Engine, p: &NodeParams) -> Result<Demo, String> {
+    pub fn new(e: &Analyzer, p: &NodeParams) -> Result<Demo, String> {
         let joint = if p.demo_joint.is_empty() {
             e.actuated_joints()
                 .into_iter()

@@ -3,7 +3,7 @@
 //! [`axode_log::ipc::FramePublisher`], and optionally the built-in logger thread
 //! ([`axode_log::logger::LoggerThread`]) in this process.
 //!
-//! - The frame is filled in place in shared memory ([`Engine::fill_frame`]: the stamp of
+//! - The frame is filled in place in shared memory ([`fill_frame_from`](axode_msg::frame::fill_frame_from): the stamp of
 //!   the input JointState, every pair's ISA in `base_frame`, the node's class); sending
 //!   never blocks, frames a full subscriber queue could not take are counted
 //!   (`undelivered`, in the status line and the exit summary).
@@ -23,7 +23,7 @@
 //! Without the `ipc` cargo feature the node still accepts the parameters and warns when
 //! `ipc.enabled` is true.
 
-use super::engine::Engine;
+use super::engine::Analyzer;
 use super::params::NodeParams;
 use axode_msg::std::Time;
 
@@ -44,7 +44,7 @@ mod imp {
     use crate::{node_info, node_warn};
     use axode_log::ipc::{FramePublisher, PublishStats};
     use axode_log::logger::{Config, Format, LoggerThread};
-    use axode_msg::frame::{FrameModel, FrameStamp};
+    use axode_msg::frame::{fill_frame_from, FrameModel, FrameStamp};
     use std::path::{Path, PathBuf};
     use std::time::{Duration, Instant};
 
@@ -174,11 +174,11 @@ mod imp {
 
         /// A new model: its frame model (a mechanism beyond the frame's limits gets no
         /// frames, with a warning).
-        pub fn set_model(&mut self, e: &Engine) {
+        pub fn set_model(&mut self, e: &Analyzer) {
             if self.publisher.is_none() {
                 return;
             }
-            self.model = match e.frame_model() {
+            self.model = match FrameModel::new(e.mechanism(), e.base_frame()) {
                 Ok(m) => Some(m),
                 Err(err) => {
                     node_warn!("no frames for this model: {err}");
@@ -188,7 +188,7 @@ mod imp {
         }
 
         /// Publishes the engine's last computed instant, stamped `stamp`. Never blocks.
-        pub fn publish(&mut self, e: &mut Engine, stamp: Time) {
+        pub fn publish(&mut self, e: &Analyzer, stamp: Time) {
             let (Some(publ), Some(model)) = (self.publisher.as_mut(), self.model.as_ref()) else {
                 return;
             };
@@ -197,7 +197,7 @@ mod imp {
                 nanosec: stamp.nanosec,
             };
             let mut filled = Ok(());
-            let sent = publ.publish_with(|f| filled = e.fill_frame(model, stamp, f));
+            let sent = publ.publish_with(|f| filled = fill_frame_from(e, model, stamp, f));
             if let Err(err) = filled {
                 self.fill_errors += 1;
                 if self.fill_errors == 1 {
@@ -312,9 +312,9 @@ mod stub {
             Ok(FrameOutput)
         }
         /// Nothing.
-        pub fn set_model(&mut self, _e: &Engine) {}
+        pub fn set_model(&mut self, _e: &Analyzer) {}
         /// Nothing.
-        pub fn publish(&mut self, _e: &mut Engine, _stamp: Time) {}
+        pub fn publish(&mut self, _e: &Analyzer, _stamp: Time) {}
         /// Nothing.
         pub fn poll(&mut self) {}
         /// None.
@@ -329,23 +329,26 @@ mod stub {
 #[cfg(all(test, feature = "ipc"))]
 mod tests {
     use super::*;
+    use crate::engine::IngestJointState;
     use crate::params::{defaults, PairSelection, ParamValue};
+    use crate::tests::screw_axis;
     use axode_core::isa::line_distance;
     use axode_core::math::vec3;
+    use axode_msg::frame::{fill_frame_from, FrameModel};
     use axode_msg::frame::{AxisFrame, FrameStamp, MOTION_SCREW, MOTION_TRANSLATION};
     use axode_msg::sensor::JointState;
 
-    fn engine(urdf: &str, base: &str) -> Engine {
+    fn engine(urdf: &str, base: &str) -> Analyzer {
         let path = format!("{}/../../urdf/{urdf}", env!("CARGO_MANIFEST_DIR"));
         let model = axode_core::urdf::load_file(std::path::Path::new(&path)).unwrap();
-        Engine::new(model, base, &PairSelection::All).unwrap()
+        Analyzer::new(model, base, &PairSelection::All).unwrap()
     }
 
     /// Every record of the frame is the node's `~/axes` entry of the same pair: in the
     /// base frame, with the node's class, at the measured rate.
     fn frame_matches_axes(urdf: &str, base: &str, joint: &str, q: f64, rate: f64) {
         let mut e = engine(urdf, base);
-        e.ingest(&JointState {
+        e.ingest_state(&JointState {
             name: vec![joint.into()],
             position: vec![q],
             velocity: vec![rate],
@@ -354,10 +357,9 @@ mod tests {
         .unwrap();
         let c = e.compute().unwrap();
         assert!(!c.unit_rate);
-        let model = e.frame_model().unwrap();
+        let model = FrameModel::new(e.mechanism(), e.base_frame()).unwrap();
         let mut f = AxisFrame::zeroed();
-        e.fill_frame(&model, FrameStamp { sec: 5, nanosec: 6 }, &mut f)
-            .unwrap();
+        fill_frame_from(&e, &model, FrameStamp { sec: 5, nanosec: 6 }, &mut f).unwrap();
         assert_eq!(f.frame_id(), e.base_frame());
         assert_eq!(f.stamp, FrameStamp { sec: 5, nanosec: 6 });
         assert_eq!(f.flags, 0, "measured rates");
@@ -370,7 +372,7 @@ mod tests {
         let pairs = e.pairs().to_vec();
         assert!(!pairs.is_empty());
         for p in &pairs {
-            let m = e.screw_axis(p).unwrap();
+            let m = screw_axis(&e, p).unwrap();
             let rec = f
                 .pairs()
                 .iter()

@@ -3,14 +3,14 @@
 //!
 //! ```text
 //! /joint_states (sensor_msgs/JointState) ─┐            ┌─> ~/markers (visualization_msgs/MarkerArray)
-//! /robot_description (std_msgs/String) ───┼─> Engine ──┼─> ~/axes (axode_msgs/ScrewAxisArray)
+//! /robot_description (std_msgs/String) ───┼─> Analyzer ──┼─> ~/axes (axode_msgs/ScrewAxisArray)
 //! params: robot_description, urdf_path ───┘            ├─> ~/twist/<a>/<b> (geometry_msgs/TwistStamped)
 //!                                                      └─> iceoryx2 AxisFrame ─> axode_logger, built-in logger
 //! ```
 //!
 //! One thread runs everything: a mio poll on the subscriptions with a timeout (at most
 //! 50 ms, so a signal is seen promptly). Each wake drains every queued JointState into
-//! the [`engine::Engine`] (cheap), then computes at most once, and not sooner than
+//! the [`engine::Analyzer`] (cheap), then computes at most once, and not sooner than
 //! `1/max_rate` after the previous computation: a burst is coalesced and the newest
 //! state is always the one computed. SIGINT/SIGTERM end the loop; the markers are
 //! cleared (DELETEALL) and every DDS entity is dropped (disposed) before exit.
@@ -42,7 +42,7 @@ pub mod warm;
 
 use axode_msg::sensor::JointState;
 use axode_msg::std::{Header, Time};
-use engine::{ComputeError, Engine, UnknownNames};
+use engine::{Analyzer, ComputeError, IngestJointState, UnknownNames};
 use latency::LatencyHistogram;
 use params::NodeParams;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -92,7 +92,7 @@ impl Throttle {
 /// A part of an update's work, timed on its own.
 #[derive(Debug, Clone, Copy)]
 pub enum Phase {
-    /// Position and velocity analysis and the AxisTable (`Engine::compute`).
+    /// Position and velocity analysis and the AxisTable (`Analyzer::compute`).
     Analysis,
     /// The MarkerArray encoded (`MarkerBuilder::encode_into`).
     MarkersEncoded,
@@ -234,9 +234,9 @@ fn initial_urdf(p: &NodeParams, demo: bool) -> Result<Option<(String, String)>, 
 }
 
 /// Builds an engine from URDF text.
-pub fn load_engine(text: &str, origin: &str, p: &NodeParams) -> Result<Engine, String> {
+pub fn load_engine(text: &str, origin: &str, p: &NodeParams) -> Result<Analyzer, String> {
     let model = axode_core::urdf::load_str(text, origin, None).map_err(|e| e.to_string())?;
-    Engine::new(model, &p.base_frame, &p.pairs).map_err(|e| format!("{origin}: {e}"))
+    Analyzer::new(model, &p.base_frame, &p.pairs).map_err(|e| format!("{origin}: {e}"))
 }
 
 /// Parameter requests answered per turn of the loop at most.
@@ -265,7 +265,7 @@ struct Live<'a> {
     relay: bool,
     names: &'a names::Names,
     p: &'a mut NodeParams,
-    engine: &'a mut Option<Engine>,
+    engine: &'a mut Option<Analyzer>,
     dds: &'a mut publish::Dds,
     builder: &'a mut markers::MarkerBuilder,
     frames: &'a mut frames::FrameOutput,
@@ -284,7 +284,7 @@ impl Live<'_> {
 
 /// DELETEALL, stamped now in `e`'s base frame, for every namespace `builder` has drawn
 /// (a model change, a new selection, shutdown); nothing is sent if it drew none.
-fn clear_markers(builder: &mut markers::MarkerBuilder, dds: &publish::Dds, e: &Engine) {
+fn clear_markers(builder: &mut markers::MarkerBuilder, dds: &publish::Dds, e: &Analyzer) {
     let header = Header {
         stamp: dds.now(),
         frame_id: e.base_frame().to_string(),
@@ -606,7 +606,7 @@ fn run(args: args::NodeArgs) -> Result<(), String> {
                 });
                 continue;
             };
-            match e.ingest(&js) {
+            match e.ingest_state(&js) {
                 Ok(ing) => {
                     if let Some(w) = unknown.note(&ing.unknown, Instant::now()) {
                         node_warn!("{w}");
@@ -633,12 +633,16 @@ fn run(args: args::NodeArgs) -> Result<(), String> {
             if let Some(e) = engine.as_mut() {
                 let analysis_started = Instant::now();
                 let result = match e.computed() {
-                    Some(c) if args.replay => Ok(c),
-                    _ => e.compute(),
+                    Some(_) if args.replay => Ok(()),
+                    _ => e.compute().map(|_| ()),
                 };
                 let analysis_took = analysis_started.elapsed();
+                if let Some(w) = e.take_warning() {
+                    node_warn!("{w}");
+                }
                 match result {
-                    Ok(c) => {
+                    Ok(()) => {
+                        let snap = e.snapshot().expect("an instant was computed");
                         out_header.set(stamp, e.base_frame());
                         let header = &out_header;
                         if !args.replay {
@@ -650,15 +654,15 @@ fn run(args: args::NodeArgs) -> Result<(), String> {
                             // The replay re-stamps the array it encoded last (if the
                             // publisher gave it back): the node's message, not rebuilt.
                             if !(args.replay && builder.restamp(out, stamp)) {
-                                builder.encode_into(e, header, out);
+                                builder.encode_into(snap, header, out);
                             }
                             let t1 = Instant::now();
                             dds.publish_encoded_markers(&markers_cdr);
                             stats.record_phase(Phase::MarkersEncoded, t1 - t0);
                             stats.record_phase(Phase::MarkersPublished, t1.elapsed());
                         }
-                        dds.publish_axes(e, header, c);
-                        dds.publish_twists(e, header);
+                        dds.publish_axes(snap, header);
+                        dds.publish_twists(snap, header);
                         frames.publish(e, stamp);
                         stats.record(received_at.elapsed());
                         warm.arm(Instant::now());

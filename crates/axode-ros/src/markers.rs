@@ -11,7 +11,7 @@
 //! (ns, id) appears twice; every number is finite (a pair whose geometry is not is left
 //! out and deleted).
 
-use super::engine::{Engine, SelectedPair};
+use super::engine::{PairSnapshot, SelectedPair, Snapshot};
 use super::params::MarkerStyle;
 use axode_core::isa::Isa;
 use axode_core::math::{Real, Vec3};
@@ -280,30 +280,6 @@ const AT_REST: ColorRGBA = ColorRGBA::new(0.6, 0.6, 0.6, 0.6);
 const CENTRE: ColorRGBA = ColorRGBA::new(1.0, 1.0, 0.0, 1.0);
 const LABEL: ColorRGBA = ColorRGBA::new(1.0, 1.0, 1.0, 1.0);
 
-/// Is every finite axis of the table parallel (a planar mechanism at this instant)?
-fn planar(engine: &Engine) -> bool {
-    let Some(table) = engine.table() else {
-        return false;
-    };
-    let mut first: Option<Vec3> = None;
-    for p in table.pairs() {
-        if let Some(Isa::Screw {
-            direction, pitch, ..
-        }) = p.axis()
-        {
-            if pitch.abs() > 1e-9 * engine.model().length().max(1e-12) {
-                return false;
-            }
-            match first {
-                None => first = Some(direction),
-                Some(d) if d.cross(&direction).norm() > 1e-9 => return false,
-                _ => {}
-            }
-        }
-    }
-    first.is_some()
-}
-
 /// How a build draws: the style, the axis length and line width (m), and whether the
 /// instant is planar (instant centres drawn).
 struct Draw<'a> {
@@ -329,16 +305,16 @@ impl MarkerBuilder {
     }
 
     /// The array of the engine's last computed instant, stamped `header`.
-    pub fn build(&mut self, engine: &Engine, header: &Header) -> MarkerArray {
+    pub fn build(&mut self, snap: &Snapshot, header: &Header) -> MarkerArray {
         let mut arr = MarkerArray::default();
-        self.build_into(engine, header, &mut arr);
+        self.build_into(snap, header, &mut arr);
         arr
     }
 
     /// [`MarkerBuilder::build`] into `arr`, whose markers (the previous array) are
     /// reused: their strings and point vectors keep their buffers.
-    pub fn build_into(&mut self, engine: &Engine, header: &Header, arr: &mut MarkerArray) {
-        self.plan(engine);
+    pub fn build_into(&mut self, snap: &Snapshot, header: &Header, arr: &mut MarkerArray) {
+        self.plan(snap);
         let mut slots = Slots {
             markers: &mut arr.markers,
             len: 0,
@@ -372,11 +348,11 @@ impl MarkerBuilder {
     /// buffer reused): the node's path, which fills no [`Marker`].
     pub fn encode_into(
         &mut self,
-        engine: &Engine,
+        snap: &Snapshot,
         header: &Header,
         out: &mut Encoded<MarkerArray>,
     ) {
-        self.plan(engine);
+        self.plan(snap);
         let mut w = out.rewrite();
         w.u32((self.deletions.len() + self.drafts.len()) as u32);
         self.stamp_offsets.clear();
@@ -430,7 +406,7 @@ impl MarkerBuilder {
 
     /// Decides the markers of the engine's last computed instant: `deletions`, then
     /// `drafts`; updates what was drawn.
-    fn plan(&mut self, engine: &Engine) {
+    fn plan(&mut self, snap: &Snapshot) {
         let style = self.style.clone().unwrap_or(MarkerStyle {
             axis_length: 0.0,
             line_width: 0.0,
@@ -438,7 +414,7 @@ impl MarkerBuilder {
             labels: true,
             instant_centres: true,
         });
-        let l = engine.model().length().max(1e-6);
+        let l = snap.length.max(1e-6);
         let len = if style.axis_length > 0.0 {
             style.axis_length
         } else {
@@ -449,15 +425,15 @@ impl MarkerBuilder {
         } else {
             0.01 * l
         };
-        let planar = style.instant_centres && planar(engine);
-        let pairs = engine.pairs();
+        let planar = style.instant_centres && snap.planar;
+        let pairs = &snap.pairs;
         self.removed.clear();
         if self.labels.len() != pairs.len()
             || self
                 .labels
                 .iter()
                 .zip(pairs)
-                .any(|(l, p)| !is_label_of(l, p))
+                .any(|(l, p)| !is_label_of(l, &p.pair))
         {
             self.reselect(pairs);
         }
@@ -475,7 +451,7 @@ impl MarkerBuilder {
             planar,
         };
         for (i, p) in pairs.iter().enumerate() {
-            let mask = pair_markers(engine, p, i, &draw, &mut self.drafts);
+            let mask = pair_markers(snap, p, i, &draw, &mut self.drafts);
             let before = std::mem::replace(&mut self.drawn[i], mask);
             if mask == 0 {
                 // Nothing drawable now: a namespace drawn before is cleared whole.
@@ -497,14 +473,14 @@ impl MarkerBuilder {
     /// A new selection of pairs: what each pair still selected drew is carried over, the
     /// namespaces drawn and no longer selected go to `removed` (this build clears them).
     /// Only when the selection or the model changes.
-    fn reselect(&mut self, pairs: &[SelectedPair]) {
+    fn reselect(&mut self, pairs: &[PairSnapshot]) {
         let mut pool: Vec<(String, u8)> = self
             .labels
             .drain(..)
             .zip(self.drawn.drain(..))
             .filter(|(_, mask)| *mask != 0)
             .collect();
-        self.labels = pairs.iter().map(SelectedPair::label).collect();
+        self.labels = pairs.iter().map(|p| p.pair.label()).collect();
         self.drawn = self
             .labels
             .iter()
@@ -539,8 +515,8 @@ impl MarkerBuilder {
 /// Appends the drafts of pair `p` (the `i`-th selected) to `out`; returns the mask of
 /// the ids drawn (0: nothing drawable).
 fn pair_markers(
-    engine: &Engine,
-    p: &SelectedPair,
+    snap: &Snapshot,
+    p: &PairSnapshot,
     i: usize,
     draw: &Draw,
     out: &mut Vec<Draft>,
@@ -551,14 +527,12 @@ fn pair_markers(
         width,
         planar,
     } = *draw;
-    let Some(axis) = engine.axis(p) else {
+    let Some(axis) = p.axis.axis() else {
         return 0;
     };
     let ns = Ns::Pair(i);
-    let moving = engine
-        .table()
-        .map(|t| t.axis_between(p.a, p.b).isa != Isa::Rest);
-    let mid = (engine.link_origin(p.a) + engine.link_origin(p.b)) * 0.5;
+    let moving = Some(p.axis.isa != Isa::Rest);
+    let mid = (snap.link_origins[p.pair.a.0] + snap.link_origins[p.pair.b.0]) * 0.5;
     let start = out.len();
     let label_at;
     let label: Label;
@@ -585,7 +559,7 @@ fn pair_markers(
             m.color = if moving != Some(true) {
                 AT_REST
             } else if style.color_by_pitch {
-                pitch_colour(pitch, engine.model().length())
+                pitch_colour(pitch, snap.length)
             } else {
                 ColorRGBA::new(0.2, 0.4, 1.0, 1.0)
             };

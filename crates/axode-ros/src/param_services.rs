@@ -835,7 +835,7 @@ impl ParamServers {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::engine::Engine;
+    use crate::engine::Analyzer;
     use crate::params::{defaults, PairSelection};
 
     fn resolved(cli: &[(&str, &str)]) -> Params {
@@ -1126,7 +1126,7 @@ mod tests {
     }
 
     /// The running node's side of a set, without DDS: the engine re-selects.
-    struct EngineApply(Engine, usize);
+    struct EngineApply(Analyzer, usize);
 
     impl Apply for EngineApply {
         fn apply(&mut self, old: &NodeParams, new: &NodeParams) -> Result<(), String> {
@@ -1144,7 +1144,7 @@ mod tests {
     fn links_are_checked_against_the_running_model() {
         let path = format!("{}/../../urdf/fourbar.urdf", env!("CARGO_MANIFEST_DIR"));
         let model = axode_core::urdf::load_file(std::path::Path::new(&path)).unwrap();
-        let engine = Engine::new(model, "", &PairSelection::All).unwrap();
+        let engine = Analyzer::new(model, "", &PairSelection::All).unwrap();
         let all = engine.pairs().len();
         assert_eq!(all, 6);
         let mut live = EngineApply(engine, 0);

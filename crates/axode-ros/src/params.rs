@@ -236,16 +236,8 @@ impl Params {
     }
 }
 
-/// Which pairs the node publishes.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub enum PairSelection {
-    /// Every pair of the (non-dummy) links.
-    All,
-    /// Every link relative to the base (ground) link.
-    Ground,
-    /// These `(a, b)` pairs: the motion of b relative to a.
-    Explicit(Vec<(String, String)>),
-}
+/// Which pairs the node publishes (the core's selection).
+pub use axode_core::analyzer::PairSelection;
 
 /// QoS of the joint_states subscription.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -3,7 +3,7 @@
 //! the subscriptions, the publishers, and the `impl Message` of the message structs.
 
 use super::clock::NodeClock;
-use super::engine::{Computed, Engine};
+use super::engine::{Analyzer, Snapshot};
 use super::names::{token, Names};
 use super::params::NodeParams;
 use super::qos;
@@ -293,7 +293,7 @@ impl Dds {
     }
 
     /// Creates one TwistStamped publisher per selected pair, `~/twist/<a>/<b>`.
-    pub fn set_pairs(&mut self, names: &Names, e: &Engine) -> Result<(), String> {
+    pub fn set_pairs(&mut self, names: &Names, e: &Analyzer) -> Result<(), String> {
         self.twists.clear();
         let out = qos::output();
         for p in e.pairs() {
@@ -397,32 +397,30 @@ impl Dds {
     }
 
     /// Publishes the axis array of the selected pairs.
-    pub fn publish_axes(&mut self, e: &Engine, header: &Header, c: Computed) {
+    pub fn publish_axes(&mut self, snap: &Snapshot, header: &Header) {
         if self.axes.get_subscription_count(self.node()) == 0 {
             return;
         }
-        e.axis_array_into(header, c, &mut self.axes_msg);
+        self.axes_msg.set_snapshot(header, snap);
         self.axes_cdr.reuse().encode(&self.axes_msg);
         let _ = self.axes.publish(self.axes_cdr.clone());
     }
 
     /// Publishes the twist of every selected pair.
-    pub fn publish_twists(&mut self, e: &Engine, header: &Header) {
+    pub fn publish_twists(&mut self, snap: &Snapshot, header: &Header) {
         let node = self
             .node
             .as_ref()
             .expect("the node lives until Dds is dropped");
         let msg = &mut self.twist_msg;
         msg.header.set(header.stamp, &header.frame_id);
-        for (p, (publ, cdr)) in e.pairs().iter().zip(&mut self.twists) {
+        for (p, (publ, cdr)) in snap.pairs.iter().zip(&mut self.twists) {
             if publ.get_subscription_count(node) == 0 {
                 continue;
             }
-            if let Some(t) = e.twist(p) {
-                msg.twist = t.into();
-                cdr.reuse().encode(msg);
-                let _ = publ.publish(cdr.clone());
-            }
+            msg.twist = p.axis.twist.into();
+            cdr.reuse().encode(msg);
+            let _ = publ.publish(cdr.clone());
         }
     }
 

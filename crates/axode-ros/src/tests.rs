@@ -1,16 +1,25 @@
 //! Unit tests of the DDS-free parts of the node: the engine and the markers.
 
-use super::engine::{Engine, Rejected};
+use super::engine::{Analyzer, IngestJointState, Rejected, SelectedPair};
 use super::markers::{validate, MarkerBuilder};
 use super::params::{defaults, MarkerStyle, NodeParams, PairSelection};
+use axode_msg::axode::ScrewAxis;
 use axode_msg::sensor::JointState;
 use axode_msg::std::{Header, Time};
 use axode_msg::visualization::Marker;
 
-fn engine(urdf: &str, pairs: PairSelection) -> Engine {
+/// The `~/axes` entry of a selected pair at the last computed instant.
+pub(crate) fn screw_axis(e: &Analyzer, p: &SelectedPair) -> Option<ScrewAxis> {
+    let s = e.snapshot()?.pairs.iter().find(|s| s.pair == *p)?;
+    let mut m = ScrewAxis::default();
+    m.set_pair(s);
+    Some(m)
+}
+
+fn engine(urdf: &str, pairs: PairSelection) -> Analyzer {
     let path = format!("{}/../../urdf/{urdf}", env!("CARGO_MANIFEST_DIR"));
     let model = axode_core::urdf::load_file(std::path::Path::new(&path)).unwrap();
-    Engine::new(model, "", &pairs).unwrap()
+    Analyzer::new(model, "", &pairs).unwrap()
 }
 
 fn js(names: &[&str], pos: &[f64], vel: &[f64]) -> JointState {
@@ -33,38 +42,38 @@ fn header() -> Header {
 fn malformed_joint_states_are_rejected_whole() {
     let mut e = engine("fourbar.urdf", PairSelection::All);
     assert!(matches!(
-        e.ingest(&js(&["crank_joint"], &[0.1, 0.2], &[])),
+        e.ingest_state(&js(&["crank_joint"], &[0.1, 0.2], &[])),
         Err(Rejected::PositionLength {
             names: 1,
             positions: 2
         })
     ));
     assert!(matches!(
-        e.ingest(&js(&["crank_joint"], &[0.1], &[1.0, 2.0])),
+        e.ingest_state(&js(&["crank_joint"], &[0.1], &[1.0, 2.0])),
         Err(Rejected::VelocityLength { .. })
     ));
     assert!(matches!(
-        e.ingest(&js(&["crank_joint"], &[f64::NAN], &[])),
+        e.ingest_state(&js(&["crank_joint"], &[f64::NAN], &[])),
         Err(Rejected::NonFinite {
             what: "position",
             ..
         })
     ));
     assert!(matches!(
-        e.ingest(&js(&["crank_joint"], &[0.1], &[f64::INFINITY])),
+        e.ingest_state(&js(&["crank_joint"], &[0.1], &[f64::INFINITY])),
         Err(Rejected::NonFinite {
             what: "velocity",
             ..
         })
     ));
     assert!(matches!(
-        e.ingest(&js(&["crank_joint", "crank_joint"], &[0.1, 0.1], &[])),
+        e.ingest_state(&js(&["crank_joint", "crank_joint"], &[0.1, 0.1], &[])),
         Err(Rejected::Duplicate(_))
     ));
     // Nothing was taken in.
     assert!(e.compute().is_err());
     let ing = e
-        .ingest(&js(&["crank_joint", "wheel"], &[0.3, 1.0], &[]))
+        .ingest_state(&js(&["crank_joint", "wheel"], &[0.3, 1.0], &[]))
         .unwrap();
     assert_eq!(ing.used, 1);
     assert_eq!(ing.unknown, vec!["wheel".to_string()]);
@@ -77,14 +86,15 @@ fn malformed_joint_states_are_rejected_whole() {
 fn measured_rates_scale_the_twists() {
     let mut a = engine("fourbar.urdf", PairSelection::Ground);
     let mut b = engine("fourbar.urdf", PairSelection::Ground);
-    a.ingest(&js(&["crank_joint"], &[0.7], &[])).unwrap();
-    b.ingest(&js(&["crank_joint"], &[0.7], &[-2.5])).unwrap();
+    a.ingest_state(&js(&["crank_joint"], &[0.7], &[])).unwrap();
+    b.ingest_state(&js(&["crank_joint"], &[0.7], &[-2.5]))
+        .unwrap();
     assert!(a.compute().unwrap().unit_rate);
     assert!(!b.compute().unwrap().unit_rate);
     for (pa, pb) in a.pairs().iter().zip(b.pairs()) {
         let (ta, tb) = (a.twist(pa).unwrap(), b.twist(pb).unwrap());
         assert!((ta * -2.5 - tb).w.norm() < 1e-12 && (ta * -2.5 - tb).v.norm() < 1e-12);
-        let (sa, sb) = (a.screw_axis(pa).unwrap(), b.screw_axis(pb).unwrap());
+        let (sa, sb) = (screw_axis(&a, pa).unwrap(), screw_axis(&b, pb).unwrap());
         assert_eq!((sa.a.as_str(), sa.motion), (sb.a.as_str(), sb.motion));
         assert!((sa.pitch - sb.pitch).abs() < 1e-12);
     }
@@ -94,16 +104,16 @@ fn measured_rates_scale_the_twists() {
 fn partial_messages_keep_the_other_joints() {
     let names = ["base1", "base2", "base3"];
     let mut e = engine("planar_3rrr.urdf", PairSelection::All);
-    e.ingest(&js(&names, &[0.0, 0.0, 0.0], &[])).unwrap();
+    e.ingest_state(&js(&names, &[0.0, 0.0, 0.0], &[])).unwrap();
     e.compute().unwrap();
-    e.ingest(&js(&["base2"], &[0.05], &[])).unwrap();
+    e.ingest_state(&js(&["base2"], &[0.05], &[])).unwrap();
     let c = e.compute().unwrap();
     assert_eq!(c.mobility, 3);
     // The same as giving all three at once (from the same warm start).
     let mut f = engine("planar_3rrr.urdf", PairSelection::All);
-    f.ingest(&js(&names, &[0.0, 0.0, 0.0], &[])).unwrap();
+    f.ingest_state(&js(&names, &[0.0, 0.0, 0.0], &[])).unwrap();
     f.compute().unwrap();
-    f.ingest(&js(&names, &[0.0, 0.05, 0.0], &[])).unwrap();
+    f.ingest_state(&js(&names, &[0.0, 0.05, 0.0], &[])).unwrap();
     f.compute().unwrap();
     for (p, q) in e.pairs().iter().zip(f.pairs()) {
         let (t1, t2) = (e.twist(p).unwrap(), f.twist(q).unwrap());
@@ -118,11 +128,11 @@ fn partial_messages_keep_the_other_joints() {
 #[test]
 fn markers_are_valid_and_translations_are_arrows() {
     let mut e = engine("slider_crank.urdf", PairSelection::All);
-    e.ingest(&js(&["crank_joint"], &[0.4], &[])).unwrap();
+    e.ingest_state(&js(&["crank_joint"], &[0.4], &[])).unwrap();
     e.compute().unwrap();
     let style = NodeParams::from_params(&defaults()).unwrap().marker;
     let mut b = MarkerBuilder::new(style);
-    let arr = b.build(&e, &header());
+    let arr = b.build(e.snapshot().unwrap(), &header());
     validate(&arr).unwrap();
     let gs = arr
         .markers
@@ -136,16 +146,16 @@ fn markers_are_valid_and_translations_are_arrows() {
     assert_eq!(arr.markers.iter().filter(|m| m.id == 0).count(), pairs);
     assert_eq!(arr.markers.iter().filter(|m| m.id == 2).count(), pairs);
     // Same pairs again: no deletions.
-    let again = b.build(&e, &header());
+    let again = b.build(e.snapshot().unwrap(), &header());
     assert!(again.markers.iter().all(|m| m.action == Marker::ADD));
     // A model with other pairs: the old namespaces are cleared first, once each.
     let mut e2 = engine(
         "slider_crank.urdf",
         PairSelection::Explicit(vec![("ground".into(), "crank".into())]),
     );
-    e2.ingest(&js(&["crank_joint"], &[0.4], &[])).unwrap();
+    e2.ingest_state(&js(&["crank_joint"], &[0.4], &[])).unwrap();
     e2.compute().unwrap();
-    let arr2 = b.build(&e2, &header());
+    let arr2 = b.build(e2.snapshot().unwrap(), &header());
     validate(&arr2).unwrap();
     let deleted: Vec<&str> = arr2
         .markers
@@ -172,10 +182,10 @@ fn markers_are_valid_and_translations_are_arrows() {
 fn spatial_mechanism_markers_have_no_instant_centres() {
     let mut e = engine("bennett.urdf", PairSelection::All);
     let joint = e.actuated_joints()[0].clone();
-    e.ingest(&js(&[&joint], &[0.2], &[])).unwrap();
+    e.ingest_state(&js(&[&joint], &[0.2], &[])).unwrap();
     e.compute().unwrap();
     let mut b = MarkerBuilder::new(NodeParams::from_params(&defaults()).unwrap().marker);
-    let arr = b.build(&e, &header());
+    let arr = b.build(e.snapshot().unwrap(), &header());
     validate(&arr).unwrap();
     assert!(arr.markers.iter().all(|m| m.id != 1));
     assert!(arr.markers.iter().any(|m| m.text.contains("h=")));
@@ -185,14 +195,14 @@ fn spatial_mechanism_markers_have_no_instant_centres() {
 fn bad_setup_is_named() {
     let path = format!("{}/../../urdf/fourbar.urdf", env!("CARGO_MANIFEST_DIR"));
     let model = axode_core::urdf::load_file(std::path::Path::new(&path)).unwrap();
-    let e = Engine::new(
+    let e = Analyzer::new(
         model.clone(),
         "",
         &PairSelection::Explicit(vec![("ground".into(), "wheel".into())]),
     )
     .unwrap_err();
     assert!(e.to_string().contains("wheel"));
-    assert!(Engine::new(model, "nowhere", &PairSelection::All)
+    assert!(Analyzer::new(model, "nowhere", &PairSelection::All)
         .unwrap_err()
         .to_string()
         .contains("nowhere"));
@@ -202,15 +212,21 @@ fn bad_setup_is_named() {
 fn axis_classes_come_from_the_geometric_engine() {
     use axode_msg::axode::ScrewAxis;
     let mut e = engine("planar_single_flyer.urdf", PairSelection::All);
-    e.ingest(&js(&["J12"], &[0.0], &[])).unwrap();
+    e.ingest_state(&js(&["J12"], &[0.0], &[])).unwrap();
     e.compute().unwrap();
     let mech = e.model().mechanism();
     let id = |n: &str| mech.link_id(n).unwrap();
     // Thesis 3.3: O21 is a joint, O31 direct Kennedy, O62 only by the lambda process.
-    assert_eq!(e.pair_class(id("l1"), id("l2")), ScrewAxis::CLASS_PRIMARY);
-    assert_eq!(e.pair_class(id("l1"), id("l3")), ScrewAxis::CLASS_KENNEDY);
     assert_eq!(
-        e.pair_class(id("l2"), id("l6")),
+        ScrewAxis::class_code(e.pair_class(id("l1"), id("l2"))),
+        ScrewAxis::CLASS_PRIMARY
+    );
+    assert_eq!(
+        ScrewAxis::class_code(e.pair_class(id("l1"), id("l3"))),
+        ScrewAxis::CLASS_KENNEDY
+    );
+    assert_eq!(
+        ScrewAxis::class_code(e.pair_class(id("l2"), id("l6"))),
         ScrewAxis::CLASS_INDETERMINATE
     );
 }
@@ -265,11 +281,11 @@ fn status_line_has_no_nan_when_nothing_was_computed() {
 #[test]
 fn markers_no_longer_drawn_are_deleted_by_id_and_new_names_get_new_namespaces() {
     let mut e = engine("fourbar.urdf", PairSelection::All);
-    e.ingest(&js(&["crank_joint"], &[0.4], &[])).unwrap();
+    e.ingest_state(&js(&["crank_joint"], &[0.4], &[])).unwrap();
     e.compute().unwrap();
     let style = NodeParams::from_params(&defaults()).unwrap().marker;
     let mut b = MarkerBuilder::new(style.clone());
-    let first = b.build(&e, &header());
+    let first = b.build(e.snapshot().unwrap(), &header());
     let pairs = e.pairs().len();
     assert_eq!(first.markers.iter().filter(|m| m.id == 2).count(), pairs);
     // Labels off: each namespace deletes its label (id 2) and keeps the rest.
@@ -277,7 +293,7 @@ fn markers_no_longer_drawn_are_deleted_by_id_and_new_names_get_new_namespaces() 
         labels: false,
         ..style.clone()
     });
-    let second = b.build(&e, &header());
+    let second = b.build(e.snapshot().unwrap(), &header());
     validate(&second).unwrap();
     let deletes: Vec<_> = second
         .markers
@@ -293,14 +309,14 @@ fn markers_no_longer_drawn_are_deleted_by_id_and_new_names_get_new_namespaces() 
         .iter()
         .all(|m| m.action == Marker::ADD && m.id != 2));
     // Unchanged again: nothing deleted.
-    let third = b.build(&e, &header());
+    let third = b.build(e.snapshot().unwrap(), &header());
     assert!(third.markers.iter().all(|m| m.action == Marker::ADD));
     // Another model whose pairs have the same link ids but other names: every old
     // namespace is cleared and the new ones are drawn under the new names.
     let mut e2 = engine("slider_crank.urdf", PairSelection::All);
-    e2.ingest(&js(&["crank_joint"], &[0.4], &[])).unwrap();
+    e2.ingest_state(&js(&["crank_joint"], &[0.4], &[])).unwrap();
     e2.compute().unwrap();
-    let fourth = b.build(&e2, &header());
+    let fourth = b.build(e2.snapshot().unwrap(), &header());
     validate(&fourth).unwrap();
     let labels: Vec<String> = e2.pairs().iter().map(|p| p.label()).collect();
     for m in fourth.markers.iter().filter(|m| m.action == Marker::ADD) {
@@ -339,7 +355,7 @@ fn arrays_refilled_in_place_or_encoded_directly_equal_fresh_ones() {
     for step in 0..8 {
         let model = if step < 6 { &mut e } else { &mut e2 };
         model
-            .ingest(&js(&["crank_joint"], &[0.3 + 0.05 * step as f64], &[]))
+            .ingest_state(&js(&["crank_joint"], &[0.3 + 0.05 * step as f64], &[]))
             .unwrap();
         model.compute().unwrap();
         if step == 3 {
@@ -351,11 +367,11 @@ fn arrays_refilled_in_place_or_encoded_directly_equal_fresh_ones() {
             reused.set_style(no_labels.clone());
             direct.set_style(no_labels);
         }
-        let want = fresh.build(model, &header());
-        reused.build_into(model, &header(), &mut out);
+        let want = fresh.build(model.snapshot().unwrap(), &header());
+        reused.build_into(model.snapshot().unwrap(), &header(), &mut out);
         assert_eq!(out, want, "step {step}");
         validate(&out).unwrap();
-        direct.encode_into(model, &header(), &mut cdr);
+        direct.encode_into(model.snapshot().unwrap(), &header(), &mut cdr);
         assert_eq!(
             cdr.body(),
             &axode_msg::to_cdr(&want).unwrap()[4..],
@@ -381,7 +397,7 @@ fn a_restamped_array_equals_one_encoded_with_the_new_stamp() {
     // The replay's path: every marker's stamp rewritten in the bytes of the last array.
     let style = NodeParams::from_params(&defaults()).unwrap().marker;
     let mut e = engine("fourbar.urdf", PairSelection::All);
-    e.ingest(&js(&["crank_joint"], &[0.4], &[])).unwrap();
+    e.ingest_state(&js(&["crank_joint"], &[0.4], &[])).unwrap();
     e.compute().unwrap();
     let (mut first, mut second) = (MarkerBuilder::new(style.clone()), MarkerBuilder::new(style));
     let mut out = axode_msg::cdr::Encoded::default();
@@ -389,7 +405,7 @@ fn a_restamped_array_equals_one_encoded_with_the_new_stamp() {
         !first.restamp(&mut out, Time::default()),
         "nothing encoded yet"
     );
-    first.encode_into(&e, &header(), &mut out);
+    first.encode_into(e.snapshot().unwrap(), &header(), &mut out);
     let later = Time {
         sec: 77,
         nanosec: 999_999_999,
@@ -400,7 +416,7 @@ fn a_restamped_array_equals_one_encoded_with_the_new_stamp() {
         stamp: later,
         ..header()
     };
-    second.encode_into(&e, &h, &mut want);
+    second.encode_into(e.snapshot().unwrap(), &h, &mut want);
     assert_eq!(out.body(), want.body());
     let arr: axode_msg::visualization::MarkerArray =
         axode_msg::from_cdr(&axode_msg::to_cdr(&out).unwrap()).unwrap();
@@ -419,11 +435,15 @@ fn axis_arrays_refilled_in_place_equal_fresh_ones() {
     let mut out = axode_msg::axode::ScrewAxisArray::default();
     for step in 0..3 {
         let e = if step == 1 { &mut ground } else { &mut all };
-        e.ingest(&js(&["crank_joint"], &[0.2 + 0.1 * step as f64], &[]))
+        e.ingest_state(&js(&["crank_joint"], &[0.2 + 0.1 * step as f64], &[]))
             .unwrap();
-        let c = e.compute().unwrap();
-        e.axis_array_into(&header(), c, &mut out);
-        assert_eq!(out, e.axis_array(&header(), c), "step {step}");
+        let snap = e.compute().unwrap();
+        out.set_snapshot(&header(), snap);
+        assert_eq!(
+            out,
+            axode_msg::axode::ScrewAxisArray::from_snapshot(&header(), snap),
+            "step {step}"
+        );
         assert_eq!(out.axes.len(), e.pairs().len(), "step {step}");
     }
 }
@@ -435,11 +455,11 @@ fn keep_warm_passes_run_on_schedule_and_change_no_output() {
     use std::time::{Duration, Instant};
     let style = NodeParams::from_params(&defaults()).unwrap().marker;
     let mut e = engine("fourbar.urdf", PairSelection::All);
-    e.ingest(&js(&["crank_joint"], &[0.4], &[])).unwrap();
+    e.ingest_state(&js(&["crank_joint"], &[0.4], &[])).unwrap();
     e.compute().unwrap();
     let mut builder = MarkerBuilder::new(style.clone());
     let mut before = Encoded::default();
-    builder.encode_into(&e, &header(), &mut before);
+    builder.encode_into(e.snapshot().unwrap(), &header(), &mut before);
 
     let ms = Duration::from_millis(1);
     let t0 = Instant::now();
@@ -458,7 +478,7 @@ fn keep_warm_passes_run_on_schedule_and_change_no_output() {
 
     // The instant is the same: the node's next array is the same, bit for bit.
     let mut after = Encoded::default();
-    builder.encode_into(&e, &header(), &mut after);
+    builder.encode_into(e.snapshot().unwrap(), &header(), &mut after);
     assert_eq!(after.body(), before.body());
 
     // A selection change owes DELETEALLs: a pass in between leaves them to the node's
@@ -466,17 +486,21 @@ fn keep_warm_passes_run_on_schedule_and_change_no_output() {
     e.reselect("", &PairSelection::Ground).unwrap();
     let mut reference = engine("fourbar.urdf", PairSelection::All);
     reference
-        .ingest(&js(&["crank_joint"], &[0.4], &[]))
+        .ingest_state(&js(&["crank_joint"], &[0.4], &[]))
         .unwrap();
     reference.compute().unwrap();
     let mut ref_builder = MarkerBuilder::new(style.clone());
-    ref_builder.encode_into(&reference, &header(), &mut Encoded::default());
+    ref_builder.encode_into(
+        reference.snapshot().unwrap(),
+        &header(),
+        &mut Encoded::default(),
+    );
     reference.reselect("", &PairSelection::Ground).unwrap();
     let mut want = Encoded::default();
-    ref_builder.encode_into(&reference, &header(), &mut want);
+    ref_builder.encode_into(reference.snapshot().unwrap(), &header(), &mut want);
     assert!(warm.tick(t0 + 3 * ms, &mut e, &header()));
     let mut got = Encoded::default();
-    builder.encode_into(&e, &header(), &mut got);
+    builder.encode_into(e.snapshot().unwrap(), &header(), &mut got);
     assert_eq!(got.body(), want.body());
     let arr: axode_msg::visualization::MarkerArray =
         axode_msg::from_cdr(&axode_msg::to_cdr(&got).unwrap()).unwrap();

@@ -17,7 +17,7 @@
 //! runs only after a successful update and never delays one: an input arriving during
 //! the pass waits for its end (a few microseconds).
 
-use super::engine::Engine;
+use super::engine::Analyzer;
 use super::markers::MarkerBuilder;
 use super::params::MarkerStyle;
 use axode_msg::cdr::Encoded;
@@ -68,18 +68,18 @@ impl KeepWarm {
     }
 
     /// Runs a pass on `engine` if one is due at `now`; true if it ran.
-    pub fn tick(&mut self, now: Instant, engine: &mut Engine, header: &Header) -> bool {
+    pub fn tick(&mut self, now: Instant, engine: &mut Analyzer, header: &Header) -> bool {
         let (Some(next), Some(period)) = (self.next, self.period) else {
             return false;
         };
         if now < next {
             return false;
         }
-        if engine.compute().is_err() {
+        let Ok(snap) = engine.compute() else {
             self.next = None;
             return false;
-        }
-        self.builder.encode_into(engine, header, &mut self.scratch);
+        };
+        self.builder.encode_into(snap, header, &mut self.scratch);
         std::hint::black_box(&self.scratch);
         self.passes += 1;
         self.next = Some(now + period);
