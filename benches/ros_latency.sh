@@ -2,8 +2,8 @@
 # Latency of axode_node seen from a foreign DDS peer (Cyclone DDS, Python): JointState
 # published by the peer -> MarkerArray carrying its stamp back at the peer; median and
 # p99 at 100 Hz and 1 kHz, side by side with two baselines on the same Rust DDS path:
-# `relay` (`axode_node --relay`: one marker back per JointState, nothing else: the bare
-# relay) and `replay` (`axode_node --replay`: the node's own messages — its 18-marker
+# `relay` (`latency_baseline --relay`, examples/: one marker back per JointState, nothing else: the bare
+# relay) and `replay` (`latency_baseline --replay`: the node's own messages — its 18-marker
 # array, axis array, twists, frame — re-sent from the first instant with the new stamp,
 # nothing recomputed or re-encoded). relay -> replay is what carrying the node's larger
 # message costs; replay -> node is what the computation (analysis, markers) adds. Not a
@@ -46,11 +46,13 @@ urdf="${1:-urdf/fourbar.urdf}"
 py="${AXODE_PYTHON:-.venv/bin/python}"
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 # The deploy profile (release + fat LTO, Cargo.toml). AXODE_NODE_BIN=PATH skips the build
-# and measures that binary (e.g. target/release/axode_node).
-if [ -z "${AXODE_NODE_BIN:-}" ]; then
-  cargo build --profile deploy --quiet --bin axode_node
+# and measures that binary (e.g. target/release/axode_node); the relay and the replay are
+# the example latency_baseline (AXODE_BASELINE_BIN=PATH likewise).
+if [ -z "${AXODE_NODE_BIN:-}" ] || [ -z "${AXODE_BASELINE_BIN:-}" ]; then
+  cargo build --profile deploy --quiet --bin axode_node --example latency_baseline
 fi
 bin="${AXODE_NODE_BIN:-${CARGO_TARGET_DIR:-target}/deploy/axode_node}"
+baseline="${AXODE_BASELINE_BIN:-${CARGO_TARGET_DIR:-target}/deploy/examples/latency_baseline}"
 joint="${AXODE_BENCH_JOINT:-crank_joint}"
 warmup_s="${AXODE_BENCH_WARMUP_S:-8}"
 modes=(relay replay node)
@@ -72,10 +74,10 @@ start_node() { # mode domain log
   # AXODE_BENCH_PRIORITY=P (1..99): every mode SCHED_FIFO at P (parameter thread_priority).
   if [ -n "${AXODE_BENCH_PRIORITY:-}" ]; then ns+=(-p "thread_priority:=${AXODE_BENCH_PRIORITY}"); fi
   case "$mode" in
-    relay) ROS_DOMAIN_ID=$domain "$bin" --relay --exit-after 900 --ros-args "${ns[@]}" 2>"$log" & ;;
+    relay) ROS_DOMAIN_ID=$domain "$baseline" --relay --exit-after 900 --ros-args "${ns[@]}" 2>"$log" & ;;
     # AXODE_NODE_ARGS: extra node parameters, e.g. "-p ipc.enabled:=false".
     # shellcheck disable=SC2086
-    replay) ROS_DOMAIN_ID=$domain "$bin" --replay --exit-after 900 --ros-args "${ns[@]}" -p "urdf_path:=$urdf" -p max_rate:=0 ${AXODE_NODE_ARGS:-} 2>"$log" & ;;
+    replay) ROS_DOMAIN_ID=$domain "$baseline" --replay --exit-after 900 --ros-args "${ns[@]}" -p "urdf_path:=$urdf" -p max_rate:=0 ${AXODE_NODE_ARGS:-} 2>"$log" & ;;
     # shellcheck disable=SC2086
     node) ROS_DOMAIN_ID=$domain "$bin" --exit-after 900 --ros-args "${ns[@]}" -p "urdf_path:=$urdf" -p max_rate:=0 ${AXODE_NODE_ARGS:-} 2>"$log" & ;;
   esac

@@ -9,7 +9,7 @@
 #   benches/ros_latency_ab.sh A B [RELAY]
 # A, B: node executables (e.g. target/deploy/axode_node and a copy of an older build; a
 # wrapper script such as `exec chrt -f 10 target/deploy/axode_node "$@"` measures a way of
-# running it). RELAY: the relay's binary (default A). AXODE_AB_ROUNDS100 (default 60) and
+# running it). RELAY: the relay's binary (default target/release/examples/latency_baseline: cargo build --release --example latency_baseline). AXODE_AB_ROUNDS100 (default 60) and
 # AXODE_AB_ROUNDS1000 (default 200) rounds of 200 inputs; AXODE_AB_ARGS: extra node
 # parameters for A and B; AXODE_AB_CPUS=LIST: the relay, A and B all on those CPUs
 # (parameter cpu_affinity). About 6 minutes. Needs the venv of tests/run.
@@ -19,7 +19,7 @@ if [ $# -lt 2 ]; then
   sed -n '2,15p' "$0" >&2
   exit 2
 fi
-a=$1 b=$2 relay=${3:-$1}
+a=$1 b=$2 relay=${3:-${CARGO_TARGET_DIR:-target}/release/examples/latency_baseline}
 py="${AXODE_PYTHON:-.venv/bin/python}"
 urdf="${AXODE_BENCH_URDF:-urdf/fourbar.urdf}"
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST

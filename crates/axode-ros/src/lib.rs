@@ -211,29 +211,30 @@ impl Stats {
     }
 }
 
-/// Where the URDF comes from at start.
-fn initial_urdf(p: &NodeParams, demo: bool) -> Result<Option<(String, String)>, String> {
-    if !p.robot_description.is_empty() {
-        return Ok(Some((
-            p.robot_description.clone(),
-            "robot_description".into(),
-        )));
-    }
-    if !p.urdf_path.is_empty() {
-        let text = std::fs::read_to_string(&p.urdf_path)
-            .map_err(|e| format!("cannot read urdf_path {}: {e}", p.urdf_path))?;
-        return Ok(Some((text, p.urdf_path.clone())));
-    }
-    if demo {
-        return Ok(Some((
-            demo::BUILTIN_URDF.to_string(),
-            "built-in four-bar".into(),
-        )));
-    }
-    Ok(None)
+/// Where the model comes from: the `robot_description` text, else the file
+/// `urdf_path` (a URDF or a YAML closure sidecar naming one, as the CLI takes), else,
+/// with `--demo`, the built-in four-bar. `None`: no source yet (the topic may bring one).
+fn load_model(p: &NodeParams, demo: bool) -> Result<Option<(Analyzer, String)>, String> {
+    let (model, origin) = if !p.robot_description.is_empty() {
+        let model = axode_core::urdf::load_str(&p.robot_description, "robot_description", None)
+            .map_err(|e| e.to_string())?;
+        (model, "robot_description".to_string())
+    } else if !p.urdf_path.is_empty() {
+        let model = axode_core::urdf::load_file(std::path::Path::new(&p.urdf_path))
+            .map_err(|e| format!("cannot load urdf_path: {e}"))?;
+        (model, p.urdf_path.clone())
+    } else if demo {
+        let model = axode_core::urdf::load_str(demo::BUILTIN_URDF, "built-in four-bar", None)
+            .map_err(|e| e.to_string())?;
+        (model, "built-in four-bar".to_string())
+    } else {
+        return Ok(None);
+    };
+    let e = Analyzer::new(model, &p.base_frame, &p.pairs).map_err(|e| format!("{origin}: {e}"))?;
+    Ok(Some((e, origin)))
 }
 
-/// Builds an engine from URDF text.
+/// Builds an analyzer from URDF text (a `robot_description` message).
 pub fn load_engine(text: &str, origin: &str, p: &NodeParams) -> Result<Analyzer, String> {
     let model = axode_core::urdf::load_str(text, origin, None).map_err(|e| e.to_string())?;
     Analyzer::new(model, &p.base_frame, &p.pairs).map_err(|e| format!("{origin}: {e}"))
@@ -251,48 +252,97 @@ fn min_period(max_rate: f64) -> Duration {
     }
 }
 
+/// What changes with the model or a parameter: the analyzer and every output.
+struct Outputs {
+    engine: Option<Analyzer>,
+    dds: publish::Dds,
+    builder: markers::MarkerBuilder,
+    frames: frames::FrameOutput,
+    demo: Option<demo::Demo>,
+    warm: warm::KeepWarm,
+    /// A computation is due (new input, or a selection or style change).
+    dirty: bool,
+    min_period: Duration,
+}
+
+impl Outputs {
+    /// DELETEALL, stamped now in the base frame, for every namespace the builder has
+    /// drawn (a model change, a new style, shutdown); nothing is sent if it drew none.
+    fn clear_markers(&mut self) {
+        let Some(e) = self.engine.as_ref() else {
+            return;
+        };
+        let header = Header {
+            stamp: self.dds.now(),
+            frame_id: e.base_frame().to_string(),
+        };
+        let cleared = self.builder.clear(&header);
+        if !cleared.markers.is_empty() {
+            self.dds.publish_markers(&cleared);
+        }
+    }
+
+    /// The one way a model is installed (at start, from the robot_description topic, or
+    /// by a parameter set): the old markers cleared, the twist publishers and the frame
+    /// model set for the new selection, the demo restarted, no computation pending
+    /// until the next input, keep-warm disarmed.
+    fn install(
+        &mut self,
+        e: Analyzer,
+        origin: &str,
+        names: &names::Names,
+        p: &NodeParams,
+        demo_mode: bool,
+    ) {
+        node_info!(
+            "loaded `{}` from {origin}: {} links, {} pairs selected, base frame `{}`",
+            e.model().name(),
+            e.model().mechanism().links().len(),
+            e.pairs().len(),
+            e.base_frame()
+        );
+        self.clear_markers();
+        if let Err(err) = self.dds.set_pairs(names, &e) {
+            node_warn!("twist publishers: {err}");
+        }
+        self.frames.set_model(&e);
+        if demo_mode {
+            match demo::Demo::new(&e, p) {
+                Ok(d) => self.demo = Some(d),
+                Err(err) => node_warn!("demo: {err}"),
+            }
+        }
+        self.engine = Some(e);
+        self.dirty = false;
+        self.warm.disarm();
+    }
+
+    /// A new selection (`base_frame`, `pairs`) took effect: the publishers follow.
+    fn reselected(&mut self, names: &names::Names) {
+        let Some(e) = self.engine.as_ref() else {
+            return;
+        };
+        if let Err(err) = self.dds.set_pairs(names, e) {
+            node_warn!("twist publishers: {err}");
+        }
+        self.frames.set_model(e);
+    }
+}
+
 /// The running node as a parameter set sees it: [`param_services::Apply`] for the
 /// parameters that change at runtime.
 /// - `robot_description` / `urdf_path`: the model is reloaded as from the
 ///   robot_description topic (a URDF that does not load refuses the set);
-/// - `pairs`, `base_frame`: the engine re-selects (an unknown link refuses the set),
+/// - `pairs`, `base_frame`: the analyzer re-selects (an unknown link refuses the set),
 ///   the twist publishers follow, the removed pairs' markers get DELETEALL with the next
 ///   array, which is computed at once from the last joint state;
 /// - `marker.*`: every drawn marker is cleared (DELETEALL) and redrawn in the new style;
 /// - `max_rate`: the next computation already waits for the new period.
 struct Live<'a> {
     demo_mode: bool,
-    relay: bool,
     names: &'a names::Names,
     p: &'a mut NodeParams,
-    engine: &'a mut Option<Analyzer>,
-    dds: &'a mut publish::Dds,
-    builder: &'a mut markers::MarkerBuilder,
-    frames: &'a mut frames::FrameOutput,
-    demo: &'a mut Option<demo::Demo>,
-    dirty: &'a mut bool,
-    min_period: &'a mut Duration,
-}
-
-impl Live<'_> {
-    fn clear_markers(&mut self) {
-        if let Some(e) = self.engine.as_ref() {
-            clear_markers(self.builder, self.dds, e);
-        }
-    }
-}
-
-/// DELETEALL, stamped now in `e`'s base frame, for every namespace `builder` has drawn
-/// (a model change, a new selection, shutdown); nothing is sent if it drew none.
-fn clear_markers(builder: &mut markers::MarkerBuilder, dds: &publish::Dds, e: &Analyzer) {
-    let header = Header {
-        stamp: dds.now(),
-        frame_id: e.base_frame().to_string(),
-    };
-    let cleared = builder.clear(&header);
-    if !cleared.markers.is_empty() {
-        dds.publish_markers(&cleared);
-    }
+    out: &'a mut Outputs,
 }
 
 impl param_services::Apply for Live<'_> {
@@ -300,27 +350,25 @@ impl param_services::Apply for Live<'_> {
         // Everything that can fail first, changing nothing.
         let clock_changed = old.use_sim_time != new.use_sim_time;
         let clock_sub = if clock_changed && new.use_sim_time {
-            Some(self.dds.clock_subscription(self.names)?)
+            Some(self.out.dds.clock_subscription(self.names)?)
         } else {
             None
         };
         let source_changed =
             old.robot_description != new.robot_description || old.urdf_path != new.urdf_path;
-        let mut loaded = None;
-        if source_changed && !self.relay {
-            // Both empty: no source to load, the current model stays.
-            if let Some((text, origin)) = initial_urdf(new, self.demo_mode)? {
-                loaded = Some(load_engine(&text, &origin, new)?);
-            }
-        }
-        let new_demo = match &loaded {
-            Some(e) if self.demo_mode => Some(demo::Demo::new(e, new)?),
-            _ => None,
+        // Both empty: no source to load, the current model stays.
+        let loaded = if source_changed {
+            load_model(new, self.demo_mode)?
+        } else {
+            None
         };
+        if let (Some((e, _)), true) = (&loaded, self.demo_mode) {
+            demo::Demo::new(e, new)?;
+        }
         let reselect =
             loaded.is_none() && (old.pairs != new.pairs || old.base_frame != new.base_frame);
         if reselect {
-            if let Some(e) = self.engine.as_mut() {
+            if let Some(e) = self.out.engine.as_mut() {
                 // The last fallible step; all or nothing itself.
                 e.reselect(&new.base_frame, &new.pairs)
                     .map_err(|err| err.to_string())?;
@@ -328,52 +376,37 @@ impl param_services::Apply for Live<'_> {
         }
         // From here on nothing fails.
         if clock_changed {
-            self.dds.set_clock_source(clock_sub);
+            self.out.dds.set_clock_source(clock_sub);
             node_info!("{}", clock_line(new.use_sim_time));
         }
         let style_changed = old.marker != new.marker;
-        if loaded.is_some() || style_changed {
-            self.clear_markers();
-        }
         if style_changed {
-            *self.builder = markers::MarkerBuilder::new(new.marker.clone());
+            self.out.clear_markers();
+            self.out.builder = markers::MarkerBuilder::new(new.marker.clone());
         }
-        if let Some(e) = loaded {
-            node_info!(
-                "loaded `{}`: {} links, {} pairs selected, base frame `{}`",
-                e.model().name(),
-                e.model().mechanism().links().len(),
-                e.pairs().len(),
-                e.base_frame()
-            );
-            if let Err(err) = self.dds.set_pairs(self.names, &e) {
-                node_warn!("twist publishers: {err}");
-            }
-            self.frames.set_model(&e);
-            if new_demo.is_some() {
-                *self.demo = new_demo;
-            }
-            *self.engine = Some(e);
-            *self.dirty = false;
-        } else if let (true, Some(e)) = (reselect, self.engine.as_ref()) {
-            if let Err(err) = self.dds.set_pairs(self.names, e) {
-                node_warn!("twist publishers: {err}");
-            }
-            self.frames.set_model(e);
+        if let Some((e, origin)) = loaded {
+            self.out
+                .install(e, &origin, self.names, new, self.demo_mode);
+        } else if reselect {
+            self.out.reselected(self.names);
         }
         if (reselect || style_changed)
-            && self.engine.as_ref().is_some_and(|e| e.computed().is_some())
+            && self
+                .out
+                .engine
+                .as_ref()
+                .is_some_and(|e| e.computed().is_some())
         {
             // Republish at once from the last joint state.
-            *self.dirty = true;
+            self.out.dirty = true;
         }
-        *self.min_period = min_period(new.max_rate);
+        self.out.min_period = min_period(new.max_rate);
         *self.p = new.clone();
         Ok(())
     }
 
     fn now(&self) -> Time {
-        self.dds.now()
+        self.out.dds.now()
     }
 }
 
@@ -403,8 +436,19 @@ pub fn main_with_args(argv: Vec<String>) -> i32 {
         println!("axode_node {}", env!("CARGO_PKG_VERSION"));
         return 0;
     }
-    match run(args) {
-        Ok(()) => 0,
+    if args.relay || args.replay {
+        eprintln!(
+            "axode_node: --relay and --replay are benchmark baselines, now the example \
+             `latency_baseline` (cargo run --release --example latency_baseline -- --relay)"
+        );
+        return 2;
+    }
+    match Node::start(args) {
+        Ok(mut node) => {
+            while node.update() {}
+            node.shutdown();
+            0
+        }
         Err(e) => {
             eprintln!("[ERROR] [axode]: {e}");
             1
@@ -412,42 +456,344 @@ pub fn main_with_args(argv: Vec<String>) -> i32 {
     }
 }
 
-fn run(args: args::NodeArgs) -> Result<(), String> {
-    let names = names::Names::new(
-        args.node_name.as_deref().unwrap_or("axode"),
-        args.namespace.as_deref().unwrap_or("/"),
-        args.remaps.clone(),
-    )?;
-    let logger = log::logger_name(&names.fully_qualified());
-    log::init(&logger, log::level_for(&logger, &args.log_levels)?);
-    let params = args.resolve_params(params::defaults(), &names.fully_qualified())?;
-    let mut store = param_services::ParamStore::new(&params)?;
-    let mut p = store.node_params().clone();
+/// The node: its parameters, its DDS entities and outputs, the analyzer of the current
+/// model and the loop's bookkeeping. [`Node::start`] sets it up; each
+/// [`Node::update`] is one turn of the loop; [`Node::shutdown`] clears and disposes.
+///
+/// One thread runs everything: a mio poll on the subscriptions with a timeout (at most
+/// 50 ms, so a signal is seen promptly). Each turn drains every queued JointState into
+/// the analyzer (cheap), then computes at most once, and not sooner than `1/max_rate`
+/// after the previous computation: a burst is coalesced and the newest state is always
+/// the one computed.
+pub struct Node {
+    demo_mode: bool,
+    names: names::Names,
+    p: NodeParams,
+    store: param_services::ParamStore,
+    servers: param_services::ParamServers,
+    out: Outputs,
+    stop: Arc<AtomicBool>,
+    deadline: Option<Instant>,
+    throttle: Throttle,
+    unknown: UnknownNames,
+    stats: Stats,
+    show_status: bool,
+    next_status: Instant,
+    last_compute: Option<Instant>,
+    /// The stamp and the arrival of the newest JointState used.
+    stamp: Time,
+    received_at: Instant,
+    js_buf: Vec<JointState>,
+    params_pending: bool,
+    /// The MarkerArray's CDR bytes, which the builder rewrites for every update; the
+    /// publisher hands the buffer back once it has copied it (see `Shared`).
+    markers_cdr: axode_msg::Shared<axode_msg::cdr::Encoded<axode_msg::visualization::MarkerArray>>,
+    /// The outputs' header (stamp, base frame), refilled for each update.
+    out_header: Header,
+}
 
-    let stop = Arc::new(AtomicBool::new(false));
-    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
-        signal_hook::flag::register(sig, Arc::clone(&stop)).map_err(|e| e.to_string())?;
-    }
-    // Until the loop: every thread created meanwhile keeps them blocked (see `signals`).
-    let signals_blocked =
-        signals::block_stop_signals().map_err(|e| format!("cannot block signals: {e}"))?;
+impl Node {
+    /// Parses the parameters, loads the model, creates every DDS entity, the parameter
+    /// services and the frame output, and installs the SIGINT/SIGTERM handlers.
+    pub fn start(args: args::NodeArgs) -> Result<Node, String> {
+        let names = names::Names::new(
+            args.node_name.as_deref().unwrap_or("axode"),
+            args.namespace.as_deref().unwrap_or("/"),
+            args.remaps.clone(),
+        )?;
+        let logger = log::logger_name(&names.fully_qualified());
+        log::init(&logger, log::level_for(&logger, &args.log_levels)?);
+        let params = args.resolve_params(params::defaults(), &names.fully_qualified())?;
+        let store = param_services::ParamStore::new(&params)?;
+        let p = store.node_params().clone();
 
-    let mut engine = match initial_urdf(&p, args.demo)? {
-        Some((text, origin)) if !args.relay => {
-            let e = load_engine(&text, &origin, &p)?;
-            node_info!(
-                "loaded `{}` from {origin}: {} links, {} pairs selected, base frame `{}`",
-                e.model().name(),
-                e.model().mechanism().links().len(),
-                e.pairs().len(),
-                e.base_frame()
-            );
-            Some(e)
+        let stop = Arc::new(AtomicBool::new(false));
+        for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+            signal_hook::flag::register(sig, Arc::clone(&stop)).map_err(|e| e.to_string())?;
         }
-        _ => None,
-    };
+        // Until the loop: every thread created meanwhile keeps them blocked (see `signals`).
+        let signals_blocked =
+            signals::block_stop_signals().map_err(|e| format!("cannot block signals: {e}"))?;
 
-    // Before the DDS participant, the spinner and the logger: their threads inherit these.
+        let loaded = load_model(&p, args.demo)?;
+        if args.demo && loaded.is_none() {
+            return Err("--demo needs a model".into());
+        }
+        // Before the DDS participant, the spinner and the logger: their threads inherit these.
+        set_scheduling(&p);
+        let dds = publish::Dds::new(&names, &p, args.demo)?;
+        node_info!(
+            "node {} on ROS_DOMAIN_ID {}{}; subscribed to {}",
+            names.fully_qualified(),
+            dds.domain_id,
+            if dds.localhost_only {
+                " (localhost only)"
+            } else {
+                ""
+            },
+            dds.joint_states_topic
+        );
+        let frames = frames::FrameOutput::start(&p, &names.node, &names.fully_qualified())?;
+        let mut out = Outputs {
+            engine: None,
+            dds,
+            builder: markers::MarkerBuilder::new(p.marker.clone()),
+            frames,
+            demo: None,
+            warm: warm::KeepWarm::new(p.keep_warm_rate, p.marker.clone()),
+            dirty: false,
+            min_period: min_period(p.max_rate),
+        };
+        if let Some((e, origin)) = loaded {
+            out.install(e, &origin, &names, &p, args.demo);
+        }
+        let mapping = param_services::mapping_from_env();
+        let servers = out.dds.param_servers(&names, mapping)?;
+        node_info!(
+            "parameter services on {}/* (service mapping {mapping:?}: RMW_IMPLEMENTATION={})",
+            names.fully_qualified(),
+            std::env::var("RMW_IMPLEMENTATION").unwrap_or_else(|_| "unset".into())
+        );
+        if p.use_sim_time {
+            node_info!("{}", clock_line(true));
+        }
+        servers.publish_initial(&store, out.dds.now());
+        let started = Instant::now();
+        signals_blocked.unblock();
+        Ok(Node {
+            demo_mode: args.demo,
+            names,
+            store,
+            servers,
+            out,
+            stop,
+            deadline: args
+                .exit_after
+                .map(|s| started + Duration::from_secs_f64(s)),
+            throttle: Throttle::default(),
+            unknown: UnknownNames::new(Duration::from_secs(5)),
+            stats: Stats {
+                since: Some(started),
+                ..Default::default()
+            },
+            show_status: args.demo || std::env::var_os("AXODE_STATUS").is_some(),
+            next_status: started + Duration::from_secs(1),
+            last_compute: None,
+            stamp: Time::default(),
+            received_at: started,
+            js_buf: Vec::with_capacity(64),
+            params_pending: false,
+            markers_cdr: Default::default(),
+            out_header: Header::default(),
+            p,
+        })
+    }
+
+    /// One turn of the loop: wait for data (or the next deadline), take every queued
+    /// JointState, compute and publish when due, then the robot description, the
+    /// parameter requests, the frame output's housekeeping and the status line. False
+    /// once a stop signal or `--exit-after` ends the node.
+    pub fn update(&mut self) -> bool {
+        if self.stop.load(Ordering::Relaxed) || self.deadline.is_some_and(|d| Instant::now() >= d) {
+            return false;
+        }
+        self.wait();
+        self.take_inputs();
+        let now = Instant::now();
+        if self.out.dirty
+            && self
+                .last_compute
+                .map_or(true, |t| now >= t + self.out.min_period)
+        {
+            self.out.dirty = false;
+            self.last_compute = Some(now);
+            self.compute_and_publish();
+        }
+        // Idle: a keep-warm pass when one is due (never while an update is pending).
+        if !self.out.dirty {
+            if let Some(e) = self.out.engine.as_mut() {
+                self.out.warm.tick(Instant::now(), e, &self.out_header);
+            }
+        }
+        // After the joint states: an update's latency does not wait for the description
+        // and parameter readers (what they bring applies from the next update on).
+        if let Some(text) = self.out.dds.take_description() {
+            match load_engine(&text, &self.p.robot_description_topic, &self.p) {
+                Ok(e) => {
+                    let origin = self.p.robot_description_topic.clone();
+                    self.out
+                        .install(e, &origin, &self.names, &self.p, self.demo_mode);
+                }
+                Err(e) => node_warn!("ignoring the new robot description: {e}"),
+            }
+        }
+        // Parameter requests: a few per turn, so that a flood of them cannot starve the
+        // joint states (the rest is taken on the next turn, without waiting).
+        self.params_pending = self.servers.poll(
+            &mut self.store,
+            &mut Live {
+                demo_mode: self.demo_mode,
+                names: &self.names,
+                p: &mut self.p,
+                out: &mut self.out,
+            },
+            PARAM_REQUESTS_PER_TURN,
+        );
+        self.out.frames.poll();
+        self.status(now);
+        true
+    }
+
+    /// Waits for data, a due computation, the demo's next tick or a keep-warm pass.
+    fn wait(&mut self) {
+        let now = Instant::now();
+        let mut timeout = Duration::from_millis(50);
+        if self.params_pending {
+            timeout = Duration::ZERO;
+        }
+        if self.out.dirty {
+            let due = self.last_compute.map_or(now, |t| t + self.out.min_period);
+            timeout = timeout.min(due.saturating_duration_since(now));
+        }
+        if let Some(d) = &self.out.demo {
+            timeout = timeout.min(d.next.saturating_duration_since(now));
+        }
+        if let Some(w) = self.out.warm.deadline() {
+            timeout = timeout.min(w.saturating_duration_since(now));
+        }
+        self.out.dds.wait(timeout);
+    }
+
+    /// Drains every queued JointState (bounded per turn so that the loop stays live),
+    /// and the demo's own, into the analyzer.
+    fn take_inputs(&mut self) {
+        self.js_buf.clear();
+        self.out.dds.take_joint_states(&mut self.js_buf, 100_000);
+        if let Some(d) = self.out.demo.as_mut() {
+            if Instant::now() >= d.next {
+                let js = d.tick(self.out.dds.now());
+                self.out.dds.publish_joint_state(&js);
+                if !self.out.dds.self_delivery {
+                    self.js_buf.push(js);
+                }
+            }
+        }
+        for js in self.js_buf.drain(..) {
+            self.stats.received += 1;
+            let Some(e) = self.out.engine.as_mut() else {
+                self.throttle.warn("nomodel", Duration::from_secs(5), || {
+                    "no robot description yet: joint states are ignored".into()
+                });
+                continue;
+            };
+            match e.ingest_state(&js) {
+                Ok(ing) => {
+                    if let Some(w) = self.unknown.note(&ing.unknown, Instant::now()) {
+                        node_warn!("{w}");
+                    }
+                    if ing.used > 0 {
+                        self.out.dirty = true;
+                        self.stamp = js.header.stamp;
+                        self.received_at = Instant::now();
+                    }
+                }
+                Err(r) => {
+                    self.stats.rejected += 1;
+                    self.throttle.warn("rejected", Duration::from_secs(2), || {
+                        format!("rejected a JointState: {r}")
+                    });
+                }
+            }
+        }
+    }
+
+    /// The analysis of the measured state, then every output of the instant.
+    fn compute_and_publish(&mut self) {
+        let out = &mut self.out;
+        let Some(e) = out.engine.as_mut() else {
+            return;
+        };
+        let analysis_started = Instant::now();
+        let result = e.compute().map(|_| ());
+        let analysis_took = analysis_started.elapsed();
+        if let Some(w) = e.take_warning() {
+            node_warn!("{w}");
+        }
+        match result {
+            Ok(()) => {
+                let snap = e.snapshot().expect("an instant was computed");
+                self.out_header.set(self.stamp, e.base_frame());
+                let header = &self.out_header;
+                self.stats.record_phase(Phase::Analysis, analysis_took);
+                if out.dds.markers_wanted() {
+                    let t0 = Instant::now();
+                    out.builder
+                        .encode_into(snap, header, self.markers_cdr.reuse());
+                    let t1 = Instant::now();
+                    out.dds.publish_encoded_markers(&self.markers_cdr);
+                    self.stats.record_phase(Phase::MarkersEncoded, t1 - t0);
+                    self.stats
+                        .record_phase(Phase::MarkersPublished, t1.elapsed());
+                }
+                out.dds.publish_axes(snap, header);
+                out.dds.publish_twists(snap, header);
+                out.frames.publish(e, self.stamp);
+                self.stats.record(self.received_at.elapsed());
+                out.warm.arm(Instant::now());
+            }
+            Err(ComputeError::NoInput) => {}
+            Err(err) => {
+                out.warm.disarm();
+                self.throttle.warn("compute", Duration::from_secs(2), || {
+                    format!("cannot compute this instant (keeping the last good state): {err}")
+                });
+            }
+        }
+    }
+
+    /// The status line, once a second (with `--demo` or `AXODE_STATUS`).
+    fn status(&mut self, now: Instant) {
+        if !self.show_status || now < self.next_status {
+            return;
+        }
+        self.next_status = now + Duration::from_secs(1);
+        let e = self.out.engine.as_ref();
+        let pairs = e.map_or(0, |e| e.pairs().len());
+        let mobility = e.and_then(|e| e.computed()).map(|c| c.mobility);
+        let mut line = self.stats.line(pairs, mobility);
+        if let Some(f) = self.out.frames.status() {
+            line.push_str(", ");
+            line.push_str(&f);
+        }
+        demo::status(&line);
+    }
+
+    /// The exit summary, the markers cleared (DELETEALL), the frame output finished and
+    /// every DDS entity dropped (disposed).
+    pub fn shutdown(mut self) {
+        if self.show_status {
+            eprintln!();
+        }
+        node_info!("{}", self.stats.summary());
+        if self.p.keep_warm_rate > 0.0 {
+            node_info!(
+                "keep_warm_rate {} Hz: {} keep-warm passes while idle",
+                self.p.keep_warm_rate,
+                self.out.warm.passes()
+            );
+        }
+        node_info!("shutting down");
+        self.out.clear_markers();
+        let Node { servers, out, .. } = self;
+        out.frames.finish();
+        drop(servers);
+        drop(out.dds);
+    }
+}
+
+/// `thread_priority` and `cpu_affinity`, for the threads created from here on (a refusal
+/// is a warning: the node runs with normal scheduling).
+fn set_scheduling(p: &NodeParams) {
     if p.thread_priority > 0 {
         match sched::set_fifo_priority(p.thread_priority) {
             Ok(()) => node_info!(
@@ -476,303 +822,6 @@ fn run(args: args::NodeArgs) -> Result<(), String> {
             ),
         }
     }
-    let mut dds = publish::Dds::new(&names, &p, args.demo)?;
-    node_info!(
-        "node {} on ROS_DOMAIN_ID {}{}; subscribed to {}",
-        names.fully_qualified(),
-        dds.domain_id,
-        if dds.localhost_only {
-            " (localhost only)"
-        } else {
-            ""
-        },
-        dds.joint_states_topic
-    );
-    if let Some(e) = &engine {
-        dds.set_pairs(&names, e)?;
-    }
-    let mapping = param_services::mapping_from_env();
-    let servers = dds.param_servers(&names, mapping)?;
-    node_info!(
-        "parameter services on {}/* (service mapping {mapping:?}: RMW_IMPLEMENTATION={})",
-        names.fully_qualified(),
-        std::env::var("RMW_IMPLEMENTATION").unwrap_or_else(|_| "unset".into())
-    );
-    if p.use_sim_time {
-        node_info!("{}", clock_line(true));
-    }
-    servers.publish_initial(&store, dds.now());
-    let mut frames = if args.relay {
-        let mut off = p.clone();
-        off.ipc.enabled = false;
-        off.logger.enabled = false;
-        frames::FrameOutput::start(&off, &names.node, &names.fully_qualified())?
-    } else {
-        frames::FrameOutput::start(&p, &names.node, &names.fully_qualified())?
-    };
-    if let Some(e) = &engine {
-        frames.set_model(e);
-    }
-    let mut builder = markers::MarkerBuilder::new(p.marker.clone());
-    // The MarkerArray's CDR bytes, which the builder rewrites for every update; the
-    // publisher hands the buffer back once it has copied it (see `Shared`).
-    let mut markers_cdr = axode_msg::Shared::<axode_msg::cdr::Encoded<_>>::default();
-    // The outputs' header (stamp, base frame), refilled for each update.
-    let mut out_header = Header::default();
-    let mut demo = if args.demo {
-        let e = engine.as_ref().ok_or("--demo needs a model")?;
-        Some(demo::Demo::new(e, &p)?)
-    } else {
-        None
-    };
-
-    let mut min_period = min_period(p.max_rate);
-    let started = Instant::now();
-    let deadline = args
-        .exit_after
-        .map(|s| started + Duration::from_secs_f64(s));
-    let mut throttle = Throttle::default();
-    let mut unknown = UnknownNames::new(Duration::from_secs(5));
-    let mut stats = Stats {
-        since: Some(started),
-        ..Default::default()
-    };
-    let show_status = args.demo || std::env::var_os("AXODE_STATUS").is_some();
-    let mut next_status = started + Duration::from_secs(1);
-    let mut dirty = false;
-    let mut last_compute: Option<Instant> = None;
-    let mut stamp = Time::default();
-    let mut received_at = started;
-    let mut js_buf: Vec<JointState> = Vec::with_capacity(64);
-    let mut params_pending = false;
-    let mut warm = warm::KeepWarm::new(
-        if args.relay || args.replay {
-            0.0
-        } else {
-            p.keep_warm_rate
-        },
-        p.marker.clone(),
-    );
-
-    signals_blocked.unblock();
-    while !stop.load(Ordering::Relaxed) && deadline.map_or(true, |d| Instant::now() < d) {
-        let now = Instant::now();
-        let mut timeout = Duration::from_millis(50);
-        if params_pending {
-            timeout = Duration::ZERO;
-        }
-        if dirty {
-            let due = last_compute.map_or(now, |t| t + min_period);
-            timeout = timeout.min(due.saturating_duration_since(now));
-        }
-        if let Some(d) = &demo {
-            timeout = timeout.min(d.next.saturating_duration_since(now));
-        }
-        if let Some(w) = warm.deadline() {
-            timeout = timeout.min(w.saturating_duration_since(now));
-        }
-        dds.wait(timeout);
-
-        // Drain every queued JointState (bounded per wake so that the loop stays live).
-        js_buf.clear();
-        dds.take_joint_states(&mut js_buf, 100_000);
-        if let Some(d) = demo.as_mut() {
-            if Instant::now() >= d.next {
-                let js = d.tick(dds.now());
-                dds.publish_joint_state(&js);
-                if !dds.self_delivery {
-                    js_buf.push(js);
-                }
-            }
-        }
-        let taken_at = Instant::now();
-        for js in js_buf.drain(..) {
-            stats.received += 1;
-            if args.relay {
-                dds.relay(&js);
-                stats.record(taken_at.elapsed());
-                continue;
-            }
-            if args.replay && engine.as_ref().is_some_and(|e| e.computed().is_some()) {
-                // Benchmark baseline: the same outputs, re-stamped, no analysis.
-                stamp = js.header.stamp;
-                received_at = Instant::now();
-                dirty = true;
-                continue;
-            }
-            let Some(e) = engine.as_mut() else {
-                throttle.warn("nomodel", Duration::from_secs(5), || {
-                    "no robot description yet: joint states are ignored".into()
-                });
-                continue;
-            };
-            match e.ingest_state(&js) {
-                Ok(ing) => {
-                    if let Some(w) = unknown.note(&ing.unknown, Instant::now()) {
-                        node_warn!("{w}");
-                    }
-                    if ing.used > 0 {
-                        dirty = true;
-                        stamp = js.header.stamp;
-                        received_at = Instant::now();
-                    }
-                }
-                Err(r) => {
-                    stats.rejected += 1;
-                    throttle.warn("rejected", Duration::from_secs(2), || {
-                        format!("rejected a JointState: {r}")
-                    });
-                }
-            }
-        }
-
-        let now = Instant::now();
-        if dirty && last_compute.map_or(true, |t| now >= t + min_period) {
-            dirty = false;
-            last_compute = Some(now);
-            if let Some(e) = engine.as_mut() {
-                let analysis_started = Instant::now();
-                let result = match e.computed() {
-                    Some(_) if args.replay => Ok(()),
-                    _ => e.compute().map(|_| ()),
-                };
-                let analysis_took = analysis_started.elapsed();
-                if let Some(w) = e.take_warning() {
-                    node_warn!("{w}");
-                }
-                match result {
-                    Ok(()) => {
-                        let snap = e.snapshot().expect("an instant was computed");
-                        out_header.set(stamp, e.base_frame());
-                        let header = &out_header;
-                        if !args.replay {
-                            stats.record_phase(Phase::Analysis, analysis_took);
-                        }
-                        if dds.markers_wanted() {
-                            let t0 = Instant::now();
-                            let out = markers_cdr.reuse();
-                            // The replay re-stamps the array it encoded last (if the
-                            // publisher gave it back): the node's message, not rebuilt.
-                            if !(args.replay && builder.restamp(out, stamp)) {
-                                builder.encode_into(snap, header, out);
-                            }
-                            let t1 = Instant::now();
-                            dds.publish_encoded_markers(&markers_cdr);
-                            stats.record_phase(Phase::MarkersEncoded, t1 - t0);
-                            stats.record_phase(Phase::MarkersPublished, t1.elapsed());
-                        }
-                        dds.publish_axes(snap, header);
-                        dds.publish_twists(snap, header);
-                        frames.publish(e, stamp);
-                        stats.record(received_at.elapsed());
-                        warm.arm(Instant::now());
-                    }
-                    Err(ComputeError::NoInput) => {}
-                    Err(err) => {
-                        warm.disarm();
-                        throttle.warn("compute", Duration::from_secs(2), || {
-                            format!(
-                                "cannot compute this instant (keeping the last good state): {err}"
-                            )
-                        });
-                    }
-                }
-            }
-        }
-
-        // Idle: a keep-warm pass when one is due (never while an update is pending).
-        if !dirty {
-            if let Some(e) = engine.as_mut() {
-                warm.tick(Instant::now(), e, &out_header);
-            }
-        }
-
-        // After the joint states: an update's latency does not wait for the description
-        // and parameter readers (what they bring applies from the next update on).
-        // A new robot description reloads the model.
-        if let Some(text) = dds.take_description() {
-            if args.relay {
-                // The relay computes nothing.
-            } else {
-                match load_engine(&text, &p.robot_description_topic, &p) {
-                    Ok(e) => {
-                        node_info!(
-                            "loaded `{}` from {}: {} links, {} pairs selected",
-                            e.model().name(),
-                            p.robot_description_topic,
-                            e.model().mechanism().links().len(),
-                            e.pairs().len()
-                        );
-                        clear_markers(&mut builder, &dds, &e);
-                        dds.set_pairs(&names, &e)?;
-                        frames.set_model(&e);
-                        if args.demo {
-                            demo = Some(demo::Demo::new(&e, &p)?);
-                        }
-                        engine = Some(e);
-                        dirty = false;
-                        warm.disarm();
-                    }
-                    Err(e) => node_warn!("ignoring the new robot description: {e}"),
-                }
-            }
-        }
-
-        // Parameter requests: a few per iteration, so that a flood of them cannot starve
-        // the joint states (the rest is taken on the next turn, without waiting).
-        params_pending = servers.poll(
-            &mut store,
-            &mut Live {
-                demo_mode: args.demo,
-                relay: args.relay,
-                names: &names,
-                p: &mut p,
-                engine: &mut engine,
-                dds: &mut dds,
-                builder: &mut builder,
-                frames: &mut frames,
-                demo: &mut demo,
-                dirty: &mut dirty,
-                min_period: &mut min_period,
-            },
-            PARAM_REQUESTS_PER_TURN,
-        );
-
-        frames.poll();
-        if show_status && now >= next_status {
-            next_status = now + Duration::from_secs(1);
-            let pairs = engine.as_ref().map_or(0, |e| e.pairs().len());
-            let mobility = engine
-                .as_ref()
-                .and_then(|e| e.computed())
-                .map(|c| c.mobility);
-            let mut line = stats.line(pairs, mobility);
-            if let Some(f) = frames.status() {
-                line.push_str(", ");
-                line.push_str(&f);
-            }
-            demo::status(&line);
-        }
-    }
-    if show_status {
-        eprintln!();
-    }
-    node_info!("{}", stats.summary());
-    if p.keep_warm_rate > 0.0 {
-        node_info!(
-            "keep_warm_rate {} Hz: {} keep-warm passes while idle",
-            p.keep_warm_rate,
-            warm.passes()
-        );
-    }
-    node_info!("shutting down");
-    if let Some(e) = &engine {
-        clear_markers(&mut builder, &dds, e);
-    }
-    frames.finish();
-    drop(servers);
-    drop(dds);
-    Ok(())
 }
 
 #[cfg(test)]

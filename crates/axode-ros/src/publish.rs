@@ -13,7 +13,7 @@ use axode_msg::geometry::TwistStamped;
 use axode_msg::rosgraph::Clock;
 use axode_msg::sensor::JointState;
 use axode_msg::std::{Header, RosString, Time};
-use axode_msg::visualization::{Marker, MarkerArray};
+use axode_msg::visualization::MarkerArray;
 use axode_msg::{RosMessage, Shared};
 use ros2_client::dds::rustdds::mio1::{Events, Interest, Poll, Token};
 use ros2_client::dds::rustdds::DomainParticipantBuilder;
@@ -422,15 +422,5 @@ impl Dds {
             cdr.reuse().encode(msg);
             let _ = publ.publish(cdr.clone());
         }
-    }
-
-    /// The relay (benchmark baseline): one marker carrying the input's header.
-    pub fn relay(&self, js: &JointState) {
-        let m = Marker {
-            header: js.header.clone(),
-            ns: "relay".into(),
-            ..Default::default()
-        };
-        self.publish_markers(&MarkerArray { markers: vec![m] });
     }
 }
