@@ -33,6 +33,7 @@ pub mod log;
 pub mod markers;
 pub mod names;
 pub mod param_services;
+pub mod param_table;
 pub mod params;
 pub mod publish;
 pub mod qos;
