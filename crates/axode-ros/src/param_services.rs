@@ -17,11 +17,12 @@
 //! (rmw_fastrtps_cpp, the Jazzy default: the request id in the sample's inline QoS).
 //! Set the variable as for the ROS 2 tools that will talk to the node.
 //!
-//! **The store** ([`ParamStore`]) holds the node's own parameters (the names and types of
-//! config/axode.yaml; values from the defaults, params files and `-p`), every one
-//! listed, typed, gettable and described. Overrides of names the node does not declare
-//! are ignored, as rclcpp does without `allow_undeclared_parameters`. A set is checked
-//! like the start-up values ([`NodeParams::from_params`]): unknown names are refused
+//! **The store** ([`ParamStore`]) holds the node's own parameters (those of the table
+//! [`SPECS`] of [`super::param_table`]; values from the defaults, params files and
+//! `-p`), every one listed, typed, gettable and described (the descriptors come from the
+//! table). Overrides of names the node does not declare are ignored, as rclcpp does
+//! without `allow_undeclared_parameters`. A set is checked like the start-up values (the
+//! table's [`Spec::check`], then [`NodeParams::from_params`]): unknown names are refused
 //! as undeclared, a wrong type (a double parameter also takes an integer, as on the
 //! command line), an out-of-range value or a malformed `pairs` give `successful:
 //! false` with the reason, and so does anything the running node cannot apply (an
@@ -41,6 +42,7 @@
 //! mapping only) are not used.
 
 use super::names::Names;
+use super::param_table::checked;
 use super::params::{NodeParams, ParamValue, Params};
 use ros2_client::dds::rustdds::mio1::{Interest, Registry, Token};
 use ros2_client::parameters::{raw, ParameterValue as RosValue};
@@ -90,132 +92,7 @@ pub fn parameter_events_qos() -> QosProfile {
         .history(History::KeepLast { depth: 1000 })
 }
 
-/// The value types a parameter takes.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Kind {
-    /// A bool.
-    Bool,
-    /// A double (an integer is taken and stored as a double, as on the command line).
-    Double,
-    /// An integer in `min..=max` (given in the descriptor's `integer_range`).
-    Integer {
-        /// Smallest value.
-        min: i64,
-        /// Largest value.
-        max: i64,
-    },
-    /// A list of integers, each in `min..=max` (the descriptor's `integer_range`, which
-    /// ROS 2 applies to each element of an integer array).
-    IntegerList {
-        /// Smallest element.
-        min: i64,
-        /// Largest element.
-        max: i64,
-    },
-    /// A string.
-    String,
-    /// A string or a string array (`pairs`, `logger.formats`): dynamically typed.
-    StringOrList,
-}
-
-/// One declared parameter.
-#[derive(Clone, Copy, Debug)]
-pub struct Spec {
-    /// Full dotted name.
-    pub name: &'static str,
-    /// Value types.
-    pub kind: Kind,
-    /// Settable while the node runs (takes effect at once); else read-only.
-    pub runtime: bool,
-    /// One line for `ros2 param describe`.
-    pub description: &'static str,
-    /// Constraints in words (`additional_constraints`).
-    pub constraints: &'static str,
-}
-
-const fn spec(
-    name: &'static str,
-    kind: Kind,
-    runtime: bool,
-    description: &'static str,
-    constraints: &'static str,
-) -> Spec {
-    Spec {
-        name,
-        kind,
-        runtime,
-        description,
-        constraints,
-    }
-}
-
-/// Every parameter of the node (the names of [`super::params::defaults`]).
-pub const SPECS: &[Spec] = &[
-    spec("robot_description", Kind::String, true,
-        "URDF text; takes precedence over urdf_path; setting it reloads the model", ""),
-    spec("urdf_path", Kind::String, true,
-        "URDF file, used when robot_description is empty; setting it reloads the model", ""),
-    spec("robot_description_topic", Kind::String, false,
-        "std_msgs/String topic of the URDF (reliable, transient local); empty = not subscribed", ""),
-    spec("base_frame", Kind::String, true,
-        "frame of everything published (a URDF link); empty = the URDF's root link",
-        "a link of the URDF"),
-    spec("pairs", Kind::StringOrList, true,
-        "pairs published: all, ground, or a list of link_a/link_b (motion of b relative to a)",
-        "all | ground | [a/b, ...] of links of the URDF"),
-    spec("max_rate", Kind::Double, true,
-        "highest update rate in Hz (bursts are coalesced); 0 = every message", ">= 0"),
-    spec("joint_states_qos", Kind::String, false,
-        "QoS of the joint_states subscription", "sensor_data | reliable"),
-    spec("thread_priority", Kind::Integer { min: 0, max: super::sched::MAX_PRIORITY as i64 }, false,
-        "SCHED_FIFO priority of the node's threads, as chrt -f (needs CAP_SYS_NICE or an rtprio limit); 0 = normal scheduling",
-        "0..99"),
-    spec("cpu_affinity", Kind::IntegerList { min: 0, max: super::sched::MAX_CPUS as i64 - 1 }, false,
-        "CPUs the node's threads run on, as taskset -c (e.g. [1]); [] = every CPU",
-        "CPU numbers of this machine"),
-    spec("keep_warm_rate", Kind::Double, false,
-        "while no joint state arrives, re-run the analysis of the last instant this often (Hz, nothing published) so that it stays in the CPU's caches; 0 = never",
-        "[0, 10000]"),
-    spec("use_sim_time", Kind::Bool, true,
-        "ROS time from /clock (rosgraph_msgs/Clock) instead of the system clock, as rclcpp: stamps the demo's joint states, the parameter events and marker deletions; the outputs carry their input's stamp either way",
-        ""),
-    spec("marker.axis_length", Kind::Double, true,
-        "length of each drawn axis segment in m; 0 = twice the mechanism's size", ">= 0"),
-    spec("marker.line_width", Kind::Double, true,
-        "marker line width in m; 0 = 1% of the mechanism's size", ">= 0"),
-    spec("marker.color_by_pitch", Kind::Bool, true,
-        "colour the axes by pitch (blue 0, red positive, green negative), else one colour", ""),
-    spec("marker.labels", Kind::Bool, true, "text labels with the pair and the pitch", ""),
-    spec("marker.instant_centres", Kind::Bool, true,
-        "spheres at the instant centres of planar mechanisms", ""),
-    spec("demo.rate", Kind::Double, false,
-        "--demo: rate of the published joint states in Hz", "(0, 10000]"),
-    spec("demo.speed", Kind::Double, false,
-        "--demo: speed of the driven joint (rad/s or m/s)", "finite"),
-    spec("demo.joint", Kind::String, false,
-        "--demo: the driven joint; empty = the first actuated joint", ""),
-    spec("logger_config", Kind::String, false,
-        "file with the ipc: and logger: sections (config/logger.yaml format); empty = built-in defaults", ""),
-    spec("ipc.enabled", Kind::Bool, false,
-        "publish one AxisFrame per update on the iceoryx2 service", ""),
-    spec("ipc.service_name", Kind::String, false,
-        "iceoryx2 service name; empty = the logger_config file's", ""),
-    spec("ipc.root_path", Kind::String, false,
-        "iceoryx2 root path; empty = the logger_config file's", ""),
-    spec("ipc.prefix", Kind::String, false,
-        "prefix of the shared-memory objects; empty = the logger_config file's", ""),
-    spec("logger.enabled", Kind::Bool, false,
-        "run the built-in logger on a thread of the node", ""),
-    spec("logger.output_dir", Kind::String, false,
-        "built-in logger output directory; empty = the logger_config file's", ""),
-    spec("logger.formats", Kind::StringOrList, false,
-        "built-in logger formats; empty = the logger_config file's", "rosbag2, mcap, csv"),
-];
-
-/// The spec of a declared parameter.
-pub fn spec_of(name: &str) -> Option<&'static Spec> {
-    SPECS.iter().find(|s| s.name == name)
-}
+pub use super::param_table::{spec_of, Kind, Range, Spec, SPECS};
 
 /// The rcl type (`rcl_interfaces/msg/ParameterType`) of a value.
 pub fn rcl_type(v: &ParamValue) -> u8 {
@@ -273,47 +150,6 @@ fn from_raw(v: &raw::ParameterValue) -> Result<Option<ParamValue>, &'static str>
         RosValue::DoubleArray(a) => ParamValue::DoubleArray(a),
         RosValue::StringArray(a) => ParamValue::StringArray(a),
     }))
-}
-
-/// `a string`, `an integer`.
-fn article(type_name: &str) -> String {
-    if type_name.starts_with(['a', 'e', 'i', 'o', 'u']) {
-        format!("an {type_name}")
-    } else {
-        format!("a {type_name}")
-    }
-}
-
-fn kind_name(k: Kind) -> &'static str {
-    match k {
-        Kind::Bool => "a bool",
-        Kind::Double => "a double",
-        Kind::Integer { .. } => "an integer",
-        Kind::IntegerList { .. } => "an integer array",
-        Kind::String => "a string",
-        Kind::StringOrList => "a string or a string array",
-    }
-}
-
-/// `v` as a value of kind `k` (an integer for a double becomes a double; `[]`, which
-/// YAML does not type, becomes an empty array of the kind's type); `None` if it is not one.
-fn coerce(k: Kind, v: ParamValue) -> Option<ParamValue> {
-    match (k, v) {
-        (Kind::Bool, v @ ParamValue::Bool(_)) => Some(v),
-        (Kind::Double, v @ ParamValue::Double(_)) => Some(v),
-        (Kind::Double, ParamValue::Integer(i)) => Some(ParamValue::Double(i as f64)),
-        (Kind::Integer { .. }, v @ ParamValue::Integer(_)) => Some(v),
-        (Kind::IntegerList { .. }, v @ ParamValue::IntegerArray(_)) => Some(v),
-        (Kind::IntegerList { .. }, ParamValue::BoolArray(a)) if a.is_empty() => {
-            Some(ParamValue::IntegerArray(Vec::new()))
-        }
-        (Kind::String, v @ ParamValue::String(_)) => Some(v),
-        (Kind::StringOrList, v @ (ParamValue::String(_) | ParamValue::StringArray(_))) => Some(v),
-        (Kind::StringOrList, ParamValue::BoolArray(a)) if a.is_empty() => {
-            Some(ParamValue::StringArray(Vec::new()))
-        }
-        _ => None,
-    }
 }
 
 /// A value for the log: `100.0`, `"all"`, `["a/b"]`.
@@ -380,23 +216,8 @@ impl ParamStore {
     /// The declared parameters with their resolved values (defaults, params files,
     /// `-p`); names the node does not declare are left out.
     pub fn new(resolved: &Params) -> Result<ParamStore, String> {
-        // The start-up rules (and their messages) first.
-        NodeParams::from_params(resolved)?;
-        let mut values = Params::default();
-        for s in SPECS {
-            let v = resolved
-                .get(s.name)
-                .ok_or_else(|| format!("parameter `{}` is missing", s.name))?;
-            let v = coerce(s.kind, v.clone()).ok_or_else(|| {
-                format!(
-                    "parameter `{}` must be {}, not {}",
-                    s.name,
-                    kind_name(s.kind),
-                    article(v.type_name())
-                )
-            })?;
-            values.set(s.name, v);
-        }
+        // The table's checks, the same as on a set.
+        let values = checked(resolved)?;
         let node = NodeParams::from_params(&values)?;
         Ok(ParamStore { values, node })
     }
@@ -450,20 +271,19 @@ impl ParamStore {
                     name: n.clone(),
                     r#type: rcl_type(v),
                     description: s.description.to_string(),
-                    additional_constraints: s.constraints.to_string(),
+                    additional_constraints: s.constraints(),
                     read_only: !s.runtime,
-                    dynamic_typing: s.kind == Kind::StringOrList,
+                    dynamic_typing: s.dynamic_typing(),
                     floating_point_range: vec![],
-                    integer_range: match s.kind {
-                        Kind::Integer { min, max } | Kind::IntegerList { min, max } => {
-                            vec![raw::IntegerRange {
-                                from_value: min,
-                                to_value: max,
-                                step: 1,
-                            }]
-                        }
-                        _ => vec![],
-                    },
+                    integer_range: s
+                        .integer_range()
+                        .map(|(min, max)| raw::IntegerRange {
+                            from_value: min,
+                            to_value: max,
+                            step: 1,
+                        })
+                        .into_iter()
+                        .collect(),
                 },
                 _ => raw::ParameterDescriptor {
                     name: n.clone(),
@@ -531,23 +351,15 @@ impl ParamStore {
                         "parameter `{name}` cannot be undeclared (it is statically declared)"
                     ))
                 }
-                Err(t) => {
-                    return Err(format!(
-                        "parameter `{name}` must be {}, not {}",
-                        kind_name(s.kind),
-                        article(t)
-                    ))
-                }
+                Err(t) => return Err(s.type_error(t)),
             };
             if !s.runtime {
                 return Err(format!(
                     "read-only: parameter `{name}` is read at start-up only (restart the node to change it)"
                 ));
             }
-            let t = article(v.type_name());
-            let v = coerce(s.kind, v).ok_or_else(|| {
-                format!("parameter `{name}` must be {}, not {t}", kind_name(s.kind))
-            })?;
+            // Type and range, as at start-up.
+            let v = s.check(&v)?;
             values.set(name, v.clone());
             match set.iter_mut().find(|(n, _)| n == name) {
                 Some(slot) => slot.1 = v,
@@ -1080,6 +892,52 @@ mod tests {
             .unwrap();
         assert_eq!(store.node_params().pairs, PairSelection::Ground);
         assert_eq!(store.get_types(&strings(&["pairs"])), vec![4]);
+    }
+
+    /// Start-up values are refused as a set is, for the same reasons in the same words
+    /// (the table's checks). A deliberate change: start-up used to word a wrong type
+    /// otherwise (`must be a number, not a string`, `not a integer`; `pairs` and
+    /// `logger.formats` had their own messages), and refused `pairs: []`, which a set
+    /// took (an empty selection, as `pairs: ""`).
+    #[test]
+    fn start_up_values_are_refused_as_sets_are() {
+        let store = ParamStore::new(&defaults()).unwrap();
+        for (name, v) in [
+            ("max_rate", ParamValue::String("fast".into())),
+            ("max_rate", ParamValue::Double(-1.0)),
+            ("marker.line_width", ParamValue::Double(f64::NAN)),
+            ("marker.labels", ParamValue::Integer(1)),
+            ("base_frame", ParamValue::IntegerArray(vec![1])),
+            ("pairs", ParamValue::Integer(3)),
+            ("pairs", ParamValue::String("a-b".into())),
+        ] {
+            let mut p = defaults();
+            p.set(name, v.clone());
+            let at_start = ParamStore::new(&p).unwrap_err();
+            let on_set = store
+                .clone()
+                .set_atomically(&[raw_parameter(name, &v)], &mut AcceptAll)
+                .unwrap_err();
+            assert_eq!(at_start, on_set, "{name} = {v:?}");
+        }
+        for (cli, want) in [
+            (
+                ("max_rate", "fast"),
+                "parameter `max_rate` must be a double, not a string",
+            ),
+            (
+                ("cpu_affinity", "1"),
+                "parameter `cpu_affinity` must be an integer array, not an integer",
+            ),
+            (
+                ("logger.formats", "1"),
+                "parameter `logger.formats` must be a string or a string array, not an integer",
+            ),
+        ] {
+            assert_eq!(ParamStore::new(&resolved(&[cli])).unwrap_err(), want);
+        }
+        let empty = ParamStore::new(&resolved(&[("pairs", "[]")])).unwrap();
+        assert_eq!(empty.node_params().pairs, PairSelection::Explicit(vec![]));
     }
 
     #[test]
