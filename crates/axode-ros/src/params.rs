@@ -1,9 +1,11 @@
 //! ROS 2 parameters: values as rcl types them, the params-file YAML format
 //! (`node_name: {ros__parameters: {...}}`, nested keys joined with `.`, wildcards `/**`
-//! and `*`), and the node's typed settings with their defaults (config/axode.yaml holds
-//! the same defaults).
+//! and `*`), and the node's typed settings ([`NodeParams`]) read from them. The names,
+//! types, defaults and ranges are those of the table in [`super::param_table`].
 
+use super::param_table::{self, spec_of, SPECS};
 use serde_yaml::Value;
+use std::cell::RefCell;
 use std::collections::BTreeMap;
 
 /// A parameter value, typed as rcl types YAML scalars and lists.
@@ -176,64 +178,6 @@ impl Params {
         }
         Ok(())
     }
-
-    fn string(&self, name: &str) -> Result<String, String> {
-        match self.get(name) {
-            Some(ParamValue::String(s)) => Ok(s.clone()),
-            Some(other) => Err(format!(
-                "parameter `{name}` must be a string, not a {}",
-                other.type_name()
-            )),
-            None => Err(format!("parameter `{name}` is missing")),
-        }
-    }
-
-    fn double(&self, name: &str) -> Result<f64, String> {
-        match self.get(name) {
-            Some(ParamValue::Double(d)) => Ok(*d),
-            Some(ParamValue::Integer(i)) => Ok(*i as f64),
-            Some(other) => Err(format!(
-                "parameter `{name}` must be a number, not a {}",
-                other.type_name()
-            )),
-            None => Err(format!("parameter `{name}` is missing")),
-        }
-    }
-
-    fn integer(&self, name: &str) -> Result<i64, String> {
-        match self.get(name) {
-            Some(ParamValue::Integer(i)) => Ok(*i),
-            Some(other) => Err(format!(
-                "parameter `{name}` must be an integer, not a {}",
-                other.type_name()
-            )),
-            None => Err(format!("parameter `{name}` is missing")),
-        }
-    }
-
-    /// An integer array (`[]`, which YAML leaves untyped, is an empty one).
-    fn integers(&self, name: &str) -> Result<Vec<i64>, String> {
-        match self.get(name) {
-            Some(ParamValue::IntegerArray(v)) => Ok(v.clone()),
-            Some(ParamValue::BoolArray(v)) if v.is_empty() => Ok(Vec::new()),
-            Some(other) => Err(format!(
-                "parameter `{name}` must be an integer array, not a {}",
-                other.type_name()
-            )),
-            None => Err(format!("parameter `{name}` is missing")),
-        }
-    }
-
-    fn bool(&self, name: &str) -> Result<bool, String> {
-        match self.get(name) {
-            Some(ParamValue::Bool(b)) => Ok(*b),
-            Some(other) => Err(format!(
-                "parameter `{name}` must be a bool, not a {}",
-                other.type_name()
-            )),
-            None => Err(format!("parameter `{name}` is missing")),
-        }
-    }
 }
 
 /// Which pairs the node publishes.
@@ -341,63 +285,85 @@ pub struct NodeParams {
     pub logger: LoggerParams,
 }
 
-/// The defaults, as in config/axode.yaml.
+/// The defaults: every parameter of the table with its default value (config/axode.yaml
+/// holds the same, a test checks).
 pub fn defaults() -> Params {
     let mut p = Params::default();
-    let s = |v: &str| ParamValue::String(v.to_string());
-    p.set("robot_description", s(""));
-    p.set("urdf_path", s(""));
-    p.set("robot_description_topic", s("/robot_description"));
-    p.set("base_frame", s(""));
-    p.set("pairs", s("all"));
-    p.set("max_rate", ParamValue::Double(100.0));
-    p.set("joint_states_qos", s("sensor_data"));
-    p.set("thread_priority", ParamValue::Integer(0));
-    p.set("cpu_affinity", ParamValue::IntegerArray(Vec::new()));
-    p.set("use_sim_time", ParamValue::Bool(false));
-    p.set("keep_warm_rate", ParamValue::Double(0.0));
-    p.set("marker.axis_length", ParamValue::Double(0.0));
-    p.set("marker.line_width", ParamValue::Double(0.0));
-    p.set("marker.color_by_pitch", ParamValue::Bool(true));
-    p.set("marker.labels", ParamValue::Bool(true));
-    p.set("marker.instant_centres", ParamValue::Bool(true));
-    p.set("demo.rate", ParamValue::Double(50.0));
-    p.set("demo.speed", ParamValue::Double(1.0));
-    p.set("demo.joint", s(""));
-    p.set("logger_config", s(""));
-    p.set("ipc.enabled", ParamValue::Bool(true));
-    p.set("ipc.service_name", s(""));
-    p.set("ipc.root_path", s(""));
-    p.set("ipc.prefix", s(""));
-    p.set("logger.enabled", ParamValue::Bool(false));
-    p.set("logger.output_dir", s(""));
-    p.set("logger.formats", s(""));
+    for s in SPECS {
+        p.set(s.name, s.default_value());
+    }
     p
 }
 
-/// `logger.formats`: a list (`[rosbag2, mcap]`) or a comma-separated string; empty =
-/// the file's. Only the names are checked here.
-fn formats(p: &Params) -> Result<Vec<String>, String> {
-    let list: Vec<String> = match p.get("logger.formats") {
-        Some(ParamValue::String(s)) => s
-            .split(',')
-            .map(str::trim)
-            .filter(|x| !x.is_empty())
-            .map(str::to_string)
-            .collect(),
-        Some(ParamValue::StringArray(v)) => v.iter().map(|x| x.trim().to_string()).collect(),
-        // `[]` in YAML has no element type.
-        Some(ParamValue::BoolArray(v)) if v.is_empty() => Vec::new(),
-        _ => return Err("parameter `logger.formats` must be a list of rosbag2, mcap, csv".into()),
-    };
-    for f in &list {
-        if !matches!(f.as_str(), "rosbag2" | "mcap" | "csv") {
-            return Err(format!(
-                "parameter `logger.formats`: unknown format `{f}` (rosbag2, mcap, csv)"
-            ));
+/// The checked values (see [`param_table::checked`]), read by the table's names; records
+/// which were read (a test asserts that [`NodeParams::from_params`] reads each once).
+struct Reader {
+    values: Params,
+    read: RefCell<Vec<&'static str>>,
+}
+
+impl Reader {
+    fn new(values: Params) -> Reader {
+        Reader {
+            values,
+            read: RefCell::new(Vec::new()),
         }
     }
-    Ok(list)
+
+    fn get(&self, name: &str) -> Result<&ParamValue, String> {
+        let s = spec_of(name)
+            .ok_or_else(|| format!("parameter `{name}` is not in the parameter table"))?;
+        self.read.borrow_mut().push(s.name);
+        self.values
+            .get(name)
+            .ok_or_else(|| format!("parameter `{name}` is missing"))
+    }
+
+    /// The refusal of a value that is not of the parameter's type (the checked values
+    /// are: a getter that does not fit the table's type).
+    fn mismatch(name: &str, v: &ParamValue) -> String {
+        spec_of(name).map_or_else(String::new, |s| s.type_error(v.type_name()))
+    }
+
+    fn string(&self, name: &str) -> Result<String, String> {
+        match self.get(name)? {
+            ParamValue::String(s) => Ok(s.clone()),
+            v => Err(Self::mismatch(name, v)),
+        }
+    }
+
+    fn double(&self, name: &str) -> Result<f64, String> {
+        match self.get(name)? {
+            ParamValue::Double(d) => Ok(*d),
+            v => Err(Self::mismatch(name, v)),
+        }
+    }
+
+    fn integer(&self, name: &str) -> Result<i64, String> {
+        match self.get(name)? {
+            ParamValue::Integer(i) => Ok(*i),
+            v => Err(Self::mismatch(name, v)),
+        }
+    }
+
+    fn integers(&self, name: &str) -> Result<Vec<i64>, String> {
+        match self.get(name)? {
+            ParamValue::IntegerArray(v) => Ok(v.clone()),
+            v => Err(Self::mismatch(name, v)),
+        }
+    }
+
+    fn bool(&self, name: &str) -> Result<bool, String> {
+        match self.get(name)? {
+            ParamValue::Bool(b) => Ok(*b),
+            v => Err(Self::mismatch(name, v)),
+        }
+    }
+
+    /// A list parameter's items (a list, or a comma-separated string).
+    fn items(&self, name: &str) -> Result<Vec<String>, String> {
+        self.get(name).map(param_table::items)
+    }
 }
 
 fn parse_pair(s: &str) -> Result<(String, String), String> {
@@ -413,117 +379,77 @@ fn parse_pair(s: &str) -> Result<(String, String), String> {
 }
 
 impl NodeParams {
-    /// Reads and checks the settings.
+    /// Reads and checks the settings: every parameter of the table checked against its
+    /// type and range ([`param_table::checked`]), then typed; `pairs` is parsed.
     pub fn from_params(p: &Params) -> Result<NodeParams, String> {
-        let pairs = match p.get("pairs") {
-            Some(ParamValue::String(s)) if s == "all" => PairSelection::All,
-            Some(ParamValue::String(s)) if s == "ground" => PairSelection::Ground,
-            Some(ParamValue::String(s)) => PairSelection::Explicit(
+        Self::read(&Reader::new(param_table::checked(p)?))
+    }
+
+    fn read(r: &Reader) -> Result<NodeParams, String> {
+        let pairs = match r.get("pairs")? {
+            ParamValue::String(s) if s == "all" => PairSelection::All,
+            ParamValue::String(s) if s == "ground" => PairSelection::Ground,
+            ParamValue::String(s) => PairSelection::Explicit(
                 s.split(',')
                     .filter(|x| !x.trim().is_empty())
                     .map(parse_pair)
                     .collect::<Result<_, _>>()?,
             ),
-            Some(ParamValue::StringArray(v)) => {
+            ParamValue::StringArray(v) => {
                 PairSelection::Explicit(v.iter().map(|x| parse_pair(x)).collect::<Result<_, _>>()?)
             }
-            _ => return Err("parameter `pairs` must be all, ground or a list of a/b".into()),
+            v => return Err(Reader::mismatch("pairs", v)),
         };
-        let max_rate = p.double("max_rate")?;
-        if !(max_rate.is_finite() && max_rate >= 0.0) {
-            return Err(format!("parameter `max_rate` must be >= 0, not {max_rate}"));
-        }
-        let keep_warm_rate = p.double("keep_warm_rate")?;
-        if !(keep_warm_rate.is_finite() && (0.0..=10_000.0).contains(&keep_warm_rate)) {
-            return Err(format!(
-                "parameter `keep_warm_rate` must be in [0, 10000], not {keep_warm_rate}"
-            ));
-        }
-        let joint_states_qos = match p.string("joint_states_qos")?.as_str() {
+        let joint_states_qos = match r.string("joint_states_qos")?.as_str() {
             "sensor_data" | "best_effort" => JointStatesQos::SensorData,
             "reliable" => JointStatesQos::Reliable,
             other => {
                 return Err(format!(
-                    "parameter `joint_states_qos` must be sensor_data or reliable, not `{other}`"
+                    "parameter `joint_states_qos`: `{other}` is in the table but not handled"
                 ))
             }
         };
-        let thread_priority = p.integer("thread_priority")?;
-        let thread_priority = u8::try_from(thread_priority)
-            .ok()
-            .filter(|x| *x <= super::sched::MAX_PRIORITY)
-            .ok_or_else(|| {
-                format!(
-                    "parameter `thread_priority` must be in 0..={}, not {thread_priority}",
-                    super::sched::MAX_PRIORITY
-                )
-            })?;
-        let cpu_affinity = p
+        // In range (the table's): these fit.
+        let thread_priority = u8::try_from(r.integer("thread_priority")?)
+            .map_err(|e| format!("parameter `thread_priority`: {e}"))?;
+        let cpu_affinity = r
             .integers("cpu_affinity")?
             .into_iter()
-            .map(|c| {
-                usize::try_from(c)
-                    .ok()
-                    .filter(|c| *c < super::sched::MAX_CPUS)
-                    .ok_or_else(|| {
-                        format!(
-                            "parameter `cpu_affinity` must list CPU numbers in 0..{}, not {c}",
-                            super::sched::MAX_CPUS
-                        )
-                    })
-            })
+            .map(|c| usize::try_from(c).map_err(|e| format!("parameter `cpu_affinity`: {e}")))
             .collect::<Result<Vec<usize>, String>>()?;
-        let nonneg = |name: &str| -> Result<f64, String> {
-            let v = p.double(name)?;
-            if v.is_finite() && v >= 0.0 {
-                Ok(v)
-            } else {
-                Err(format!("parameter `{name}` must be >= 0, not {v}"))
-            }
-        };
-        let demo_rate = p.double("demo.rate")?;
-        if !(demo_rate.is_finite() && demo_rate > 0.0 && demo_rate <= 10_000.0) {
-            return Err(format!(
-                "parameter `demo.rate` must be in (0, 10000], not {demo_rate}"
-            ));
-        }
-        let demo_speed = p.double("demo.speed")?;
-        if !demo_speed.is_finite() {
-            return Err("parameter `demo.speed` must be finite".into());
-        }
         Ok(NodeParams {
-            robot_description: p.string("robot_description")?,
-            urdf_path: p.string("urdf_path")?,
-            robot_description_topic: p.string("robot_description_topic")?,
-            base_frame: p.string("base_frame")?,
+            robot_description: r.string("robot_description")?,
+            urdf_path: r.string("urdf_path")?,
+            robot_description_topic: r.string("robot_description_topic")?,
+            base_frame: r.string("base_frame")?,
             pairs,
-            max_rate,
+            max_rate: r.double("max_rate")?,
             joint_states_qos,
             thread_priority,
             cpu_affinity,
-            keep_warm_rate,
-            use_sim_time: p.bool("use_sim_time")?,
+            keep_warm_rate: r.double("keep_warm_rate")?,
+            use_sim_time: r.bool("use_sim_time")?,
             marker: MarkerStyle {
-                axis_length: nonneg("marker.axis_length")?,
-                line_width: nonneg("marker.line_width")?,
-                color_by_pitch: p.bool("marker.color_by_pitch")?,
-                labels: p.bool("marker.labels")?,
-                instant_centres: p.bool("marker.instant_centres")?,
+                axis_length: r.double("marker.axis_length")?,
+                line_width: r.double("marker.line_width")?,
+                color_by_pitch: r.bool("marker.color_by_pitch")?,
+                labels: r.bool("marker.labels")?,
+                instant_centres: r.bool("marker.instant_centres")?,
             },
-            demo_rate,
-            demo_speed,
-            demo_joint: p.string("demo.joint")?,
+            demo_rate: r.double("demo.rate")?,
+            demo_speed: r.double("demo.speed")?,
+            demo_joint: r.string("demo.joint")?,
             ipc: IpcParams {
-                enabled: p.bool("ipc.enabled")?,
-                config_file: p.string("logger_config")?,
-                service_name: p.string("ipc.service_name")?,
-                root_path: p.string("ipc.root_path")?,
-                prefix: p.string("ipc.prefix")?,
+                enabled: r.bool("ipc.enabled")?,
+                config_file: r.string("logger_config")?,
+                service_name: r.string("ipc.service_name")?,
+                root_path: r.string("ipc.root_path")?,
+                prefix: r.string("ipc.prefix")?,
             },
             logger: LoggerParams {
-                enabled: p.bool("logger.enabled")?,
-                output_dir: p.string("logger.output_dir")?,
-                formats: formats(p)?,
+                enabled: r.bool("logger.enabled")?,
+                output_dir: r.string("logger.output_dir")?,
+                formats: r.items("logger.formats")?,
             },
         })
     }
@@ -532,6 +458,7 @@ impl NodeParams {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::param_table::{Kind, Range, Spec};
 
     #[test]
     fn cli_values_typed_as_rcl_types_them() {
@@ -683,5 +610,150 @@ mod tests {
         p.set("cpu_affinity", ParamValue::Integer(1));
         let e = NodeParams::from_params(&p).unwrap_err();
         assert!(e.contains("must be an integer array"), "{e}");
+    }
+
+    #[test]
+    fn from_params_reads_every_parameter_of_the_table_once() {
+        let r = Reader::new(param_table::checked(&defaults()).unwrap());
+        NodeParams::read(&r).unwrap();
+        let mut read = r.read.into_inner();
+        read.sort_unstable();
+        let mut all: Vec<&str> = SPECS.iter().map(|s| s.name).collect();
+        all.sort_unstable();
+        assert_eq!(read, all);
+        let e = Reader::new(defaults()).get("max_rte").unwrap_err();
+        assert_eq!(e, "parameter `max_rte` is not in the parameter table");
+    }
+
+    /// Every leaf field of [`NodeParams`] with the parameter it comes from. The
+    /// destructuring has no `..`: a new field does not compile until it is named here.
+    fn fields(np: &NodeParams) -> Vec<(&'static str, String)> {
+        let NodeParams {
+            robot_description,
+            urdf_path,
+            robot_description_topic,
+            base_frame,
+            pairs,
+            max_rate,
+            joint_states_qos,
+            thread_priority,
+            cpu_affinity,
+            keep_warm_rate,
+            use_sim_time,
+            marker,
+            demo_rate,
+            demo_speed,
+            demo_joint,
+            ipc,
+            logger,
+        } = np;
+        let MarkerStyle {
+            axis_length,
+            line_width,
+            color_by_pitch,
+            labels,
+            instant_centres,
+        } = marker;
+        let IpcParams {
+            enabled: ipc_enabled,
+            config_file,
+            service_name,
+            root_path,
+            prefix,
+        } = ipc;
+        let LoggerParams {
+            enabled: logger_enabled,
+            output_dir,
+            formats,
+        } = logger;
+        macro_rules! fields {
+            ($($name:literal: $field:expr,)*) => {
+                vec![$(($name, format!("{:?}", $field))),*]
+            };
+        }
+        fields![
+            "robot_description": robot_description,
+            "urdf_path": urdf_path,
+            "robot_description_topic": robot_description_topic,
+            "base_frame": base_frame,
+            "pairs": pairs,
+            "max_rate": max_rate,
+            "joint_states_qos": joint_states_qos,
+            "thread_priority": thread_priority,
+            "cpu_affinity": cpu_affinity,
+            "keep_warm_rate": keep_warm_rate,
+            "use_sim_time": use_sim_time,
+            "marker.axis_length": axis_length,
+            "marker.line_width": line_width,
+            "marker.color_by_pitch": color_by_pitch,
+            "marker.labels": labels,
+            "marker.instant_centres": instant_centres,
+            "demo.rate": demo_rate,
+            "demo.speed": demo_speed,
+            "demo.joint": demo_joint,
+            "ipc.enabled": ipc_enabled,
+            "logger_config": config_file,
+            "ipc.service_name": service_name,
+            "ipc.root_path": root_path,
+            "ipc.prefix": prefix,
+            "logger.enabled": logger_enabled,
+            "logger.output_dir": output_dir,
+            "logger.formats": formats,
+        ]
+    }
+
+    /// A valid value of `s` other than its default.
+    fn another_value(s: &Spec) -> ParamValue {
+        match (s.kind, s.range) {
+            (Kind::String(d), Range::OneOf { names, .. }) => {
+                ParamValue::String(names.iter().find(|n| **n != d).unwrap().to_string())
+            }
+            (_, Range::EachOf { names, .. }) => ParamValue::StringArray(vec![names[0].into()]),
+            (Kind::Bool(b), _) => ParamValue::Bool(!b),
+            (Kind::Double(d), _) => ParamValue::Double(d + 1.0),
+            (Kind::Integer(i), _) => ParamValue::Integer(i + 1),
+            (Kind::IntegerList(_), _) => ParamValue::IntegerArray(vec![0]),
+            (Kind::String(d), _) => ParamValue::String(format!("{d}x")),
+            (Kind::StringOrList(_), _) => ParamValue::String("ground".into()),
+        }
+    }
+
+    /// Each field comes from one parameter of the table and each parameter sets one
+    /// field: changing a parameter changes its field and no other.
+    #[test]
+    fn every_field_comes_from_its_own_parameter() {
+        let base = fields(&NodeParams::from_params(&defaults()).unwrap());
+        let mut names: Vec<&str> = base.iter().map(|(n, _)| *n).collect();
+        names.sort_unstable();
+        let mut all: Vec<&str> = SPECS.iter().map(|s| s.name).collect();
+        all.sort_unstable();
+        assert_eq!(names, all);
+        for s in SPECS {
+            let v = another_value(s);
+            assert!(s.check(&v).is_ok(), "{}: {v:?}", s.name);
+            let mut p = defaults();
+            p.set(s.name, v);
+            let changed: Vec<&str> = fields(&NodeParams::from_params(&p).unwrap())
+                .into_iter()
+                .zip(&base)
+                .filter(|(a, b)| a != *b)
+                .map(|(a, _)| a.0)
+                .collect();
+            assert_eq!(changed, [s.name], "{}", s.name);
+        }
+    }
+
+    /// Every value a `OneOf` range of the table admits is one `from_params` understands.
+    #[test]
+    fn every_choice_of_the_table_is_understood() {
+        for s in SPECS {
+            if let Range::OneOf { names, aliases } = s.range {
+                for n in names.iter().chain(aliases) {
+                    let mut p = defaults();
+                    p.set(s.name, ParamValue::String(n.to_string()));
+                    assert!(NodeParams::from_params(&p).is_ok(), "{} = {n}", s.name);
+                }
+            }
+        }
     }
 }
