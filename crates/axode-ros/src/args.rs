@@ -51,8 +51,8 @@ pub struct NodeArgs {
     pub log_levels: Vec<String>,
 }
 
-/// Usage text.
-pub const USAGE: &str = "\
+/// The usage text before the parameter list.
+const USAGE_HEAD: &str = "\
 usage: axode_node [--demo] [--relay | --replay] [--exit-after SECONDS] [--ros-args ...]
 
 The ROS 2 node of axode: the instantaneous screw axis of every selected link pair of a
@@ -66,11 +66,78 @@ closed-chain mechanism, from /joint_states, published as markers, twists and an 
   --ros-args ... [--]   ROS 2 arguments: -r from:=to, -r __node:=NAME, -r __ns:=/NS,
                         -p name:=value, --params-file FILE, --log-level LEVEL
 Environment: ROS_DOMAIN_ID, ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST or ROS_LOCALHOST_ONLY=1.
-Parameters (defaults in config/axode.yaml): robot_description, urdf_path,
-robot_description_topic, base_frame, pairs, max_rate, joint_states_qos, thread_priority,
-cpu_affinity, keep_warm_rate, use_sim_time, marker.*, demo.*,
-logger_config, ipc.* (iceoryx2 frames: enabled, service_name, root_path, prefix),
-logger.* (built-in logger: enabled, output_dir, formats).";
+Parameters (-p name:=value or a --params-file; config/axode.yaml holds the defaults;
+`name: type = default, constraints`; * = settable while the node runs):";
+
+/// Width of the usage text.
+const USAGE_WIDTH: usize = 90;
+
+/// The usage text (`--help`): the options, then every parameter of
+/// [`super::param_table::SPECS`] with its type, default, constraints and description.
+/// Print it with `{}`, or take [`Usage::text`].
+#[derive(Clone, Copy, Debug)]
+pub struct Usage;
+
+/// The usage text.
+pub const USAGE: Usage = Usage;
+
+impl Usage {
+    /// The whole text.
+    pub fn text(&self) -> String {
+        self.to_string()
+    }
+}
+
+/// `text` in lines of at most `width` characters (a longer word alone), the first after
+/// `first`, the others after `rest`.
+fn wrap(text: &str, first: &str, rest: &str, width: usize) -> String {
+    let mut out = String::from(first);
+    let mut indent = first.len();
+    let mut len = 0;
+    for word in text.split_whitespace() {
+        if len > 0 && indent + len + 1 + word.chars().count() > width {
+            out.push('\n');
+            out.push_str(rest);
+            indent = rest.len();
+            len = 0;
+        }
+        if len > 0 {
+            out.push(' ');
+            len += 1;
+        }
+        out.push_str(word);
+        len += word.chars().count();
+    }
+    out
+}
+
+impl std::fmt::Display for Usage {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(USAGE_HEAD)?;
+        for s in super::param_table::SPECS {
+            let star = if s.runtime { "*" } else { "" };
+            let default = super::param_services::show(&s.default_value());
+            let constraints = s.constraints();
+            let constraints = if constraints.is_empty() {
+                String::new()
+            } else {
+                format!(", {constraints}")
+            };
+            let head = format!(
+                "{}{star}: {} = {default}{constraints}",
+                s.name,
+                s.kind.type_name()
+            );
+            write!(
+                f,
+                "\n{}\n{}",
+                wrap(&head, "  ", "        ", USAGE_WIDTH),
+                wrap(s.description, "      ", "      ", USAGE_WIDTH)
+            )?;
+        }
+        Ok(())
+    }
+}
 
 /// Errors of the command line.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
@@ -265,6 +332,52 @@ mod tests {
             ("base_frame".into(), ParamValue::String("world".into()))
         );
         assert_eq!(a.params_files, vec![PathBuf::from("/tmp/p.yaml")]);
+    }
+
+    #[test]
+    fn help_lists_every_parameter_of_the_table() {
+        use crate::param_services::show;
+        use crate::param_table::SPECS;
+        let text = USAGE.to_string();
+        assert_eq!(text, USAGE.text());
+        assert!(text.starts_with("usage: axode_node [--demo]"), "{text}");
+        let list = &text[USAGE_HEAD.len()..];
+        assert!(
+            list.lines().all(|l| l.chars().count() <= USAGE_WIDTH),
+            "{list}"
+        );
+        let words = |t: &str| t.split_whitespace().collect::<Vec<_>>().join(" ");
+        let flat = words(&text);
+        for s in SPECS {
+            let star = if s.runtime { "*" } else { "" };
+            let head = format!(
+                "  {}{star}: {} = {}",
+                s.name,
+                s.kind.type_name(),
+                show(&s.default_value())
+            );
+            assert!(text.lines().any(|l| l.starts_with(&head)), "{head}");
+            assert!(flat.contains(&words(s.description)), "{}", s.name);
+            assert!(flat.contains(&words(&s.constraints())), "{}", s.name);
+        }
+        for lines in [
+            "  max_rate*: double = 100.0, >= 0\n      highest update rate in Hz (bursts are coalesced); 0 = every message\n",
+            "  joint_states_qos: string = \"sensor_data\", sensor_data | reliable\n",
+            "  cpu_affinity: integer array = [], CPU numbers of this machine\n",
+            "  logger.formats: string or string array = \"\", rosbag2, mcap, csv\n",
+        ] {
+            assert!(text.contains(lines), "{lines:?} not in\n{text}");
+        }
+    }
+
+    #[test]
+    fn wrapped_at_words() {
+        assert_eq!(
+            wrap("a bb ccc dddd", "> ", "  ", 7),
+            "> a bb\n  ccc\n  dddd"
+        );
+        assert_eq!(wrap("abcdefghij k", "", "", 4), "abcdefghij\nk");
+        assert_eq!(wrap("", "  ", "  ", 4), "  ");
     }
 
     #[test]
