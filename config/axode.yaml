@@ -1,4 +1,6 @@
-# Parameters of axode_node (ROS 2 params-file format); these are the built-in defaults.
+# Parameters of axode_node (ROS 2 params-file format); these are the built-in defaults,
+# those of the table in crates/axode-ros/src/param_table.rs (a test checks this file against
+# it; `axode_node --help` lists them).
 #   axode_node --ros-args --params-file config/axode.yaml -p pairs:=ground
 /**:
   ros__parameters:

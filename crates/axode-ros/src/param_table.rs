@@ -558,4 +558,59 @@ mod tests {
             V::StringArray(vec![])
         );
     }
+
+    /// config/axode.yaml, the documented params file, against the table: every
+    /// parameter in it is one of the table, with its default (of the table's type, as
+    /// written: `100.0` for a double); every parameter of the table is in it, except
+    /// that an empty list (which a ROS 2 params file cannot type) is left out and shown
+    /// as a commented-out example such as `# cpu_affinity: [1]`, which must be valid.
+    #[test]
+    fn config_file_holds_every_parameter_with_its_default() {
+        let text = std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../config/axode.yaml"
+        ))
+        .unwrap();
+        let mut file = Params::default();
+        file.merge_params_file(&text, "/axode").unwrap();
+        for (name, v) in file.iter() {
+            let Some(s) = spec_of(name) else {
+                panic!("config/axode.yaml: `{name}` is not a parameter of the table")
+            };
+            assert_eq!(
+                s.kind.coerce(v.clone()).as_ref(),
+                Some(v),
+                "config/axode.yaml: `{name}` is {}, not {}",
+                article(v.type_name()),
+                s.kind.a_type()
+            );
+            assert_eq!(
+                v,
+                &s.default_value(),
+                "config/axode.yaml: `{name}` is not the default"
+            );
+        }
+        for s in SPECS.iter().filter(|s| file.get(s.name).is_none()) {
+            assert!(
+                matches!(s.kind, Kind::IntegerList(d) if d.is_empty()),
+                "config/axode.yaml lacks `{}`",
+                s.name
+            );
+            let leaf = s.name.rsplit('.').next().unwrap();
+            let example = text
+                .lines()
+                .find_map(|l| {
+                    let l = l.trim().strip_prefix('#')?.trim();
+                    l.strip_prefix(leaf)?.strip_prefix(':')
+                })
+                .unwrap_or_else(|| panic!("config/axode.yaml lacks `{}` and its example", s.name));
+            let v = ParamValue::parse_cli(example.trim());
+            assert!(
+                s.check(&v).is_ok(),
+                "config/axode.yaml: example {}: {example}: {:?}",
+                s.name,
+                s.check(&v)
+            );
+        }
+    }
 }
