@@ -3,8 +3,8 @@
 //!
 //! Everything else is derived from the table: the defaults
 //! ([`super::params::defaults`]), the checks of a value at start-up and on a set
-//! ([`check`], [`checked`]: type, then range, with the same messages either way), the
-//! descriptors `describe_parameters` returns ([`Spec::constraints`],
+//! ([`Spec::check`], [`checked`]: type, then range, with the same messages either
+//! way), the descriptors `describe_parameters` returns ([`Spec::constraints`],
 //! [`Spec::integer_range`], ...: see [`super::param_services`]) and the parameter list
 //! of `--help` ([`super::args::USAGE`]). [`super::params::NodeParams::from_params`]
 //! reads the checked values by the table's names (a test asserts that it reads every
