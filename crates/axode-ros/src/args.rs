@@ -27,14 +27,6 @@ pub struct NodeArgs {
     pub help: bool,
     /// `--version`.
     pub version: bool,
-    /// `--relay`: benchmark mode, answer each JointState with a one-marker MarkerArray
-    /// carrying its header, without any model or computation.
-    pub relay: bool,
-    /// `--replay`: benchmark mode, the node's messages (markers, axis array, twists,
-    /// frames) re-sent for each JointState from the first computed instant, with the new
-    /// stamp but no position or velocity analysis; the MarkerArray's bytes are encoded
-    /// once and only their stamps rewritten.
-    pub replay: bool,
     /// Seconds after which the node exits by itself (`--exit-after S`, for scripts).
     pub exit_after: Option<f64>,
     /// `-r __node:=NAME`.
@@ -53,15 +45,12 @@ pub struct NodeArgs {
 
 /// The usage text before the parameter list.
 const USAGE_HEAD: &str = "\
-usage: axode_node [--demo] [--relay | --replay] [--exit-after SECONDS] [--ros-args ...]
+usage: axode_node [--demo] [--exit-after SECONDS] [--ros-args ...]
 
 The ROS 2 node of axode: the instantaneous screw axis of every selected link pair of a
 closed-chain mechanism, from /joint_states, published as markers, twists and an axis array.
 
   --demo                also publish /joint_states, driving the built-in mechanism
-  --relay               benchmark baseline: answer each JointState with a one-marker array
-  --replay              benchmark baseline: answer each JointState with the messages of the
-                        first computed instant, re-stamped (every output, no analysis)
   --exit-after SECONDS  stop by itself after this long
   --ros-args ... [--]   ROS 2 arguments: -r from:=to, -r __node:=NAME, -r __ns:=/NS,
                         -p name:=value, --params-file FILE, --log-level LEVEL
@@ -228,8 +217,6 @@ pub fn parse(args: &[String]) -> Result<NodeArgs, ArgsError> {
             match a {
                 "--ros-args" => ros = true,
                 "--demo" => out.demo = true,
-                "--relay" => out.relay = true,
-                "--replay" => out.replay = true,
                 "-h" | "--help" => out.help = true,
                 "-V" | "--version" => out.version = true,
                 "--exit-after" => {

@@ -3,24 +3,23 @@
 //!
 //! ```text
 //! /joint_states (sensor_msgs/JointState) ─┐            ┌─> ~/markers (visualization_msgs/MarkerArray)
-//! /robot_description (std_msgs/String) ───┼─> Analyzer ──┼─> ~/axes (axode_msgs/ScrewAxisArray)
+//! /robot_description (std_msgs/String) ───┼─> Analyzer ┼─> ~/axes (axode_msgs/ScrewAxisArray)
 //! params: robot_description, urdf_path ───┘            ├─> ~/twist/<a>/<b> (geometry_msgs/TwistStamped)
 //!                                                      └─> iceoryx2 AxisFrame ─> axode_logger, built-in logger
 //! ```
 //!
-//! One thread runs everything: a mio poll on the subscriptions with a timeout (at most
-//! 50 ms, so a signal is seen promptly). Each wake drains every queued JointState into
-//! the [`engine::Analyzer`] (cheap), then computes at most once, and not sooner than
-//! `1/max_rate` after the previous computation: a burst is coalesced and the newest
-//! state is always the one computed. SIGINT/SIGTERM end the loop; the markers are
-//! cleared (DELETEALL) and every DDS entity is dropped (disposed) before exit.
+//! [`Node`] is the node: [`Node::start`], then [`Node::update`] (one turn of the loop)
+//! until SIGINT/SIGTERM or `--exit-after`, then [`Node::shutdown`]: the markers are
+//! cleared (DELETEALL) and every DDS entity is dropped (disposed) before exit. The
+//! computation is the core's [`Analyzer`](axode_core::analyzer::Analyzer); every output
+//! reads its [`Snapshot`](axode_core::analyzer::Snapshot).
 //!
 //! Modules: [`args`] (command line, `--ros-args`), [`params`] (parameters, params
-//! files), [`names`] (name resolution, remaps), [`qos`], [`engine`] (the computation),
+//! files), [`names`] (name resolution, remaps), [`qos`], [`engine`] (JointState into the analyzer),
 //! [`markers`] (MarkerArray), [`publish`] (the DDS side), [`demo`] (`--demo`),
 //! [`frames`] (one iceoryx2 frame per update, the built-in logger), [`param_services`]
 //! (the ROS 2 parameter services, polled from the same loop: `ros2 param set` takes
-//! effect at once, see [`Live`]).
+//! effect at once).
 #![warn(missing_docs)]
 
 pub mod args;
@@ -436,13 +435,6 @@ pub fn main_with_args(argv: Vec<String>) -> i32 {
     if args.version {
         println!("axode_node {}", env!("CARGO_PKG_VERSION"));
         return 0;
-    }
-    if args.relay || args.replay {
-        eprintln!(
-            "axode_node: --relay and --replay are benchmark baselines, now the example \
-             `latency_baseline` (cargo run --release --example latency_baseline -- --relay)"
-        );
-        return 2;
     }
     match Node::start(args) {
         Ok(mut node) => {
