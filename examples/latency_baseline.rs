@@ -15,11 +15,14 @@
 //! target/deploy/examples/latency_baseline --relay --exit-after 60 --ros-args -r __ns:=/relay
 //! ```
 
+use axode::msg::axode::ScrewAxisArray;
 use axode::msg::cdr::Encoded;
+use axode::msg::geometry::TwistStamped;
 use axode::msg::std::Header;
 use axode::msg::visualization::{Marker, MarkerArray};
 use axode::msg::Shared;
 use axode::node::engine::IngestJointState;
+use axode::node::update::{publish_update, OutputSink, UpdateEncoder};
 use axode::node::{args, log, markers, names, params, publish, Phase, Stats};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -89,6 +92,7 @@ fn run(mode: Mode, args: args::NodeArgs) -> Result<(), String> {
     let mut builder = markers::MarkerBuilder::new(p.marker.clone());
     let mut markers_cdr = Shared::<Encoded<MarkerArray>>::default();
     let mut header = Header::default();
+    let mut enc = UpdateEncoder::new(p.marker.clone());
     let mut stats = Stats {
         since: Some(Instant::now()),
         ..Default::default()
@@ -137,10 +141,32 @@ fn run(mode: Mode, args: args::NodeArgs) -> Result<(), String> {
             stats.record_phase(Phase::MarkersEncoded, t1 - t0);
             stats.record_phase(Phase::MarkersPublished, t1.elapsed());
         }
-        dds.publish_axes(snap, &header);
-        dds.publish_twists(snap, &header);
+        publish_update(&mut enc, &mut NoMarkers(&mut dds), snap, &header);
         stats.record(taken_at.elapsed());
     }
     axode::node::node_info!("{}", stats.summary());
     Ok(())
+}
+
+/// The node's writers for the axis array and the twists; the replay sends its markers
+/// itself (re-stamped bytes).
+struct NoMarkers<'a>(&'a mut publish::Dds);
+
+impl OutputSink for NoMarkers<'_> {
+    fn markers_wanted(&self) -> bool {
+        false
+    }
+    fn send_markers(&mut self, _cdr: &Shared<Encoded<MarkerArray>>) {}
+    fn axes_wanted(&self) -> bool {
+        self.0.axes_wanted()
+    }
+    fn send_axes(&mut self, cdr: &Shared<Encoded<ScrewAxisArray>>) {
+        self.0.send_axes(cdr)
+    }
+    fn twist_wanted(&self, i: usize) -> bool {
+        self.0.twist_wanted(i)
+    }
+    fn send_twist(&mut self, i: usize, cdr: &Shared<Encoded<TwistStamped>>) {
+        self.0.send_twist(i, cdr)
+    }
 }

@@ -90,6 +90,38 @@ fn node_update_with_markers_refilled_in_place_does_not_allocate() {
     use axode::node::engine::{Analyzer, IngestJointState};
     use axode::node::markers::{validate, MarkerBuilder};
     use axode::node::params::{defaults, NodeParams};
+    use axode::node::update::{publish_update, OutputSink, UpdateEncoder};
+
+    /// Every output wanted; "sent" as a DDS writer does: its clone copied, then dropped.
+    #[derive(Default)]
+    struct Sink {
+        markers: usize,
+        axes: usize,
+        twists: usize,
+    }
+    impl OutputSink for Sink {
+        fn markers_wanted(&self) -> bool {
+            true
+        }
+        fn send_markers(&mut self, cdr: &Shared<Encoded<MarkerArray>>) {
+            drop(std::hint::black_box(cdr.clone()));
+            self.markers += 1;
+        }
+        fn axes_wanted(&self) -> bool {
+            true
+        }
+        fn send_axes(&mut self, cdr: &Shared<Encoded<ScrewAxisArray>>) {
+            drop(std::hint::black_box(cdr.clone()));
+            self.axes += 1;
+        }
+        fn twist_wanted(&self, _i: usize) -> bool {
+            true
+        }
+        fn send_twist(&mut self, _i: usize, cdr: &Shared<Encoded<TwistStamped>>) {
+            drop(std::hint::black_box(cdr.clone()));
+            self.twists += 1;
+        }
+    }
 
     let p = NodeParams::from_params(&defaults()).unwrap();
     for (file, joint) in [
@@ -102,10 +134,10 @@ fn node_update_with_markers_refilled_in_place_does_not_allocate() {
             .join(file);
         let model = axode::urdf::load_file(&path).unwrap();
         let mut engine = Analyzer::new(model, &p.base_frame, &p.pairs).unwrap();
-        let mut builder = MarkerBuilder::new(p.marker.clone());
+        let mut enc = UpdateEncoder::new(p.marker.clone());
+        let mut sink = Sink::default();
         let mut refill = MarkerBuilder::new(p.marker.clone());
         let mut out = MarkerArray::default();
-        let mut cdr = Shared::<Encoded<MarkerArray>>::default();
         let mut js = JointState {
             name: vec![joint.to_string()],
             position: vec![0.0],
@@ -115,60 +147,48 @@ fn node_update_with_markers_refilled_in_place_does_not_allocate() {
             stamp: Time { sec: 1, nanosec: 0 },
             frame_id: engine.base_frame().to_string(),
         };
-        let mut axes = ScrewAxisArray::default();
-        let mut axes_cdr = Shared::<Encoded<ScrewAxisArray>>::default();
-        let mut twist = TwistStamped {
-            header: header.clone(),
-            ..Default::default()
-        };
-        let mut twist_cdr = Shared::<Encoded<TwistStamped>>::default();
         let mut warm = axode::node::warm::KeepWarm::new(1000.0, p.marker.clone());
+        // One update as the node runs it (Node::compute_and_publish): the analysis, then
+        // publish_update into the sink; the refilled array beside it; a keep-warm pass.
         let mut step = |i: usize,
                         engine: &mut Analyzer,
-                        out: &mut MarkerArray,
-                        cdr: &mut Shared<Encoded<MarkerArray>>| {
+                        enc: &mut UpdateEncoder,
+                        sink: &mut Sink,
+                        out: &mut MarkerArray| {
             // Small steps on one branch, back and forth.
             js.position[0] = -0.05 + 0.01 * (i % 10) as f64;
             engine.ingest_state(&js).unwrap();
             let snap = engine.compute().unwrap();
-            builder.encode_into(snap, &header, cdr.reuse());
-            // What the publisher does with its clone: copy its bytes, then drop it.
-            drop(std::hint::black_box(cdr.clone()));
-            refill.build_into(engine.snapshot().unwrap(), &header, out);
-            // The axis array and the twists, as Dds::publish_axes / publish_twists do.
-            let snap = engine.snapshot().unwrap();
-            axes.set_snapshot(&header, snap);
-            axes_cdr.reuse().encode(&axes);
-            drop(std::hint::black_box(axes_cdr.clone()));
-            for p in &snap.pairs {
-                twist.twist = p.axis.twist.into();
-                twist_cdr.reuse().encode(&twist);
-                drop(std::hint::black_box(twist_cdr.clone()));
-            }
-            // A keep-warm pass before the next input (keep_warm_rate), as the idle main
-            // loop runs it.
+            assert!(publish_update(enc, sink, snap, &header).is_some());
+            refill.build_into(snap, &header, out);
             let now = std::time::Instant::now();
             warm.arm(now);
             let due = now + std::time::Duration::from_millis(1);
             assert!(warm.tick(due, engine, &header));
         };
         for i in 0..20 {
-            step(i, &mut engine, &mut out, &mut cdr);
+            step(i, &mut engine, &mut enc, &mut sink, &mut out);
         }
         validate(&out).unwrap();
         assert!(!out.markers.is_empty(), "{file}: nothing drawn");
-        assert_eq!(cdr.0.body(), &axode::msg::to_cdr(&out).unwrap()[4..]);
-        let before = std::sync::Arc::as_ptr(&cdr.0);
+        let before = std::sync::Arc::as_ptr(&enc.markers().0);
+        assert_eq!(
+            enc.markers().0.body(),
+            &axode::msg::to_cdr(&out).unwrap()[4..]
+        );
         let n = allocations_during(|| {
             for i in 20..60 {
-                step(i, &mut engine, &mut out, &mut cdr);
+                step(i, &mut engine, &mut enc, &mut sink, &mut out);
             }
         });
         assert_eq!(n, 0, "{file}: {n} allocations in 40 updates");
         assert_eq!(
-            std::sync::Arc::as_ptr(&cdr.0),
+            std::sync::Arc::as_ptr(&enc.markers().0),
             before,
             "{file}: encoding buffer not reused"
         );
+        let pairs = engine.pairs().len();
+        assert_eq!((sink.markers, sink.axes), (60, 60), "{file}");
+        assert_eq!(sink.twists, 60 * pairs, "{file}");
     }
 }

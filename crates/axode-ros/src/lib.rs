@@ -38,6 +38,7 @@ pub mod publish;
 pub mod qos;
 pub mod sched;
 pub mod signals;
+pub mod update;
 pub mod warm;
 
 use axode_msg::sensor::JointState;
@@ -256,7 +257,8 @@ fn min_period(max_rate: f64) -> Duration {
 struct Outputs {
     engine: Option<Analyzer>,
     dds: publish::Dds,
-    builder: markers::MarkerBuilder,
+    /// The messages of an update, encoded (the marker builder among them).
+    enc: update::UpdateEncoder,
     frames: frames::FrameOutput,
     demo: Option<demo::Demo>,
     warm: warm::KeepWarm,
@@ -276,7 +278,7 @@ impl Outputs {
             stamp: self.dds.now(),
             frame_id: e.base_frame().to_string(),
         };
-        let cleared = self.builder.clear(&header);
+        let cleared = self.enc.builder.clear(&header);
         if !cleared.markers.is_empty() {
             self.dds.publish_markers(&cleared);
         }
@@ -382,7 +384,7 @@ impl param_services::Apply for Live<'_> {
         let style_changed = old.marker != new.marker;
         if style_changed {
             self.out.clear_markers();
-            self.out.builder = markers::MarkerBuilder::new(new.marker.clone());
+            self.out.enc.builder = markers::MarkerBuilder::new(new.marker.clone());
         }
         if let Some((e, origin)) = loaded {
             self.out
@@ -478,9 +480,6 @@ pub struct Node {
     received_at: Instant,
     js_buf: Vec<JointState>,
     params_pending: bool,
-    /// The MarkerArray's CDR bytes, which the builder rewrites for every update; the
-    /// publisher hands the buffer back once it has copied it (see `Shared`).
-    markers_cdr: axode_msg::Shared<axode_msg::cdr::Encoded<axode_msg::visualization::MarkerArray>>,
     /// The outputs' header (stamp, base frame), refilled for each update.
     out_header: Header,
 }
@@ -530,7 +529,7 @@ impl Node {
         let mut out = Outputs {
             engine: None,
             dds,
-            builder: markers::MarkerBuilder::new(p.marker.clone()),
+            enc: update::UpdateEncoder::new(p.marker.clone()),
             frames,
             demo: None,
             warm: warm::KeepWarm::new(p.keep_warm_rate, p.marker.clone()),
@@ -576,7 +575,6 @@ impl Node {
             received_at: started,
             js_buf: Vec::with_capacity(64),
             params_pending: false,
-            markers_cdr: Default::default(),
             out_header: Header::default(),
             p,
         })
@@ -718,18 +716,10 @@ impl Node {
                 self.out_header.set(self.stamp, e.base_frame());
                 let header = &self.out_header;
                 self.stats.record_phase(Phase::Analysis, analysis_took);
-                if out.dds.markers_wanted() {
-                    let t0 = Instant::now();
-                    out.builder
-                        .encode_into(snap, header, self.markers_cdr.reuse());
-                    let t1 = Instant::now();
-                    out.dds.publish_encoded_markers(&self.markers_cdr);
-                    self.stats.record_phase(Phase::MarkersEncoded, t1 - t0);
-                    self.stats
-                        .record_phase(Phase::MarkersPublished, t1.elapsed());
+                if let Some(t) = update::publish_update(&mut out.enc, &mut out.dds, snap, header) {
+                    self.stats.record_phase(Phase::MarkersEncoded, t.encoded);
+                    self.stats.record_phase(Phase::MarkersPublished, t.sent);
                 }
-                out.dds.publish_axes(snap, header);
-                out.dds.publish_twists(snap, header);
                 out.frames.publish(e, self.stamp);
                 self.stats.record(self.received_at.elapsed());
                 out.warm.arm(Instant::now());

@@ -3,7 +3,7 @@
 //! the subscriptions, the publishers, and the `impl Message` of the message structs.
 
 use super::clock::NodeClock;
-use super::engine::{Analyzer, Snapshot};
+use super::engine::Analyzer;
 use super::names::{token, Names};
 use super::params::NodeParams;
 use super::qos;
@@ -12,7 +12,7 @@ use axode_msg::cdr::Encoded;
 use axode_msg::geometry::TwistStamped;
 use axode_msg::rosgraph::Clock;
 use axode_msg::sensor::JointState;
-use axode_msg::std::{Header, RosString, Time};
+use axode_msg::std::{RosString, Time};
 use axode_msg::visualization::MarkerArray;
 use axode_msg::{RosMessage, Shared};
 use ros2_client::dds::rustdds::mio1::{Events, Interest, Poll, Token};
@@ -101,13 +101,8 @@ pub struct Dds {
     /// MarkerArrays, encoded by the node ([`Encoded`]): the hot path of every update.
     markers: Publisher<Shared<Encoded<MarkerArray>>>,
     axes: Publisher<Shared<Encoded<ScrewAxisArray>>>,
-    /// Per selected pair, its publisher and the buffer its twist is encoded into.
-    twists: Vec<(TwistPublisher, Shared<Encoded<TwistStamped>>)>,
-    /// The axis array and a twist message, refilled for each update, and the axis
-    /// array's encoding (with the markers' and the twists', no allocation per update).
-    axes_msg: ScrewAxisArray,
-    axes_cdr: Shared<Encoded<ScrewAxisArray>>,
-    twist_msg: TwistStamped,
+    /// Per selected pair, its twist publisher.
+    twists: Vec<TwistPublisher>,
     demo_pub: Option<Publisher<JointState>>,
     demo_gid: Option<Gid>,
     /// ROS time: the system clock, or `/clock` with `use_sim_time`.
@@ -263,9 +258,6 @@ impl Dds {
             markers,
             axes,
             twists: Vec::new(),
-            axes_msg: ScrewAxisArray::default(),
-            axes_cdr: Shared::default(),
-            twist_msg: TwistStamped::default(),
             demo_pub,
             demo_gid,
             clock,
@@ -307,7 +299,7 @@ impl Dds {
             let publ = node
                 .create_publisher(&t, Some(out.clone()))
                 .map_err(err("cannot publish a twist"))?;
-            self.twists.push((publ, Shared::default()));
+            self.twists.push(publ);
         }
         Ok(())
     }
@@ -395,32 +387,34 @@ impl Dds {
     pub fn markers_wanted(&self) -> bool {
         self.markers.get_subscription_count(self.node()) > 0
     }
+}
 
-    /// Publishes the axis array of the selected pairs.
-    pub fn publish_axes(&mut self, snap: &Snapshot, header: &Header) {
-        if self.axes.get_subscription_count(self.node()) == 0 {
-            return;
-        }
-        self.axes_msg.set_snapshot(header, snap);
-        self.axes_cdr.reuse().encode(&self.axes_msg);
-        let _ = self.axes.publish(self.axes_cdr.clone());
+impl super::update::OutputSink for Dds {
+    fn markers_wanted(&self) -> bool {
+        Dds::markers_wanted(self)
     }
 
-    /// Publishes the twist of every selected pair.
-    pub fn publish_twists(&mut self, snap: &Snapshot, header: &Header) {
-        let node = self
-            .node
-            .as_ref()
-            .expect("the node lives until Dds is dropped");
-        let msg = &mut self.twist_msg;
-        msg.header.set(header.stamp, &header.frame_id);
-        for (p, (publ, cdr)) in snap.pairs.iter().zip(&mut self.twists) {
-            if publ.get_subscription_count(node) == 0 {
-                continue;
-            }
-            msg.twist = p.axis.twist.into();
-            cdr.reuse().encode(msg);
-            let _ = publ.publish(cdr.clone());
+    fn send_markers(&mut self, cdr: &Shared<Encoded<MarkerArray>>) {
+        self.publish_encoded_markers(cdr);
+    }
+
+    fn axes_wanted(&self) -> bool {
+        self.axes.get_subscription_count(self.node()) > 0
+    }
+
+    fn send_axes(&mut self, cdr: &Shared<Encoded<ScrewAxisArray>>) {
+        let _ = self.axes.publish(cdr.clone());
+    }
+
+    fn twist_wanted(&self, i: usize) -> bool {
+        self.twists
+            .get(i)
+            .is_some_and(|p| p.get_subscription_count(self.node()) > 0)
+    }
+
+    fn send_twist(&mut self, i: usize, cdr: &Shared<Encoded<TwistStamped>>) {
+        if let Some(p) = self.twists.get(i) {
+            let _ = p.publish(cdr.clone());
         }
     }
 }
