@@ -1,8 +1,9 @@
 //! The full AxisTable from the joint screws, for each thesis fixture:
 //! constraint assembly + pivoted QR + null space + rates + link twists + every pair's ISA.
 //!
-//! Run: `cargo bench --bench axis_table` (fixtures from `$AXODE_FIXTURES` or
-//! `../shared/fixtures`). Results on the 2-core CI-class machine are in README.md.
+//! Run: `cargo bench --bench axis_table` (the fixtures of `fixtures/`, plus those of
+//! `$AXODE_FIXTURES` if set, see fixtures/README.md). Results on the 2-core CI-class
+//! machine are in README.md.
 
 use axode::axis_table::compute_axis_table;
 use axode::fixture::Fixture;
@@ -12,16 +13,25 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
 use std::path::PathBuf;
 
-fn fixtures() -> Vec<PathBuf> {
-    let dir = std::env::var_os("AXODE_FIXTURES")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/fixtures"));
-    let mut v: Vec<PathBuf> = std::fs::read_dir(&dir)
-        .expect("fixtures directory")
+fn json_files(dir: &std::path::Path) -> Vec<PathBuf> {
+    std::fs::read_dir(dir)
+        .unwrap_or_else(|e| panic!("fixtures directory {}: {e}", dir.display()))
         .map(|e| e.unwrap().path())
         .filter(|p| p.extension().is_some_and(|x| x == "json"))
-        .collect();
-    v.sort();
+        .collect()
+}
+
+/// The repository's fixtures, plus those of `$AXODE_FIXTURES` whose names are new.
+fn fixtures() -> Vec<PathBuf> {
+    let mut v = json_files(&PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("fixtures"));
+    if let Some(extra) = std::env::var_os("AXODE_FIXTURES") {
+        for f in json_files(&PathBuf::from(extra)) {
+            if !v.iter().any(|g| g.file_name() == f.file_name()) {
+                v.push(f);
+            }
+        }
+    }
+    v.sort_by(|a, b| a.file_name().cmp(&b.file_name()));
     v
 }
 

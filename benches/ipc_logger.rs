@@ -5,8 +5,8 @@
 //! 2. the sustained MCAP write rate (frames/s) of the logger's `Recorder` (axes +
 //!    markers + 7 twists per frame, CDR, ROS 2 profile, rosbag2 directory).
 //!
-//! Run: `cargo bench --bench ipc_logger` (release). Fixtures from `$AXODE_FIXTURES` or
-//! `../shared/fixtures`. Numbers on the 2-core machine are in README.md.
+//! Run: `cargo bench --bench ipc_logger` (release). Fixture from `fixtures/`.
+//! Numbers on the 2-core machine are in README.md.
 
 use axode::frame::{AxisFrame, FrameStamp};
 use axode::ipc::{FramePublisher, FrameSubscriber, IpcConfig};
@@ -18,9 +18,8 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 fn fixture() -> PathBuf {
-    std::env::var_os("AXODE_FIXTURES")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/fixtures"))
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("fixtures")
         .join("planar_single_flyer.json")
 }
 

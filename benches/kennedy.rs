@@ -3,8 +3,7 @@
 //! (constraint QR + null space + rates + axis table), on the 8-link fixtures and, for
 //! scale, on a determinate one.
 //!
-//! Run: `cargo bench --bench kennedy` (fixtures from `$AXODE_FIXTURES` or
-//! `../shared/fixtures`).
+//! Run: `cargo bench --bench kennedy` (fixtures from `fixtures/`).
 //!
 //! Results log (`cargo bench --bench kennedy`, release, 2-core Intel Xeon VM,
 //! criterion median; 2026-12-14, final code of issue 4):
@@ -42,9 +41,7 @@ const FIXTURES: [&str; 4] = [
 ];
 
 fn dir() -> PathBuf {
-    std::env::var_os("AXODE_FIXTURES")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/fixtures"))
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("fixtures")
 }
 
 fn bench(c: &mut Criterion) {

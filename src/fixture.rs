@@ -1,4 +1,4 @@
-//! Reader for the thesis fixtures (`../shared/fixtures/SCHEMA.md`): a mechanism frozen
+//! Reader for the thesis fixtures (`fixtures/SCHEMA.md`): a mechanism frozen
 //! at one instant, with every joint's unit screws given in the base frame.
 
 use crate::joint::JointKind;

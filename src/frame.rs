@@ -600,11 +600,7 @@ mod tests {
     use std::path::PathBuf;
 
     fn fixture(name: &str) -> Option<crate::fixture::FrozenInstant> {
-        let dir = std::env::var_os("AXODE_FIXTURES")
-            .map(PathBuf::from)
-            .unwrap_or_else(|| {
-                PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/fixtures")
-            });
+        let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("fixtures");
         let fx = Fixture::load(&dir.join(name)).ok()?;
         fx.instantiate().ok()
     }

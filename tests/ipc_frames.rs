@@ -34,14 +34,12 @@ fn private_ipc(tag: &str) -> (IpcConfig, TempDir) {
     (cfg, dir)
 }
 
-fn fixtures() -> PathBuf {
-    std::env::var_os("AXODE_FIXTURES")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/fixtures"))
-}
-
 fn flyer() -> FixtureSource {
-    FixtureSource::load(&fixtures().join("planar_single_flyer.json"), "world").unwrap()
+    FixtureSource::load(
+        &common::fixtures_dir().join("planar_single_flyer.json"),
+        "world",
+    )
+    .unwrap()
 }
 
 #[test]

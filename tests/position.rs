@@ -252,10 +252,8 @@ fn check_fixture_instant(urdf: &str, fixture: &str, driver: &str) -> usize {
     s.write_screws(&model, &mut ws).unwrap();
     let dj = mech.joint_id(driver).unwrap();
     let report = axes_report(mech, &mut ws, Some(dj), None).unwrap();
-    // The thesis fixtures: `$AXODE_FIXTURES`, else `../shared/fixtures` beside the checkout.
-    let dir = std::env::var_os("AXODE_FIXTURES")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/fixtures"));
+    // The thesis fixtures of the repository.
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("fixtures");
     let fx = Fixture::load(&dir.join(fixture)).unwrap();
     assert_eq!(Some(report.mobility), fx.mobility);
     let mm = 1000.0;

@@ -304,14 +304,14 @@ def main():
          ("J56", "l5", "l6", dd, "extra")]).write(os.path.join(d, "stephenson_sixbar.urdf"))
 
     # 5. The thesis's single-flyer eight-bar (sec. 3.3), joint positions from
-    #    shared/fixtures/planar_single_flyer.json in mm, here in m; posed at the thesis's
+    #    fixtures/planar_single_flyer.json in mm, here in m; posed at the thesis's
     #    instant for zero joint values.
     P = {"J12": (0, 0), "J23": (70, 184), "J34": (160, 120), "J14": (180, 0), "J25": (10, 176),
          "J58": (-52, 240), "J68": (32, 260), "J36": (172, 260), "J78": (140, 420), "J47": (252, 168)}
     pt = lambda k: [P[k][0] / 1000.0, P[k][1] / 1000.0, 0.0]
     planar_revolute_mech(
         "planar_single_flyer", "The single-flyer eight-bar of the thesis (sec. 3.3, Fig. 3.3; Klein), "
-        "joint positions of shared/fixtures/planar_single_flyer.json scaled from mm to m, posed at the "
+        "joint positions of fixtures/planar_single_flyer.json scaled from mm to m, posed at the "
         "thesis's instant for zero joint values; closures J34, J68, J78 are <loop_joint>s. From this "
         "instant it assembles for J12 in about (-0.94, 0.117) rad (dead points beyond)", 1,
         ["l%d" % i for i in range(1, 9)],
@@ -426,10 +426,10 @@ def main():
     m.joint("rocker_cardan", "universal", "coupler", "rocker", Bp, [0, 0, 1], "loop", axis2=[0, 1, 0])
     m.write(os.path.join(d, "rsur.urdf"))
 
-    # 10. RCCC of the thesis (sec. 7.1, Fig. 7.1), from shared/fixtures/spatial_rccc.json
+    # 10. RCCC of the thesis (sec. 7.1, Fig. 7.1), from fixtures/spatial_rccc.json
     #     (mm -> m), posed at the thesis's instant for zero joint values.
     m = Mech("spatial_rccc", "The spatial RCCC of the thesis (sec. 7.1-7.2, Fig. 7.1): axes and points "
-             "of shared/fixtures/spatial_rccc.json scaled from mm to m, posed at the thesis's instant for "
+             "of fixtures/spatial_rccc.json scaled from mm to m, posed at the thesis's instant for "
              "zero joint values; J41 is a <loop_joint type=\"cylindrical\"> from link 4 to link 1; it "
              "assembles for J12 in about (-1.0, 0.47) rad from this instant", 1, radius=0.01)
     for i in range(1, 5):

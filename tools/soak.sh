@@ -5,8 +5,7 @@
 # that the publisher could deliver every frame, that the logger saw no gap, and that the
 # bag (read back by Python rosbags when .venv exists) holds every frame.
 #   usage: tools/soak.sh [DURATION_S=600] [RATE_HZ=1000]
-#   env:   AXODE_LOGGER_BIN (default target/release/axode_logger, else target/debug),
-#          AXODE_FIXTURES (default ../shared/fixtures)
+#   env:   AXODE_LOGGER_BIN (default target/release/axode_logger, else target/debug)
 # Exit 0 and "SOAK PASS" when nothing was lost.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -16,7 +15,7 @@ bin="${AXODE_LOGGER_BIN:-}"
 if [ -z "$bin" ]; then
   if [ -x target/release/axode_logger ]; then bin=target/release/axode_logger; else bin=target/debug/axode_logger; fi
 fi
-fixtures="${AXODE_FIXTURES:-../shared/fixtures}"
+fixtures=fixtures
 count=$(python3 -c "print(int($duration * $rate))")
 work="$(mktemp -d /tmp/axode_soak.XXXXXX)"
 tag="soak$$"

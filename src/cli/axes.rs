@@ -8,7 +8,7 @@ use std::path::PathBuf;
 /// Arguments of `axode axes`.
 #[derive(clap::Args, Debug)]
 pub struct AxesArgs {
-    /// A mechanism fixture (JSON, see shared/fixtures/SCHEMA.md); the built-in demo
+    /// A mechanism fixture (JSON, see fixtures/SCHEMA.md); the built-in demo
     /// four-bar when omitted.
     pub file: Option<PathBuf>,
     /// Output format.

@@ -10,7 +10,7 @@ use std::path::PathBuf;
 /// Arguments of `axode kennedy`.
 #[derive(clap::Args, Debug)]
 pub struct KennedyArgs {
-    /// A mechanism at one instant (fixture JSON, see shared/fixtures/SCHEMA.md).
+    /// A mechanism at one instant (fixture JSON, see fixtures/SCHEMA.md).
     pub file: PathBuf,
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Table)]

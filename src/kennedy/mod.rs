@@ -1,6 +1,6 @@
 //! The thesis's geometric method: every secondary ISA from the joints alone, by the
 //! theorem of three axes, with no velocity magnitudes and no loop-closure null space
-//! (thesis ch. 3-7; DESIGN.md; shared/fixtures/METHOD_*.md).
+//! (thesis ch. 3-7; DESIGN.md; fixtures/METHOD_*.md).
 //!
 //! For three links `^iV^k = ^iV^j + ^jV^k` (eq. 7.95). If `^iV^j` lies in the known
 //! space `K(i,j)` (a joint's screw system, or an axis already found) and `^jV^k` in

@@ -3,29 +3,39 @@
 
 use std::path::PathBuf;
 
-/// The thesis fixtures: `$AXODE_FIXTURES`, else `../shared/fixtures` beside the checkout.
+/// The thesis fixtures of the repository: `fixtures/` at its root.
 pub fn fixtures_dir() -> PathBuf {
-    std::env::var_os("AXODE_FIXTURES")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/fixtures"))
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("fixtures")
 }
 
-/// Every fixture file, sorted; panics when there are none (a test that finds nothing
-/// must not pass).
+/// Every fixture file, sorted by name: those in `fixtures/`, plus those in
+/// `$AXODE_FIXTURES` when set whose names are not already there (see fixtures/README.md).
+/// Panics when the repository's are missing (a test that finds nothing must not pass).
 pub fn fixture_files() -> Vec<PathBuf> {
     let dir = fixtures_dir();
-    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
-        .unwrap_or_else(|e| panic!("cannot read fixtures at {}: {e}", dir.display()))
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|x| x == "json"))
-        .collect();
-    files.sort();
+    let mut files = json_files(&dir);
     assert!(
         files.len() >= 10,
         "expected the thesis fixtures in {}",
         dir.display()
     );
+    if let Some(extra) = std::env::var_os("AXODE_FIXTURES") {
+        for f in json_files(&PathBuf::from(extra)) {
+            if !files.iter().any(|g| g.file_name() == f.file_name()) {
+                files.push(f);
+            }
+        }
+    }
+    files.sort_by(|a, b| a.file_name().cmp(&b.file_name()));
     files
+}
+
+fn json_files(dir: &std::path::Path) -> Vec<PathBuf> {
+    std::fs::read_dir(dir)
+        .unwrap_or_else(|e| panic!("cannot read fixtures at {}: {e}", dir.display()))
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "json"))
+        .collect()
 }
 
 /// A private directory under the system temp dir, removed (with what the test wrote)

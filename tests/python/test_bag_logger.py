@@ -3,7 +3,7 @@ frames `axode_logger publish` sent, in order, with the same values; a logger kil
 -9 leaves a file readable up to its last flushed chunk; a restarted logger resumes.
 
 Run by tests/run (pytest in the venv). Needs the debug build of `axode_logger`
-(AXODE_LOGGER_BIN overrides) and the thesis fixtures (AXODE_FIXTURES).
+(AXODE_LOGGER_BIN overrides) and the thesis fixtures of the repository (fixtures/).
 """
 
 import json
@@ -19,7 +19,7 @@ from rosbags.highlevel import AnyReader
 
 ROOT = Path(__file__).resolve().parents[2]
 BIN = Path(os.environ.get("AXODE_LOGGER_BIN", ROOT / "target" / "debug" / "axode_logger"))
-FIXTURES = Path(os.environ.get("AXODE_FIXTURES", ROOT.parent / "shared" / "fixtures"))
+FIXTURES = ROOT / "fixtures"
 FLYER = FIXTURES / "planar_single_flyer.json"
 TIMEOUT = 60
 
