@@ -54,51 +54,76 @@ fn kill9_then_restart_loses_nothing() {
     for i in 0..300 {
         send(&mut publisher, i);
     }
-    first.kill().unwrap(); // SIGKILL
-    first.wait().unwrap();
+    first.kill9();
     // The node keeps publishing while no logger runs.
     for i in 300..400 {
         send(&mut publisher, i);
     }
-    let second = start_logger(&cfg, &out2);
+    // Ready: subscribed (so it gets the history and every later frame) and catching SIGINT.
+    let mut second = start_logger(&cfg, &out2);
     for i in 400..600 {
         send(&mut publisher, i);
     }
-    std::thread::sleep(Duration::from_millis(300));
+    // Before the SIGINT, the last frame is recorded: the second file (flushed every 50 ms)
+    // shows it. A stop drains the queue too, but only for a bounded time.
+    let deadline = Instant::now() + Duration::from_secs(30);
+    let last_recorded = || {
+        let files = mcap_files(&out2);
+        files
+            .first()
+            .and_then(|f| axes_sequences(f).last().copied())
+    };
+    while last_recorded() != Some(599) {
+        assert!(
+            Instant::now() < deadline,
+            "frame 599 not recorded after 30 s\n{}",
+            second.output()
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    // Gone before the directory with its iceoryx2 files is removed (else iceoryx2 warns
+    // that its storage was already removed).
+    drop(publisher);
     // SIGINT finishes the second file.
-    assert_eq!(
-        unsafe { libc_kill(second.id() as i32, 2) },
-        0,
-        "SIGINT to the logger"
+    let status = second.interrupt();
+    let logs = format!(
+        "first logger (killed):\n{}\nsecond logger:\n{}",
+        first.output(),
+        second.output()
     );
-    let out = second.wait_with_output().unwrap();
-    assert!(out.status.success());
+    assert!(
+        status.is_some_and(|s| s.success()),
+        "exit {status:?}\n{logs}"
+    );
 
     let killed = mcap_files(&out1);
-    assert_eq!(killed.len(), 1);
+    assert_eq!(killed.len(), 1, "{logs}");
     let seq1 = axes_sequences(&killed[0]);
-    assert!(seq1.len() >= 100, "only {} frames readable", seq1.len());
-    assert_eq!(seq1, (0..seq1.len() as u32).collect::<Vec<_>>());
+    assert!(
+        seq1.len() >= 100,
+        "only {} frames readable\n{logs}",
+        seq1.len()
+    );
+    assert_eq!(seq1, (0..seq1.len() as u32).collect::<Vec<_>>(), "{logs}");
     let seq2 = axes_sequences(&mcap_files(&out2)[0]);
     // History: the restarted logger first gets the frames the publisher still holds.
-    assert!(*seq2.first().unwrap() as usize <= seq1.len(), "{}", seq2[0]);
-    assert_eq!(*seq2.last().unwrap(), 599);
+    assert!(
+        *seq2.first().unwrap() as usize <= seq1.len(),
+        "{}\n{logs}",
+        seq2[0]
+    );
+    assert_eq!(*seq2.last().unwrap(), 599, "{logs}");
     let mut all: Vec<u32> = seq1.iter().chain(&seq2).copied().collect();
     all.sort_unstable();
     all.dedup();
-    assert_eq!(all, (0..600).collect::<Vec<_>>());
+    assert_eq!(all, (0..600).collect::<Vec<_>>(), "{logs}");
     // The summary of the restarted logger: the dead logger's node was cleaned up.
     let summary = std::fs::read_dir(&out2)
         .unwrap()
         .map(|e| e.unwrap().path())
         .find(|p| p.to_string_lossy().ends_with("_summary.yaml"))
-        .unwrap();
+        .unwrap_or_else(|| panic!("no summary in {}\n{logs}", out2.display()));
     let text = std::fs::read_to_string(summary).unwrap();
-    assert!(text.contains("missing: 0"), "{text}");
+    assert!(text.contains("missing: 0"), "{text}\n{logs}");
     let _ = std::fs::remove_dir_all(&dir);
-}
-
-extern "C" {
-    #[link_name = "kill"]
-    fn libc_kill(pid: i32, sig: i32) -> i32;
 }

@@ -84,22 +84,26 @@ fn recover_after_kill9_gives_an_indexed_file_with_every_flushed_message() {
         send(&mut publisher, i);
     }
     // Mid-stream: the frames of the last flush interval die with it.
-    logger.kill().unwrap(); // SIGKILL
-    logger.wait().unwrap();
+    logger.kill9();
     for i in 300..400 {
         send(&mut publisher, i);
     }
     // Gone before the directory with its iceoryx2 files is removed.
     drop(publisher);
     let killed = mcap_files(&out);
-    assert_eq!(killed.len(), 1, "{killed:?}");
+    assert_eq!(killed.len(), 1, "{killed:?}\n{}", logger.output());
     let killed = &killed[0];
     let killed_bytes = std::fs::read(killed).unwrap();
     // The problem being solved: no footer, so no summary for an indexed reader.
     assert!(mcap::read::footer(&killed_bytes).is_err());
     assert!(!matches!(mcap::Summary::read(&killed_bytes), Ok(Some(_))));
     let (counts, seqs) = linear_read(&killed_bytes);
-    assert!(seqs.len() > 100, "only {} frames readable", seqs.len());
+    assert!(
+        seqs.len() > 100,
+        "only {} frames readable\n{}",
+        seqs.len(),
+        logger.output()
+    );
     assert_eq!(seqs, (0..seqs.len() as u32).collect::<Vec<_>>());
 
     let o = recover(&[killed.as_os_str(), "--json".as_ref()]);
