@@ -30,15 +30,73 @@ def ipc_args(tmp: Path) -> list[str]:
     return ["--root", str(tmp / "iox"), "--prefix", f"t{tag}_", "--service", f"axode/test/{tag}"]
 
 
+def catches_sigint_sigterm(pid: int) -> bool:
+    """SIGINT and SIGTERM have handlers in process `pid` (SigCgt of /proc/PID/status)."""
+    try:
+        status = Path(f"/proc/{pid}/status").read_text()
+    except OSError:
+        return False
+    for line in status.splitlines():
+        if line.startswith("SigCgt:"):
+            mask = int(line.split()[1], 16)
+            return all(mask & (1 << (s - 1)) for s in (signal.SIGINT, signal.SIGTERM))
+    return False
+
+
+def logs(p: subprocess.Popen) -> str:
+    """The logger's stderr so far (a file beside its output directory), for messages."""
+    return f"logger stderr ({p.stderr_path}):\n" + p.stderr_path.read_text(errors="replace")
+
+
 def start_logger(tmp: Path, ipc: list[str], out: Path, *extra: str) -> subprocess.Popen:
-    p = subprocess.Popen(
-        [str(BIN), "record", "--config", str(ROOT / "config" / "logger.yaml"), *ipc,
-         "--output-dir", str(out), *extra],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    # Wait for "recording ..." so that no frame is published before it subscribed.
+    """`axode_logger record`, returned once ready: it printed "recording ..." (it has
+    subscribed, no frame published after it is missed) and it catches SIGINT/SIGTERM
+    (iceoryx2 installs the handlers lazily, on the receive loop's first termination check,
+    after that line: a signal in between would kill it with its files unfinished)."""
+    stderr_path = tmp / f"{out.name}.stderr"
+    with open(stderr_path, "w") as err:
+        p = subprocess.Popen(
+            [str(BIN), "record", "--config", str(ROOT / "config" / "logger.yaml"), *ipc,
+             "--output-dir", str(out), *extra],
+            stdout=subprocess.PIPE, stderr=err, text=True)
+    p.stderr_path = stderr_path
     line = p.stdout.readline()
-    assert "recording" in line, (line, p.stderr.read() if p.poll() is not None else "")
+    assert "recording" in line, (line, logs(p))
+    wait_until(lambda: catches_sigint_sigterm(p.pid), "the logger catches SIGINT/SIGTERM", p)
     return p
+
+
+def wait_until(cond, what: str, logger: subprocess.Popen, timeout: float = TIMEOUT) -> None:
+    """Polls `cond` until true; fails with `what` and the logger's stderr after `timeout` s."""
+    deadline = time.monotonic() + timeout
+    while not cond():
+        assert time.monotonic() < deadline, f"not yet after {timeout} s: {what}\n{logs(logger)}"
+        time.sleep(0.01)
+
+
+def axes_sequences(path: Path) -> list[int]:
+    """The /axode/axes sequence numbers a streaming reader gets from a possibly unfinished
+    MCAP file (one being written, or left by kill -9): up to its last complete record."""
+    from mcap.records import Channel, Message
+    from mcap.stream_reader import StreamReader
+
+    seqs, axes_channel = [], None
+    with open(path, "rb") as f:
+        try:
+            for record in StreamReader(f, skip_magic=False).records:
+                if isinstance(record, Channel) and record.topic == "/axode/axes":
+                    axes_channel = record.id
+                elif isinstance(record, Message) and record.channel_id == axes_channel:
+                    seqs.append(record.sequence)
+        except Exception:  # the unfinished tail: a truncated record
+            pass
+    return seqs
+
+
+def recorded(pattern: str, out: Path) -> list[int]:
+    """axes_sequences of the one MCAP file matching `pattern` under `out` ([] before it exists)."""
+    files = sorted(out.glob(pattern))
+    return axes_sequences(files[0]) if files else []
 
 
 def publish(ipc: list[str], count: int, rate: float, expect: Path | None = None) -> str:
@@ -52,8 +110,8 @@ def publish(ipc: list[str], count: int, rate: float, expect: Path | None = None)
 
 def stop(p: subprocess.Popen, sig=signal.SIGINT) -> str:
     p.send_signal(sig)
-    out, err = p.communicate(timeout=TIMEOUT)
-    assert p.returncode == 0, (out, err)
+    out, _ = p.communicate(timeout=TIMEOUT)
+    assert p.returncode == 0, (p.returncode, out, logs(p))
     return out
 
 
@@ -83,7 +141,8 @@ def test_rosbag2_holds_exactly_the_published_frames(tmp_path):
     logger = start_logger(tmp_path, ipc, out, "--format", "rosbag2", "--format", "mcap")
     pub = publish(ipc, 400, 400.0, tmp_path / "expect.jsonl")
     assert "undelivered 0 failed 0" in pub, pub
-    time.sleep(0.3)
+    # Recorded before the stop (a stop drains the queue too, but for a bounded time).
+    wait_until(lambda: recorded("*_0.mcap", out)[-1:] == [399], "frame 399 recorded", logger)
     summary = stop(logger)
     assert "400 frames" in summary and "0 missing" in summary, summary
     exp = expected(tmp_path / "expect.jsonl")
@@ -122,7 +181,8 @@ def test_sigterm_finalizes_and_csv_rows(tmp_path):
     out = tmp_path / "out"
     logger = start_logger(tmp_path, ipc, out, "--format", "csv")
     publish(ipc, 50, 200.0)
-    time.sleep(0.3)
+    rows = lambda: sum(len(c.read_text().splitlines()) for c in out.glob("*.csv"))
+    wait_until(lambda: rows() == 1 + 50 * 28, "50 frames in the CSV file", logger)
     stop(logger, signal.SIGTERM)
     csvs = sorted(out.glob("*.csv"))
     assert len(csvs) == 1
@@ -134,8 +194,6 @@ def test_sigterm_finalizes_and_csv_rows(tmp_path):
 
 def test_kill9_leaves_flushed_chunks_readable_and_restart_resumes(tmp_path):
     from mcap.reader import make_reader
-    from mcap.records import Channel, Message
-    from mcap.stream_reader import StreamReader
 
     ipc = ipc_args(tmp_path)
     out1, out2 = tmp_path / "out1", tmp_path / "out2"
@@ -147,28 +205,20 @@ def test_kill9_leaves_flushed_chunks_readable_and_restart_resumes(tmp_path):
          "--history", "1000", "--buffer", "1024",
          "--fixture", str(FLYER), "--count", "750", "--rate", "500"],
         stdout=subprocess.PIPE, text=True)
-    time.sleep(0.7)
+    # Killed once more than 100 frames are flushed (at 500 Hz, about half way).
+    wait_until(lambda: len(recorded("*.mcap", out1)) > 100, "100 frames flushed", logger)
     logger.send_signal(signal.SIGKILL)
     logger.wait(timeout=TIMEOUT)
     logger2 = start_logger(tmp_path, ipc, out2, "--format", "mcap",
                            "--history", "1000", "--buffer", "1024")
     pub_out, _ = pub.communicate(timeout=TIMEOUT)
-    time.sleep(0.3)
+    wait_until(lambda: recorded("*.mcap", out2)[-1:] == [749], "frame 749 recorded", logger2)
     summary2 = stop(logger2)
     # The killed file: no footer, but every message of the flushed chunks is readable.
     killed = sorted(out1.glob("*.mcap"))
     assert len(killed) == 1
-    seq1, axes_channel = [], None
-    with open(killed[0], "rb") as f:
-        try:
-            for record in StreamReader(f, skip_magic=False).records:
-                if isinstance(record, Channel) and record.topic == "/axode/axes":
-                    axes_channel = record.id
-                elif isinstance(record, Message) and record.channel_id == axes_channel:
-                    seq1.append(record.sequence)
-        except Exception as exc:  # the unfinished tail: a truncated record
-            print("killed file ends with", type(exc).__name__, exc)
-    assert len(seq1) > 100, len(seq1)
+    seq1 = axes_sequences(killed[0])
+    assert len(seq1) > 100, (len(seq1), logs(logger))
     assert seq1 == list(range(seq1[0], seq1[0] + len(seq1)))
     # The restarted logger got the publisher's history, then everything after it.
     topics, msgs = read_axes(sorted(out2.glob("*.mcap"))[0])
@@ -194,7 +244,8 @@ def test_recover_makes_a_kill9_rosbag2_directory_readable(tmp_path):
         [str(BIN), "publish", "--config", str(ROOT / "config" / "logger.yaml"), *ipc,
          "--fixture", str(FLYER), "--count", "750", "--rate", "500"],
         stdout=subprocess.PIPE, text=True)
-    time.sleep(0.7)
+    # Killed once more than 100 frames are flushed (at 500 Hz, about half way).
+    wait_until(lambda: len(recorded("*/*.mcap", out)) > 100, "100 frames flushed", logger)
     logger.send_signal(signal.SIGKILL)
     logger.wait(timeout=TIMEOUT)
     pub.communicate(timeout=TIMEOUT)
