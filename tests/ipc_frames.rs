@@ -222,6 +222,10 @@ fn built_in_logger_thread_records_every_frame() {
 fn separate_process_subscriber_receives_every_frame() {
     let (cfg, dir) = private_ipc("proc");
     let out = dir.join("out");
+    // The logger's stdout and stderr, shown when the test fails.
+    let log_path = dir.join("logger.log");
+    let log = std::fs::File::create(&log_path).unwrap();
+    let logs = || std::fs::read_to_string(&log_path).unwrap_or_default();
     let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_axode_logger"))
         .args(["record", "--format", "csv", "--max-frames", "500"])
         .args(["--service", &cfg.service_name])
@@ -231,13 +235,18 @@ fn separate_process_subscriber_receives_every_frame() {
         .args(["--history", "0"])
         .arg("--output-dir")
         .arg(&out)
-        .stdout(std::process::Stdio::piped())
+        .stdout(log.try_clone().unwrap())
+        .stderr(log)
         .spawn()
         .unwrap();
     let mut publisher = FramePublisher::new(&cfg, "pub").unwrap();
     let deadline = Instant::now() + Duration::from_secs(20);
     while publisher.subscriber_count() == 0 {
-        assert!(Instant::now() < deadline, "the logger never subscribed");
+        assert!(
+            Instant::now() < deadline,
+            "the logger never subscribed\n{}",
+            logs()
+        );
         std::thread::sleep(Duration::from_millis(10));
     }
     let mut src = flyer();
@@ -255,17 +264,18 @@ fn separate_process_subscriber_receives_every_frame() {
         }
         if Instant::now() > deadline {
             let _ = child.kill();
-            panic!("the logger did not stop after 500 frames");
+            let _ = child.wait();
+            panic!("the logger did not stop after 500 frames\n{}", logs());
         }
         std::thread::sleep(Duration::from_millis(20));
     };
-    assert!(status.success());
+    assert!(status.success(), "{status}\n{}", logs());
     let csv: Vec<PathBuf> = std::fs::read_dir(&out)
         .unwrap()
         .map(|e| e.unwrap().path())
         .filter(|p| p.extension().is_some_and(|x| x == "csv"))
         .collect();
-    assert_eq!(csv.len(), 1);
+    assert_eq!(csv.len(), 1, "{csv:?}\n{}", logs());
     let text = std::fs::read_to_string(&csv[0]).unwrap();
     let seqs: Vec<u64> = text
         .lines()

@@ -11,9 +11,12 @@
 //! `$AXODE_PYTHON`, else `.venv/bin/python`.
 #![cfg(all(feature = "ros", feature = "ipc"))]
 
+#[path = "common/logger.rs"]
+mod logger_common;
 #[path = "common/ros.rs"]
 mod ros_common;
 use axode::isa::line_distance;
+use logger_common::{catches_sigint_sigterm, linear_read, mcap_files};
 use ros_common::{collect, js, peer, python, root, signal_and_wait, v3, NodeProcess};
 use serde_json::{json, Value};
 use std::collections::BTreeMap;
@@ -175,6 +178,17 @@ impl Logger {
             "logger did not start: {line:?}\n{}",
             stderr.lock().unwrap()
         );
+        // Ready once it catches SIGINT too: iceoryx2 installs the handler on the receive
+        // loop's first termination check, after the "recording" line.
+        let t0 = Instant::now();
+        while !catches_sigint_sigterm(child.id()) {
+            assert!(
+                t0.elapsed() < Duration::from_secs(20),
+                "logger does not catch SIGINT\n{}",
+                stderr.lock().unwrap()
+            );
+            std::thread::sleep(Duration::from_millis(5));
+        }
         Logger {
             child,
             stdout,
@@ -182,10 +196,35 @@ impl Logger {
         }
     }
 
+    /// Waits (at most 30 s) until the bag under `out` (flushed every 50 ms) shows frame
+    /// `last`: recorded before a stop, which drains the queue but for a bounded time.
+    fn wait_recorded(&self, out: &Path, last: u64) {
+        let t0 = Instant::now();
+        while recorded(out).last().map(|&s| s as u64) != Some(last) {
+            assert!(
+                t0.elapsed() < Duration::from_secs(30),
+                "frame {last} not recorded in {}\n{}",
+                out.display(),
+                self.stderr.lock().unwrap()
+            );
+            std::thread::sleep(Duration::from_millis(10));
+        }
+    }
+
     /// SIGINT: the logger drains its queue and finishes the bag; returns its stdout.
     fn stop(mut self) -> String {
         let ok = signal_and_wait(&mut self.child, "INT");
-        std::thread::sleep(Duration::from_millis(100));
+        // The exit summary, read by the stdout thread.
+        let t0 = Instant::now();
+        while !self
+            .stdout
+            .lock()
+            .unwrap()
+            .contains("axode_logger: stopped")
+            && t0.elapsed() < Duration::from_secs(5)
+        {
+            std::thread::sleep(Duration::from_millis(10));
+        }
         let out = self.stdout.lock().unwrap().clone();
         assert!(ok, "logger exit\n{out}\n{}", self.stderr.lock().unwrap());
         out
@@ -195,6 +234,20 @@ impl Logger {
         self.child.kill().unwrap();
         self.child.wait().unwrap();
     }
+}
+
+/// The `/axode/axes` sequence numbers flushed so far to the bag(s) under `out`.
+fn recorded(out: &Path) -> Vec<u32> {
+    let Ok(entries) = std::fs::read_dir(out) else {
+        return Vec::new();
+    };
+    let mut seqs = Vec::new();
+    for bag in entries.map(|e| e.unwrap().path()).filter(|p| p.is_dir()) {
+        for f in mcap_files(&bag) {
+            seqs.extend(linear_read(&std::fs::read(f).unwrap()).1);
+        }
+    }
+    seqs
 }
 
 /// The bag read back by rosbags (tests/python/bag_dump.py).
@@ -352,11 +405,12 @@ fn standalone_logger_bag_holds_exactly_the_frames_the_node_published() {
     for i in 0..n as u64 {
         assert!(dds.contains_key(&[2, i]), "update (2, {i}) not answered");
     }
-    // Every frame is in the logger's queue by now (it polls every 0.5 ms).
-    std::thread::sleep(Duration::from_millis(500));
-    let summary = logger.stop();
+    // The node first: its exit summary counts the frames it published; the logger then
+    // shows the last of them before its SIGINT.
     assert!(node.stop("TERM"), "clean exit\n{}", node.stderr());
     let [published, delivered, undelivered, failed] = node.frame_totals();
+    logger.wait_recorded(&out, published - 1);
+    let summary = logger.stop();
     assert!(published > n as u64, "{published} frames for {n} updates");
     assert_eq!((delivered, undelivered, failed), (published, 0, 0));
     assert!(
@@ -409,10 +463,12 @@ fn logger_killed_9_and_restarted_while_the_node_keeps_publishing() {
         .filter(|i| !dds.contains_key(&[2, *i]))
         .collect();
     assert!(missing.is_empty(), "updates not answered: {missing:?}");
-    std::thread::sleep(Duration::from_millis(500));
-    let summary = second.stop();
+    // The node first (its exit summary counts the frames), then the logger once it shows
+    // the last of them.
     assert!(node.stop("TERM"), "clean exit\n{}", node.stderr());
     let [published, _, undelivered, failed] = node.frame_totals();
+    second.wait_recorded(&out2, published - 1);
+    let summary = second.stop();
     assert_eq!((undelivered, failed), (0, 0), "{}", node.stderr());
     assert!(summary.contains(" 0 missing"), "{summary}");
     // The restarted logger received the frames after its start, and (ipc.history 256 of
