@@ -54,6 +54,21 @@ fn kill9_then_restart_loses_nothing() {
     for i in 0..300 {
         send(&mut publisher, i);
     }
+    // Killed once at least 100 frames are flushed (a loaded machine may lag behind).
+    let flushed = |out: &Path| {
+        mcap_files(out)
+            .first()
+            .map_or(0, |f| axes_sequences(f).len())
+    };
+    let deadline = Instant::now() + Duration::from_secs(30);
+    while flushed(&out1) < 100 {
+        assert!(
+            Instant::now() < deadline,
+            "100 frames not flushed after 30 s\n{}",
+            first.output()
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
     first.kill9();
     // The node keeps publishing while no logger runs.
     for i in 300..400 {

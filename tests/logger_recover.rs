@@ -83,7 +83,23 @@ fn recover_after_kill9_gives_an_indexed_file_with_every_flushed_message() {
     for i in 0..300 {
         send(&mut publisher, i);
     }
-    // Mid-stream: the frames of the last flush interval die with it.
+    // Mid-stream: the frames of the last flush interval die with it. Killed once more
+    // than 100 frames are flushed (a loaded machine may lag behind).
+    let flushed = || {
+        let files = mcap_files(&out);
+        files
+            .first()
+            .map_or(0, |f| linear_read(&std::fs::read(f).unwrap()).1.len())
+    };
+    let deadline = Instant::now() + Duration::from_secs(30);
+    while flushed() <= 100 {
+        assert!(
+            Instant::now() < deadline,
+            "100 frames not flushed after 30 s\n{}",
+            logger.output()
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
     logger.kill9();
     for i in 300..400 {
         send(&mut publisher, i);
