@@ -646,11 +646,7 @@ mod tests {
     use std::path::PathBuf;
 
     fn fixture(name: &str) -> Option<axode_core::fixture::FrozenInstant> {
-        let dir = std::env::var_os("AXODE_FIXTURES")
-            .map(PathBuf::from)
-            .unwrap_or_else(|| {
-                PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/fixtures")
-            });
+        let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../fixtures");
         let fx = Fixture::load(&dir.join(name)).ok()?;
         fx.instantiate().ok()
     }
