@@ -53,10 +53,10 @@
 //! `qdot_slave = multiplier * qdot_master`.
 
 use crate::joint::JointKind;
+use crate::load_error::UrdfError;
 use crate::math::{Iso3, Real, Rot3, Vec3};
 use crate::mechanism::{JointId, Mechanism, MechanismBuilder};
 use crate::screw::Twist;
-use crate::urdf::UrdfError;
 use crate::velocity::VelocityError;
 use crate::workspace::Workspace;
 use nalgebra::{Translation3, Unit};

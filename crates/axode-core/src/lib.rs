@@ -61,6 +61,7 @@ pub mod joint;
 pub mod kennedy;
 pub mod kinematics;
 mod linalg;
+pub mod load_error;
 pub mod math;
 pub mod mechanism;
 pub mod position;

@@ -35,11 +35,10 @@
 //! ```
 
 pub mod closures;
-mod error;
 pub mod sidecar;
 pub mod xml;
 
-pub use error::UrdfError;
+pub use crate::load_error::UrdfError;
 pub use sidecar::Sidecar;
 
 use crate::kinematics::{Declared, JointSpec, JointType, KinematicModel, MimicSpec};

@@ -1,5 +1,7 @@
-//! Every way a URDF (with its loop closures) can be rejected, each naming the offending
-//! item so that the message says exactly what is wrong and where.
+//! Every way a mechanism description (a URDF with its loop closures, a YAML sidecar) can
+//! be rejected, each naming the offending item so that the message says exactly what is
+//! wrong and where. Its own module: the reader ([`crate::urdf`]) and the model builder
+//! ([`crate::kinematics`]) both report through it, and neither imports the other for it.
 
 use crate::mechanism::ModelError;
 
