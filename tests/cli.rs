@@ -202,3 +202,66 @@ fn measured_rates_select_the_motion_of_a_multi_freedom_mechanism() {
     assert_eq!(pair("ground", "proximal2")["motion"], "rest");
     assert!((pair("ground", "proximal3")["twist"][2].as_f64().unwrap() + 0.5).abs() < 1e-12);
 }
+
+/// A reader that goes away (`axode ... | head -1`) ends the run quietly with the status
+/// of a writer killed by SIGPIPE (128 + 13), never a panic. The sweep writes far more
+/// than a pipe holds, so it meets the closed pipe whenever it started writing.
+#[test]
+fn closed_stdout_pipe_ends_quietly_with_status_141() {
+    let urdf = concat!(env!("CARGO_MANIFEST_DIR"), "/urdf/fourbar.urdf");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_axode"))
+        .args([
+            "sweep",
+            urdf,
+            "--joint",
+            "crank_joint",
+            "--from",
+            "0",
+            "--to",
+            "6",
+            "--steps",
+            "3000",
+        ])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take()); // the reader is gone
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(141), "{err}");
+    assert!(!err.contains("panicked") && !err.contains("error"), "{err}");
+    // The same for the one-instant report.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_axode"))
+        .args(["axes", urdf])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(matches!(out.status.code(), Some(141) | Some(0)), "{err}");
+}
+
+/// A full disk is a named error (exit 1), not a panic.
+#[test]
+fn full_disk_on_stdout_is_a_named_error() {
+    let Ok(full) = std::fs::OpenOptions::new().write(true).open("/dev/full") else {
+        eprintln!("skipped: this machine has no /dev/full");
+        return;
+    };
+    let out = Command::new(env!("CARGO_BIN_EXE_axode"))
+        .args(["axes", "--format", "json"])
+        .stdout(full)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("cannot write `stdout`") && err.contains("No space left"),
+        "{err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+}

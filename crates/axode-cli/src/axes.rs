@@ -68,8 +68,8 @@ pub fn run(args: AxesArgs) -> Result<(), CliError> {
         eprintln!("axode: warning: {n}");
     }
     match args.format {
-        Format::Json => println!("{}", report.to_json()),
-        Format::Table => print!("{}", report.to_table()),
+        Format::Json => super::write_stdout(&format!("{}\n", report.to_json()))?,
+        Format::Table => super::write_stdout(&report.to_table())?,
     }
     Ok(())
 }

@@ -65,8 +65,8 @@ pub fn run(args: KennedyArgs) -> Result<(), CliError> {
     }
     let report = KennedyReport::new(&inst.mechanism, &table, axes.as_ref().ok());
     match args.format {
-        Format::Json => println!("{}", report.to_json()),
-        Format::Table => print!("{}", report.to_table(&inst.mechanism)),
+        Format::Json => super::write_stdout(&format!("{}\n", report.to_json()))?,
+        Format::Table => super::write_stdout(&report.to_table(&inst.mechanism))?,
     }
     Ok(())
 }

@@ -124,6 +124,26 @@ pub fn load_instant_or_demo(path: Option<&PathBuf>) -> Result<FrozenInstant, Cli
     }
 }
 
+/// Writes a report to standard output and flushes it: a closed pipe or a full disk is a
+/// [`CliError::Write`] (the binary ends quietly on a broken pipe), never a panic.
+pub fn write_stdout(text: &str) -> Result<(), CliError> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    out.write_all(text.as_bytes())
+        .and_then(|()| out.flush())
+        .map_err(|source| CliError::Write {
+            file: "stdout".into(),
+            source,
+        })
+}
+
+impl CliError {
+    /// The reader of standard output went away (`| head -1`): not worth a message.
+    pub fn is_broken_pipe(&self) -> bool {
+        matches!(self, CliError::Write { source, .. } if source.kind() == std::io::ErrorKind::BrokenPipe)
+    }
+}
+
 /// Runs the parsed command line.
 pub fn run(cli: Cli) -> Result<(), CliError> {
     match cli.command {
