@@ -135,10 +135,52 @@ pub fn axes_report_with_inputs(
     })
 }
 
+/// Pretty JSON of a report (fields in declaration order), with every negative zero
+/// written as `0.0`: the sign of a zero is rounding, not information, and readers
+/// compare the text. Only number tokens change (a `-0.0` inside a string is preceded by
+/// a quote and kept).
+pub fn to_json_pretty<T: Serialize>(value: &T) -> String {
+    let text = serde_json::to_string_pretty(value).expect("a report always serialises");
+    let bytes = text.as_bytes();
+    let mut out = String::with_capacity(text.len());
+    let mut last = 0;
+    for (at, _) in text.match_indices("-0.0") {
+        let before = at.checked_sub(1).map(|k| bytes[k]);
+        let after = bytes.get(at + 4).copied();
+        let number_start = matches!(before, Some(b' ' | b'[' | b',' | b':' | b'\n'));
+        let number_end = matches!(after, None | Some(b',' | b']' | b'}' | b'\n' | b' '));
+        if number_start && number_end {
+            out.push_str(&text[last..at]);
+            out.push_str("0.0");
+            last = at + 4;
+        }
+    }
+    out.push_str(&text[last..]);
+    out
+}
+
+#[cfg(test)]
+mod json_tests {
+    #[test]
+    fn negative_zeros_become_zeros_and_strings_are_kept() {
+        let v = serde_json::json!({"a": [-0.0, 1.5, -0.0], "b": -0.0, "n": "-0.0", "c": -0.05});
+        let t = super::to_json_pretty(&v);
+        assert!(!t.contains(" -0.0\n") && !t.contains(": -0.0,"), "{t}");
+        assert!(t.contains("\"-0.0\""), "{t}");
+        assert!(t.contains("-0.05"), "{t}");
+        let back: serde_json::Value = serde_json::from_str(&t).unwrap();
+        assert_eq!(back["b"].as_f64().map(f64::is_sign_negative), Some(false));
+        assert_eq!(
+            back["a"][0].as_f64().map(f64::is_sign_negative),
+            Some(false)
+        );
+    }
+}
+
 impl AxesReport {
     /// The JSON of `axode axes --format json`.
     pub fn to_json(&self) -> String {
-        serde_json::to_string_pretty(self).expect("a report always serialises")
+        to_json_pretty(self)
     }
 
     /// Aligned columns, one row per pair, with a header on the instant.

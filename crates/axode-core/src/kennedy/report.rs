@@ -225,7 +225,7 @@ impl KennedyReport {
 
     /// The JSON of `axode kennedy --format json`.
     pub fn to_json(&self) -> String {
-        serde_json::to_string_pretty(self).expect("a report always serialises")
+        crate::report::to_json_pretty(self)
     }
 
     /// The triangular array of marks (rows: first link, columns: second link), then one
