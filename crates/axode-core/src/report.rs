@@ -159,24 +159,6 @@ pub fn to_json_pretty<T: Serialize>(value: &T) -> String {
     out
 }
 
-#[cfg(test)]
-mod json_tests {
-    #[test]
-    fn negative_zeros_become_zeros_and_strings_are_kept() {
-        let v = serde_json::json!({"a": [-0.0, 1.5, -0.0], "b": -0.0, "n": "-0.0", "c": -0.05});
-        let t = super::to_json_pretty(&v);
-        assert!(!t.contains(" -0.0\n") && !t.contains(": -0.0,"), "{t}");
-        assert!(t.contains("\"-0.0\""), "{t}");
-        assert!(t.contains("-0.05"), "{t}");
-        let back: serde_json::Value = serde_json::from_str(&t).unwrap();
-        assert_eq!(back["b"].as_f64().map(f64::is_sign_negative), Some(false));
-        assert_eq!(
-            back["a"][0].as_f64().map(f64::is_sign_negative),
-            Some(false)
-        );
-    }
-}
-
 impl AxesReport {
     /// The JSON of `axode axes --format json`.
     pub fn to_json(&self) -> String {
@@ -262,5 +244,23 @@ impl AxesReport {
             let _ = writeln!(out, "{}", line(r));
         }
         out
+    }
+}
+
+#[cfg(test)]
+mod json_tests {
+    #[test]
+    fn negative_zeros_become_zeros_and_strings_are_kept() {
+        let v = serde_json::json!({"a": [-0.0, 1.5, -0.0], "b": -0.0, "n": "-0.0", "c": -0.05});
+        let t = super::to_json_pretty(&v);
+        assert!(!t.contains(" -0.0\n") && !t.contains(": -0.0,"), "{t}");
+        assert!(t.contains("\"-0.0\""), "{t}");
+        assert!(t.contains("-0.05"), "{t}");
+        let back: serde_json::Value = serde_json::from_str(&t).unwrap();
+        assert_eq!(back["b"].as_f64().map(f64::is_sign_negative), Some(false));
+        assert_eq!(
+            back["a"][0].as_f64().map(f64::is_sign_negative),
+            Some(false)
+        );
     }
 }
