@@ -8,7 +8,9 @@ use std::path::PathBuf;
 /// Arguments of `axode axes`.
 #[derive(clap::Args, Debug)]
 pub struct AxesArgs {
-    /// A mechanism fixture (JSON, see fixtures/SCHEMA.md); the built-in demo
+    /// The mechanism: a fixture at one instant (`.json`, fixtures/SCHEMA.md), a URDF
+    /// (`.urdf`; loops as `<loop_joint>` or an extra `<joint>`) at its reference pose or
+    /// `--set`, or a YAML closure sidecar naming one (`.yaml`); the built-in demo
     /// four-bar when omitted.
     pub file: Option<PathBuf>,
     /// Output format.

@@ -10,7 +10,9 @@ use std::path::PathBuf;
 /// Arguments of `axode draw`.
 #[derive(clap::Args, Debug)]
 pub struct DrawArgs {
-    /// A planar or spherical mechanism at one instant (fixture JSON).
+    /// A planar or spherical mechanism: a fixture at one instant (`.json`,
+    /// fixtures/SCHEMA.md), a URDF (`.urdf`) at its reference pose, or a YAML closure
+    /// sidecar naming one (`.yaml`).
     pub file: PathBuf,
     /// The SVG file to write.
     #[arg(long)]

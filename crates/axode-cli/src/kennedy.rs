@@ -10,7 +10,8 @@ use std::path::PathBuf;
 /// Arguments of `axode kennedy`.
 #[derive(clap::Args, Debug)]
 pub struct KennedyArgs {
-    /// A mechanism at one instant (fixture JSON, see fixtures/SCHEMA.md).
+    /// The mechanism: a fixture at one instant (`.json`, fixtures/SCHEMA.md), a URDF
+    /// (`.urdf`) at its reference pose, or a YAML closure sidecar naming one (`.yaml`).
     pub file: PathBuf,
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Table)]

@@ -314,9 +314,16 @@ impl KennedyReport {
         for (i, pr) in self.processes.iter().enumerate() {
             let _ = writeln!(
                 out,
-                "\nparameter process {i}: {}{} = lambda*{}{} + (1-lambda)*{}{}; over-determined {}{} via {}, {}, {}",
+                "\nparameter process {i} (thesis sec. 3.3): axis {}{} is not found directly, so it is written as a \
+                 combination of axes {}{} and {}{} (lambda*{}{} + (1-lambda)*{}{}); propagating it with \
+                 the theorem of three axes reaches axis {}{} by three lines, through links {}, {} \
+                 and {}; that they meet is the condition on lambda below",
                 pr.seed[0],
                 pr.seed[1],
+                pr.between[0][0],
+                pr.between[0][1],
+                pr.between[1][0],
+                pr.between[1][1],
                 pr.between[0][0],
                 pr.between[0][1],
                 pr.between[1][0],
