@@ -217,3 +217,30 @@ fn recover_refuses_what_is_not_mcap_with_one_line() {
     assert!(!dir.join("notes.recovered.mcap.recovering").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `recover` reads files only: its help lists no iceoryx2 option, while `record` keeps
+/// them (after or before the subcommand).
+#[test]
+fn recover_help_has_no_iceoryx2_options() {
+    let help = |args: &[&str]| {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_axode_logger"))
+            .args(args)
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{args:?}");
+        String::from_utf8(out.stdout).unwrap()
+    };
+    let recover = help(&["recover", "--help"]);
+    assert!(recover.contains("--output"), "{recover}");
+    for opt in ["--service", "--root", "--prefix", "--history", "--buffer"] {
+        assert!(
+            !recover.contains(opt),
+            "recover --help lists {opt}:\n{recover}"
+        );
+        assert!(
+            help(&["record", "--help"]).contains(opt),
+            "record lacks {opt}"
+        );
+        assert!(help(&["--help"]).contains(opt), "the top level lacks {opt}");
+    }
+}

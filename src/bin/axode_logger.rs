@@ -42,21 +42,42 @@ struct Common {
     /// Configuration file (the `ipc:` and `logger:` sections).
     #[arg(long, global = true)]
     config: Option<PathBuf>,
+    #[command(flatten)]
+    ipc: IpcArgs,
+}
+
+/// The iceoryx2 options of `record` and `publish` (also accepted before the subcommand);
+/// `recover` reads files only and has none.
+#[derive(Args, Clone, Default)]
+struct IpcArgs {
     /// iceoryx2 service name (overrides ipc.service_name).
-    #[arg(long, global = true)]
+    #[arg(long)]
     service: Option<String>,
     /// iceoryx2 root path (overrides ipc.root_path).
-    #[arg(long, global = true)]
+    #[arg(long)]
     root: Option<String>,
     /// iceoryx2 prefix (overrides ipc.prefix).
-    #[arg(long, global = true)]
+    #[arg(long)]
     prefix: Option<String>,
     /// iceoryx2 history (overrides ipc.history).
-    #[arg(long, global = true)]
+    #[arg(long)]
     history: Option<usize>,
     /// Subscriber queue (overrides ipc.subscriber_buffer).
-    #[arg(long, global = true)]
+    #[arg(long)]
     buffer: Option<usize>,
+}
+
+impl IpcArgs {
+    /// These options, each given here or else in `outer` (before the subcommand).
+    fn or(self, outer: &IpcArgs) -> IpcArgs {
+        IpcArgs {
+            service: self.service.or_else(|| outer.service.clone()),
+            root: self.root.or_else(|| outer.root.clone()),
+            prefix: self.prefix.or_else(|| outer.prefix.clone()),
+            history: self.history.or(outer.history),
+            buffer: self.buffer.or(outer.buffer),
+        }
+    }
 }
 
 #[derive(Subcommand)]
@@ -84,6 +105,8 @@ struct RecoverArgs {
 
 #[derive(Args, Default)]
 struct RecordArgs {
+    #[command(flatten)]
+    ipc: IpcArgs,
     /// Output directory (overrides logger.output_dir).
     #[arg(long)]
     output_dir: Option<PathBuf>,
@@ -100,6 +123,8 @@ struct RecordArgs {
 
 #[derive(Args)]
 struct PublishArgs {
+    #[command(flatten)]
+    ipc: IpcArgs,
     /// Fixture file (thesis fixture format).
     #[arg(long)]
     fixture: PathBuf,
@@ -120,11 +145,12 @@ struct PublishArgs {
     frame_id: String,
 }
 
-fn config(common: &Common) -> Result<Config, String> {
+fn config(common: &Common, ipc: &IpcArgs) -> Result<Config, String> {
     let mut c = match &common.config {
         Some(p) => Config::load(p).map_err(|e| e.to_string())?,
         None => Config::default(),
     };
+    let common = ipc;
     if let Some(s) = &common.service {
         c.ipc.service_name = s.clone();
     }
@@ -375,7 +401,12 @@ fn to_json<T: serde::Serialize>(v: &T) -> Result<String, String> {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    let c = match config(&cli.common) {
+    let ipc = match &cli.cmd {
+        Some(Cmd::Record(a)) => a.ipc.clone().or(&cli.common.ipc),
+        Some(Cmd::Publish(a)) => a.ipc.clone().or(&cli.common.ipc),
+        _ => cli.common.ipc.clone(),
+    };
+    let c = match config(&cli.common, &ipc) {
         Ok(c) => c,
         Err(e) => {
             eprintln!("axode_logger: error: {e}");
