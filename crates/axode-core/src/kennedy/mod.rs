@@ -27,7 +27,9 @@
 //!
 //! ```
 //! use axode_core::{fixture::Fixture, kennedy::{locate_axes, AxisClass}};
-//! let fx = Fixture::parse(axode_core::cli::DEMO_FIXTURE, "demo")?;
+//! // The built-in demo of the CLI (config/demo_fourbar.json).
+//! let text = include_str!("../../../../config/demo_fourbar.json");
+//! let fx = Fixture::parse(text, "demo")?;
 //! let inst = fx.instantiate()?;
 //! let table = locate_axes(&inst.mechanism, &inst.workspace)?;
 //! let id = |n: &str| inst.mechanism.link_id(n).unwrap();
