@@ -65,11 +65,17 @@ fn run(mode: Mode, args: args::NodeArgs) -> Result<(), String> {
         args.node_name.as_deref().unwrap_or("axode"),
         args.namespace.as_deref().unwrap_or("/"),
         args.remaps.clone(),
-    )?;
+    )
+    .map_err(|e| e.to_string())?;
     let logger = log::logger_name(&names.fully_qualified());
-    log::init(&logger, log::level_for(&logger, &args.log_levels)?);
-    let p = args.resolve_params(params::defaults(), &names.fully_qualified())?;
-    let p = params::NodeParams::from_params(&p)?;
+    log::init(
+        &logger,
+        log::level_for(&logger, &args.log_levels).map_err(|e| e.to_string())?,
+    );
+    let p = args
+        .resolve_params(params::defaults(), &names.fully_qualified())
+        .map_err(|e| e.to_string())?;
+    let p = params::NodeParams::from_params(&p).map_err(|e| e.to_string())?;
     let stop = Arc::new(AtomicBool::new(false));
     for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
         signal_hook::flag::register(sig, Arc::clone(&stop)).map_err(|e| e.to_string())?;
@@ -85,9 +91,9 @@ fn run(mode: Mode, args: args::NodeArgs) -> Result<(), String> {
             )
         }
     };
-    let mut dds = publish::Dds::new(&names, &p, false)?;
+    let mut dds = publish::Dds::new(&names, &p, false).map_err(|e| e.to_string())?;
     if let Some(e) = &engine {
-        dds.set_pairs(&names, e)?;
+        dds.set_pairs(&names, e).map_err(|e| e.to_string())?;
     }
     let mut builder = markers::MarkerBuilder::new(p.marker.clone());
     let mut markers_cdr = Shared::<Encoded<MarkerArray>>::default();

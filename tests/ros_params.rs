@@ -603,8 +603,9 @@ fn invalid_sets_change_nothing() {
     let (ok, reason) = c.set("urdf_path", json!({"string": "./urdf/fourbar.urdf"}));
     assert!(ok, "{reason}");
     let err = node.stderr();
+    // The one install path's line (as at start and from the topic).
     assert!(
-        err.contains("loaded `fourbar`: 4 links, 3 pairs selected"),
+        err.contains("loaded `fourbar` from ./urdf/fourbar.urdf: 4 links, 3 pairs selected"),
         "{err}"
     );
     // rcutils' console format: [SEVERITY] [TIME] [LOGGER]: MESSAGE.

@@ -236,16 +236,46 @@ pub fn parse(args: &[String]) -> Result<NodeArgs, ArgsError> {
     Ok(out)
 }
 
+/// Errors reading the `--params-file` files.
+#[derive(Debug, thiserror::Error)]
+pub enum ParamsFilesError {
+    /// A file could not be read.
+    #[error("cannot read params file {}: {source}", .path.display())]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// A file is not a valid params file.
+    #[error("{}: {source}", .path.display())]
+    Parse {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        source: crate::params::ParamsFileError,
+    },
+}
+
 impl NodeArgs {
     /// The parameters: `defaults`, then each params file, then `-p` rules, for the node
     /// `fq_node_name` (e.g. `/axode` or `/robot1/axode`).
-    pub fn resolve_params(&self, defaults: Params, fq_node_name: &str) -> Result<Params, String> {
+    pub fn resolve_params(
+        &self,
+        defaults: Params,
+        fq_node_name: &str,
+    ) -> Result<Params, ParamsFilesError> {
         let mut p = defaults;
         for f in &self.params_files {
-            let text = std::fs::read_to_string(f)
-                .map_err(|e| format!("cannot read params file {}: {e}", f.display()))?;
+            let text = std::fs::read_to_string(f).map_err(|source| ParamsFilesError::Read {
+                path: f.clone(),
+                source,
+            })?;
             p.merge_params_file(&text, fq_node_name)
-                .map_err(|e| format!("{}: {e}", f.display()))?;
+                .map_err(|source| ParamsFilesError::Parse {
+                    path: f.clone(),
+                    source,
+                })?;
         }
         for (k, v) in &self.params {
             p.set(k, v.clone());

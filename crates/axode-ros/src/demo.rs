@@ -12,6 +12,20 @@ use std::time::{Duration, Instant};
 /// The built-in mechanism: the crank-rocker four-bar of urdf/fourbar.urdf.
 pub const BUILTIN_URDF: &str = include_str!("../../../urdf/fourbar.urdf");
 
+/// Errors choosing the demo's joint.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum DemoError {
+    /// `demo.joint` is empty and the model has no actuated joint.
+    #[error("the model has no joint to drive")]
+    NoJoint,
+    /// `demo.joint` names no joint of the model.
+    #[error("demo.joint `{joint}` is not a joint")]
+    NotAJoint {
+        /// The value of `demo.joint`.
+        joint: String,
+    },
+}
+
 /// The demo's joint-state generator.
 #[derive(Debug)]
 pub struct Demo {
@@ -25,15 +39,17 @@ pub struct Demo {
 
 impl Demo {
     /// Drives `demo.joint` (or the first actuated joint) at `demo.speed`, `demo.rate` Hz.
-    pub fn new(e: &Analyzer, p: &NodeParams) -> Result<Demo, String> {
+    pub fn new(e: &Analyzer, p: &NodeParams) -> Result<Demo, DemoError> {
         let joint = if p.demo_joint.is_empty() {
             e.actuated_joints()
                 .into_iter()
                 .next()
-                .ok_or("the model has no joint to drive")?
+                .ok_or(DemoError::NoJoint)?
         } else {
             if e.model().joint_id(&p.demo_joint).is_none() {
-                return Err(format!("demo.joint `{}` is not a joint", p.demo_joint));
+                return Err(DemoError::NotAJoint {
+                    joint: p.demo_joint.clone(),
+                });
             }
             p.demo_joint.clone()
         };

@@ -30,6 +30,28 @@ use axode_msg::std::Time;
 #[cfg(feature = "ipc")]
 pub use imp::{resolve_config, FrameOutput};
 
+/// Errors of the frame output's settings (`logger_config` and the overrides).
+#[derive(Debug, thiserror::Error)]
+pub enum FramesError {
+    /// The `logger_config` file does not load.
+    #[cfg(feature = "ipc")]
+    #[error("parameter `logger_config`: {source}")]
+    LoggerConfig {
+        /// The cause.
+        source: axode_log::logger::LoggerError,
+    },
+    /// A `logger.formats` item that is no format.
+    #[error("parameter `logger.formats`: unknown `{format}`")]
+    UnknownFormat {
+        /// The item.
+        format: String,
+    },
+    /// The iceoryx2 settings are invalid.
+    #[cfg(feature = "ipc")]
+    #[error(transparent)]
+    Ipc(#[from] axode_log::ipc::IpcError),
+}
+
 /// The frame service of the node `fq_name` when nothing names one: `<fq_name>/frames`
 /// without the leading slash (`axode/frames`, the logger's default, for `/axode`).
 pub fn service_for_node(fq_name: &str) -> String {
@@ -54,14 +76,14 @@ mod imp {
     /// the leading slash: `axode/frames` (the logger's default) for the default node,
     /// `robot1/isa/frames` for `/robot1/isa`, so that two nodes on one machine never share
     /// a service by accident.
-    pub fn resolve_config(p: &NodeParams, fq_name: &str) -> Result<Config, String> {
+    pub fn resolve_config(p: &NodeParams, fq_name: &str) -> Result<Config, FramesError> {
         let mut c = if p.ipc.config_file.is_empty() {
             let mut c = Config::default();
             c.ipc.service_name = service_for_node(fq_name);
             c
         } else {
             Config::load(Path::new(&p.ipc.config_file))
-                .map_err(|e| format!("parameter `logger_config`: {e}"))?
+                .map_err(|source| FramesError::LoggerConfig { source })?
         };
         if !p.ipc.service_name.is_empty() {
             c.ipc.service_name = p.ipc.service_name.clone();
@@ -84,13 +106,15 @@ mod imp {
                     "rosbag2" => Ok(Format::Rosbag2),
                     "mcap" => Ok(Format::Mcap),
                     "csv" => Ok(Format::Csv),
-                    other => Err(format!("parameter `logger.formats`: unknown `{other}`")),
+                    other => Err(FramesError::UnknownFormat {
+                        format: other.to_string(),
+                    }),
                 })
                 .collect::<Result<_, _>>()?;
         }
-        c.ipc.validate().map_err(|e| e.to_string())?;
+        c.ipc.validate()?;
         // The checks iceoryx2 would otherwise make later with a less clear error.
-        c.ipc.iceoryx_config().map_err(|e| e.to_string())?;
+        c.ipc.iceoryx_config()?;
         Ok(c)
     }
 
@@ -112,7 +136,7 @@ mod imp {
             p: &NodeParams,
             node_name: &str,
             fq_name: &str,
-        ) -> Result<FrameOutput, String> {
+        ) -> Result<FrameOutput, FramesError> {
             let mut out = FrameOutput {
                 publisher: None,
                 model: None,
@@ -303,7 +327,7 @@ mod stub {
             p: &NodeParams,
             _node_name: &str,
             _fq_name: &str,
-        ) -> Result<FrameOutput, String> {
+        ) -> Result<FrameOutput, FramesError> {
             if p.ipc.enabled || p.logger.enabled {
                 crate::node_warn!(
                     "built without the `ipc` feature: no iceoryx2 frames, no built-in logger"
@@ -450,12 +474,16 @@ mod tests {
         // Bad values are named.
         let mut p = defaults();
         p.set("logger.formats", ParamValue::String("rosbag2,bag".into()));
-        assert!(NodeParams::from_params(&p).unwrap_err().contains("bag"));
+        assert!(NodeParams::from_params(&p)
+            .unwrap_err()
+            .to_string()
+            .contains("bag"));
         let mut p = defaults();
         p.set("logger_config", ParamValue::String("/no/such.yaml".into()));
         let np = NodeParams::from_params(&p).unwrap();
         assert!(resolve_config(&np, "/axode")
             .unwrap_err()
+            .to_string()
             .contains("logger_config"));
     }
 }

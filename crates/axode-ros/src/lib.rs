@@ -26,6 +26,7 @@ pub mod args;
 pub mod clock;
 pub mod demo;
 pub mod engine;
+pub mod error;
 pub mod frames;
 pub mod latency;
 pub mod log;
@@ -39,11 +40,14 @@ pub mod qos;
 pub mod sched;
 pub mod signals;
 pub mod update;
+
+use axode_core::urdf::UrdfError;
 pub mod warm;
 
 use axode_msg::sensor::JointState;
 use axode_msg::std::{Header, Time};
 use engine::{Analyzer, ComputeError, IngestJointState, UnknownNames};
+use error::{LoadError, NodeError};
 use latency::LatencyHistogram;
 use params::NodeParams;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -215,30 +219,38 @@ impl Stats {
 /// Where the model comes from: the `robot_description` text, else the file
 /// `urdf_path` (a URDF or a YAML closure sidecar naming one, as the CLI takes), else,
 /// with `--demo`, the built-in four-bar. `None`: no source yet (the topic may bring one).
-fn load_model(p: &NodeParams, demo: bool) -> Result<Option<(Analyzer, String)>, String> {
+fn load_model(p: &NodeParams, demo: bool) -> Result<Option<(Analyzer, String)>, LoadError> {
     let (model, origin) = if !p.robot_description.is_empty() {
-        let model = axode_core::urdf::load_str(&p.robot_description, "robot_description", None)
-            .map_err(|e| e.to_string())?;
+        let model = axode_core::urdf::load_str(&p.robot_description, "robot_description", None)?;
         (model, "robot_description".to_string())
     } else if !p.urdf_path.is_empty() {
-        let model = axode_core::urdf::load_file(std::path::Path::new(&p.urdf_path))
-            .map_err(|e| format!("cannot load urdf_path: {e}"))?;
+        let model = axode_core::urdf::load_file(std::path::Path::new(&p.urdf_path)).map_err(
+            |e| match e {
+                UrdfError::Io { path, message } => LoadError::UrdfPath { path, message },
+                other => LoadError::Urdf(other),
+            },
+        )?;
         (model, p.urdf_path.clone())
     } else if demo {
-        let model = axode_core::urdf::load_str(demo::BUILTIN_URDF, "built-in four-bar", None)
-            .map_err(|e| e.to_string())?;
+        let model = axode_core::urdf::load_str(demo::BUILTIN_URDF, "built-in four-bar", None)?;
         (model, "built-in four-bar".to_string())
     } else {
         return Ok(None);
     };
-    let e = Analyzer::new(model, &p.base_frame, &p.pairs).map_err(|e| format!("{origin}: {e}"))?;
+    let e = Analyzer::new(model, &p.base_frame, &p.pairs).map_err(|source| LoadError::Setup {
+        origin: origin.clone(),
+        source,
+    })?;
     Ok(Some((e, origin)))
 }
 
 /// Builds an analyzer from URDF text (a `robot_description` message).
-pub fn load_engine(text: &str, origin: &str, p: &NodeParams) -> Result<Analyzer, String> {
-    let model = axode_core::urdf::load_str(text, origin, None).map_err(|e| e.to_string())?;
-    Analyzer::new(model, &p.base_frame, &p.pairs).map_err(|e| format!("{origin}: {e}"))
+pub fn load_engine(text: &str, origin: &str, p: &NodeParams) -> Result<Analyzer, LoadError> {
+    let model = axode_core::urdf::load_str(text, origin, None)?;
+    Analyzer::new(model, &p.base_frame, &p.pairs).map_err(|source| LoadError::Setup {
+        origin: origin.to_string(),
+        source,
+    })
 }
 
 /// Parameter requests answered per turn of the loop at most.
@@ -348,7 +360,11 @@ struct Live<'a> {
 }
 
 impl param_services::Apply for Live<'_> {
-    fn apply(&mut self, old: &NodeParams, new: &NodeParams) -> Result<(), String> {
+    fn apply(
+        &mut self,
+        old: &NodeParams,
+        new: &NodeParams,
+    ) -> Result<(), param_services::ApplyError> {
         // Everything that can fail first, changing nothing.
         let clock_changed = old.use_sim_time != new.use_sim_time;
         let clock_sub = if clock_changed && new.use_sim_time {
@@ -372,8 +388,7 @@ impl param_services::Apply for Live<'_> {
         if reselect {
             if let Some(e) = self.out.engine.as_mut() {
                 // The last fallible step; all or nothing itself.
-                e.reselect(&new.base_frame, &new.pairs)
-                    .map_err(|err| err.to_string())?;
+                e.reselect(&new.base_frame, &new.pairs)?;
             }
         }
         // From here on nothing fails.
@@ -487,7 +502,7 @@ pub struct Node {
 impl Node {
     /// Parses the parameters, loads the model, creates every DDS entity, the parameter
     /// services and the frame output, and installs the SIGINT/SIGTERM handlers.
-    pub fn start(args: args::NodeArgs) -> Result<Node, String> {
+    pub fn start(args: args::NodeArgs) -> Result<Node, NodeError> {
         let names = names::Names::new(
             args.node_name.as_deref().unwrap_or("axode"),
             args.namespace.as_deref().unwrap_or("/"),
@@ -501,15 +516,16 @@ impl Node {
 
         let stop = Arc::new(AtomicBool::new(false));
         for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
-            signal_hook::flag::register(sig, Arc::clone(&stop)).map_err(|e| e.to_string())?;
+            signal_hook::flag::register(sig, Arc::clone(&stop))
+                .map_err(|source| NodeError::SignalHandler { source })?;
         }
         // Until the loop: every thread created meanwhile keeps them blocked (see `signals`).
         let signals_blocked =
-            signals::block_stop_signals().map_err(|e| format!("cannot block signals: {e}"))?;
+            signals::block_stop_signals().map_err(|source| NodeError::BlockSignals { source })?;
 
         let loaded = load_model(&p, args.demo)?;
         if args.demo && loaded.is_none() {
-            return Err("--demo needs a model".into());
+            return Err(NodeError::DemoWithoutModel);
         }
         // Before the DDS participant, the spinner and the logger: their threads inherit these.
         set_scheduling(&p);

@@ -30,10 +30,18 @@ pub fn parse_level(text: &str) -> Option<Level> {
     }
 }
 
+/// A `--log-level` value whose level is none of ROS 2's.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("--log-level `{rule}`: the level must be debug, info, warn, error or fatal")]
+pub struct LogLevelError {
+    /// The `--log-level` value (`LEVEL` or `NAME:=LEVEL`).
+    pub rule: String,
+}
+
 /// The level for this node from the `--log-level` values (in order; `NAME:=LEVEL` applies
 /// when NAME is this node's logger name or its last part), else `RUST_LOG` if it is a bare
 /// level, else info. An unknown level is an error naming it.
-pub fn level_for(logger: &str, log_levels: &[String]) -> Result<Level, String> {
+pub fn level_for(logger: &str, log_levels: &[String]) -> Result<Level, LogLevelError> {
     let mut level = std::env::var("RUST_LOG")
         .ok()
         .and_then(|v| parse_level(v.trim()))
@@ -44,9 +52,7 @@ pub fn level_for(logger: &str, log_levels: &[String]) -> Result<Level, String> {
             Some((n, v)) => (Some(n), v),
             None => (None, rule.as_str()),
         };
-        let l = parse_level(value).ok_or_else(|| {
-            format!("--log-level `{rule}`: the level must be debug, info, warn, error or fatal")
-        })?;
+        let l = parse_level(value).ok_or_else(|| LogLevelError { rule: rule.clone() })?;
         if name.map_or(true, |n| n == logger || n == short) {
             level = l;
         }
@@ -127,6 +133,6 @@ mod tests {
         assert_eq!(l(&["robot1.isa:=debug"]).unwrap(), Level::DEBUG);
         assert_eq!(l(&["rviz2:=debug", "fatal"]).unwrap(), Level::ERROR);
         let err = l(&["loud"]).unwrap_err();
-        assert!(err.contains("`loud`"), "{err}");
+        assert!(err.to_string().contains("`loud`"), "{err}");
     }
 }

@@ -23,11 +23,38 @@ pub fn valid_token(s: &str) -> bool {
 
 pub use axode_msg::name_token as token;
 
+/// Errors of ROS 2 names.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum NamesError {
+    /// The node name is not a valid token.
+    #[error("invalid node name `{node}`")]
+    NodeName {
+        /// The node name given.
+        node: String,
+    },
+    /// A part of the namespace is not a valid token.
+    #[error("invalid namespace `{namespace}`")]
+    Namespace {
+        /// The namespace given.
+        namespace: String,
+    },
+    /// The resolved (and remapped) topic name is not valid.
+    #[error("invalid topic name `{resolved}` (from `{name}`)")]
+    TopicName {
+        /// The name after expansion and remapping.
+        resolved: String,
+        /// The name asked for.
+        name: String,
+    },
+}
+
 impl Names {
     /// Checks the node name and namespace.
-    pub fn new(node: &str, namespace: &str, remaps: Vec<Remap>) -> Result<Names, String> {
+    pub fn new(node: &str, namespace: &str, remaps: Vec<Remap>) -> Result<Names, NamesError> {
         if !valid_token(node) {
-            return Err(format!("invalid node name `{node}`"));
+            return Err(NamesError::NodeName {
+                node: node.to_string(),
+            });
         }
         let ns = if namespace.starts_with('/') {
             namespace.to_string()
@@ -37,7 +64,9 @@ impl Names {
         let ns = ns.trim_end_matches('/');
         let ns = if ns.is_empty() { "/" } else { ns };
         if ns != "/" && !ns[1..].split('/').all(valid_token) {
-            return Err(format!("invalid namespace `{namespace}`"));
+            return Err(NamesError::Namespace {
+                namespace: namespace.to_string(),
+            });
         }
         Ok(Names {
             node: node.to_string(),
@@ -70,7 +99,7 @@ impl Names {
     }
 
     /// The full topic name of `name` after remapping; errors on invalid names.
-    pub fn resolve(&self, name: &str) -> Result<String, String> {
+    pub fn resolve(&self, name: &str) -> Result<String, NamesError> {
         let full = self.expand(name);
         let mut out = full.clone();
         for r in &self.remaps {
@@ -83,7 +112,10 @@ impl Names {
             }
         }
         if out.len() < 2 || !out[1..].split('/').all(valid_token) {
-            return Err(format!("invalid topic name `{out}` (from `{name}`)"));
+            return Err(NamesError::TopicName {
+                resolved: out,
+                name: name.to_string(),
+            });
         }
         Ok(out)
     }

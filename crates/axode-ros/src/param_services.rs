@@ -41,9 +41,13 @@
 //! JointState path; ros2-client's own parameter servers (Spinner, async, Enhanced
 //! mapping only) are not used.
 
+use super::demo::DemoError;
+use super::error::LoadError;
 use super::names::Names;
-use super::param_table::checked;
-use super::params::{NodeParams, ParamValue, Params};
+use super::param_table::{checked, ParamError};
+use super::params::{NodeParams, ParamValue, Params, SettingsError};
+use super::publish::{err, DdsError};
+use axode_core::analyzer::SetupError;
 use ros2_client::dds::rustdds::mio1::{Interest, Registry, Token};
 use ros2_client::parameters::{raw, ParameterValue as RosValue};
 use ros2_client::qos::{Durability, History, QosProfile, Reliability, WhenFull};
@@ -171,7 +175,7 @@ pub fn show(v: &ParamValue) -> String {
 /// and must leave the node as it was; `Ok` means the node now runs with `new`.
 pub trait Apply {
     /// From `old` to `new` (only the runtime parameters differ).
-    fn apply(&mut self, old: &NodeParams, new: &NodeParams) -> Result<(), String>;
+    fn apply(&mut self, old: &NodeParams, new: &NodeParams) -> Result<(), ApplyError>;
 
     /// The node's ROS time, which stamps the parameter events (the system clock unless
     /// the node follows `/clock`).
@@ -180,12 +184,64 @@ pub trait Apply {
     }
 }
 
+/// Why the running node cannot apply a set ([`Apply::apply`]; the text is the reason of
+/// the refusal).
+#[derive(Debug, thiserror::Error)]
+pub enum ApplyError {
+    /// The `/clock` reader for `use_sim_time`.
+    #[error(transparent)]
+    Clock(#[from] DdsError),
+    /// The new model (`robot_description`, `urdf_path`).
+    #[error(transparent)]
+    Model(#[from] LoadError),
+    /// The demo's joint on the new model.
+    #[error(transparent)]
+    Demo(#[from] DemoError),
+    /// `base_frame` or `pairs` on the running model.
+    #[error(transparent)]
+    Reselect(#[from] SetupError),
+}
+
+/// Why a set of parameters is refused (the text is the `reason` of the refusal).
+#[derive(Debug, thiserror::Error)]
+pub enum SetError {
+    /// A name the node does not declare.
+    #[error("parameter `{name}` is not declared (this node does not allow undeclared parameters)")]
+    NotDeclared {
+        /// The parameter.
+        name: String,
+    },
+    /// A set to `NOT_SET` (an undeclare).
+    #[error("parameter `{name}` cannot be undeclared (it is statically declared)")]
+    CannotUndeclare {
+        /// The parameter.
+        name: String,
+    },
+    /// A parameter read at start-up only.
+    #[error(
+        "read-only: parameter `{name}` is read at start-up only (restart the node to change it)"
+    )]
+    ReadOnly {
+        /// The parameter.
+        name: String,
+    },
+    /// A value the table refuses (type or range).
+    #[error(transparent)]
+    Param(#[from] ParamError),
+    /// Settings that are invalid as a whole (`pairs` syntax, ...).
+    #[error(transparent)]
+    Settings(#[from] SettingsError),
+    /// The running node cannot apply the set.
+    #[error(transparent)]
+    Apply(#[from] ApplyError),
+}
+
 /// Accepts everything (a node without a model to check against).
 #[derive(Debug, Default)]
 pub struct AcceptAll;
 
 impl Apply for AcceptAll {
-    fn apply(&mut self, _old: &NodeParams, _new: &NodeParams) -> Result<(), String> {
+    fn apply(&mut self, _old: &NodeParams, _new: &NodeParams) -> Result<(), ApplyError> {
         Ok(())
     }
 }
@@ -215,7 +271,7 @@ impl Prepared {
 impl ParamStore {
     /// The declared parameters with their resolved values (defaults, params files,
     /// `-p`); names the node does not declare are left out.
-    pub fn new(resolved: &Params) -> Result<ParamStore, String> {
+    pub fn new(resolved: &Params) -> Result<ParamStore, SettingsError> {
         // The table's checks, the same as on a set.
         let values = checked(resolved)?;
         let node = NodeParams::from_params(&values)?;
@@ -334,29 +390,29 @@ impl ParamStore {
 
     /// Checks a set of parameters (all of them, as one): declared, not read-only, of
     /// the right type, and the resulting settings valid by the start-up rules.
-    pub fn prepare(&self, params: &[raw::Parameter]) -> Result<Prepared, String> {
+    pub fn prepare(&self, params: &[raw::Parameter]) -> Result<Prepared, SetError> {
         let mut values = self.values.clone();
         let mut set: Vec<(String, ParamValue)> = Vec::new();
         for p in params {
             let name = p.name.as_str();
             let Some(s) = spec_of(name) else {
-                return Err(format!(
-                    "parameter `{name}` is not declared (this node does not allow undeclared parameters)"
-                ));
+                return Err(SetError::NotDeclared {
+                    name: name.to_string(),
+                });
             };
             let v = match from_raw(&p.value) {
                 Ok(Some(v)) => v,
                 Ok(None) => {
-                    return Err(format!(
-                        "parameter `{name}` cannot be undeclared (it is statically declared)"
-                    ))
+                    return Err(SetError::CannotUndeclare {
+                        name: name.to_string(),
+                    })
                 }
-                Err(t) => return Err(s.type_error(t)),
+                Err(t) => return Err(s.type_error(t).into()),
             };
             if !s.runtime {
-                return Err(format!(
-                    "read-only: parameter `{name}` is read at start-up only (restart the node to change it)"
-                ));
+                return Err(SetError::ReadOnly {
+                    name: name.to_string(),
+                });
             }
             // Type and range, as at start-up.
             let v = s.check(&v)?;
@@ -383,7 +439,7 @@ impl ParamStore {
         &mut self,
         params: &[raw::Parameter],
         apply: &mut dyn Apply,
-    ) -> Result<Vec<raw::Parameter>, String> {
+    ) -> Result<Vec<raw::Parameter>, SetError> {
         let prep = self.prepare(params)?;
         apply.apply(&self.node, &prep.node)?;
         Ok(self.commit(prep))
@@ -417,17 +473,13 @@ pub struct ParamServers {
     events: Publisher<raw::ParameterEvent>,
 }
 
-fn err<E: std::fmt::Debug>(what: &str) -> impl FnOnce(E) -> String + '_ {
-    move |e| format!("{what}: {e:?}")
-}
-
 fn server<Req: Message + Clone + 'static, Resp: Message + 'static>(
     node: &mut Node,
     names: &Names,
     mapping: ServiceMapping,
     service: &str,
     type_name: &str,
-) -> Result<Server<Req, Resp>, String> {
+) -> Result<Server<Req, Resp>, DdsError> {
     let full = names.resolve(&format!("~/{service}"))?;
     let name = Name::parse(&full).map_err(err("service name"))?;
     node.create_server(
@@ -437,7 +489,10 @@ fn server<Req: Message + Clone + 'static, Resp: Message + 'static>(
         service_qos(),
         service_qos(),
     )
-    .map_err(|e| format!("cannot create the service {full}: {e:?}"))
+    .map_err(|e| DdsError::Service {
+        detail: format!("{e:?}"),
+        service: full,
+    })
 }
 
 /// The six services, in [`ParamServers::register`]'s token order.
@@ -458,7 +513,7 @@ impl ParamServers {
         events_topic: &ros2_client::dds::rustdds::Topic,
         names: &Names,
         mapping: ServiceMapping,
-    ) -> Result<ParamServers, String> {
+    ) -> Result<ParamServers, DdsError> {
         Ok(ParamServers {
             fq_name: names.fully_qualified(),
             mapping,
@@ -481,11 +536,11 @@ impl ParamServers {
 
     /// Registers the request readers with a mio registry (tokens `first..first+6`), so
     /// that a request wakes the node's loop.
-    pub fn register(&mut self, registry: &Registry, first: usize) -> Result<(), String> {
+    pub fn register(&mut self, registry: &Registry, first: usize) -> Result<(), DdsError> {
         let r = |s: &mut dyn ros2_client::dds::rustdds::mio1::event::Source, k: usize| {
             registry
                 .register(s, Token(first + k), Interest::READABLE)
-                .map_err(|e| e.to_string())
+                .map_err(DdsError::from)
         };
         r(&mut self.get, 0)?;
         r(&mut self.types, 1)?;
@@ -547,7 +602,7 @@ impl ParamServers {
             }
             Err(reason) => {
                 crate::node_warn!("refused to set {what}: {reason}");
-                refused(reason)
+                refused(reason.to_string())
             }
         }
     }
@@ -771,7 +826,10 @@ mod tests {
         assert_eq!(d[1].r#type, 0);
         // The start-up rules and their messages still apply.
         let bad = resolved(&[("max_rate", "-1")]);
-        assert!(ParamStore::new(&bad).unwrap_err().contains("max_rate"));
+        assert!(ParamStore::new(&bad)
+            .unwrap_err()
+            .to_string()
+            .contains("max_rate"));
     }
 
     #[test]
@@ -858,7 +916,8 @@ mod tests {
         for (p, want) in cases {
             let err = store
                 .set_atomically(std::slice::from_ref(&p), &mut AcceptAll)
-                .unwrap_err();
+                .unwrap_err()
+                .to_string();
             assert!(err.contains(want), "{}: {err:?} lacks {want:?}", p.name);
             assert!(!err.is_empty());
             assert_eq!(store.values, before.values);
@@ -913,11 +972,12 @@ mod tests {
         ] {
             let mut p = defaults();
             p.set(name, v.clone());
-            let at_start = ParamStore::new(&p).unwrap_err();
+            let at_start = ParamStore::new(&p).unwrap_err().to_string();
             let on_set = store
                 .clone()
                 .set_atomically(&[raw_parameter(name, &v)], &mut AcceptAll)
-                .unwrap_err();
+                .unwrap_err()
+                .to_string();
             assert_eq!(at_start, on_set, "{name} = {v:?}");
         }
         for (cli, want) in [
@@ -934,7 +994,10 @@ mod tests {
                 "parameter `logger.formats` must be a string or a string array, not an integer",
             ),
         ] {
-            assert_eq!(ParamStore::new(&resolved(&[cli])).unwrap_err(), want);
+            assert_eq!(
+                ParamStore::new(&resolved(&[cli])).unwrap_err().to_string(),
+                want
+            );
         }
         let empty = ParamStore::new(&resolved(&[("pairs", "[]")])).unwrap();
         assert_eq!(empty.node_params().pairs, PairSelection::Explicit(vec![]));
@@ -953,7 +1016,8 @@ mod tests {
                 ],
                 &mut AcceptAll,
             )
-            .unwrap_err();
+            .unwrap_err()
+            .to_string();
         assert!(err.contains("max_rate"));
         assert_eq!(store.values, before.values);
         let err = store
@@ -964,7 +1028,8 @@ mod tests {
                 ],
                 &mut AcceptAll,
             )
-            .unwrap_err();
+            .unwrap_err()
+            .to_string();
         assert!(err.starts_with("read-only"));
         assert_eq!(store.values, before.values);
         // All valid: every one applied, the last value of a repeated name wins.
@@ -987,12 +1052,10 @@ mod tests {
     struct EngineApply(Analyzer, usize);
 
     impl Apply for EngineApply {
-        fn apply(&mut self, old: &NodeParams, new: &NodeParams) -> Result<(), String> {
+        fn apply(&mut self, old: &NodeParams, new: &NodeParams) -> Result<(), ApplyError> {
             self.1 += 1;
             if old.pairs != new.pairs || old.base_frame != new.base_frame {
-                self.0
-                    .reselect(&new.base_frame, &new.pairs)
-                    .map_err(|e| e.to_string())?;
+                self.0.reselect(&new.base_frame, &new.pairs)?;
             }
             Ok(())
         }
@@ -1023,7 +1086,8 @@ mod tests {
         ] {
             let err = store
                 .set_atomically(std::slice::from_ref(&p), &mut live)
-                .unwrap_err();
+                .unwrap_err()
+                .to_string();
             assert!(err.contains(want), "{err}");
             assert_eq!(store.values, before.values);
             assert_eq!(live.0.pairs().len(), all);
@@ -1038,7 +1102,8 @@ mod tests {
                 ],
                 &mut live,
             )
-            .unwrap_err();
+            .unwrap_err()
+            .to_string();
         assert!(err.contains("ghost"));
         assert_eq!(store.node_params().max_rate, 100.0);
         store

@@ -254,6 +254,114 @@ pub const SPECS: &[Spec] = &[
         "built-in logger formats; empty = the logger_config file's"),
 ];
 
+/// A value refused by the table: not of the parameter's type, or out of its range (the
+/// same messages at start-up and on a set).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ParamError {
+    /// Not of the parameter's type.
+    #[error("parameter `{name}` must be {expected}, not {}", article(.got))]
+    WrongType {
+        /// The parameter.
+        name: String,
+        /// Its type with an article (`a double`: [`Kind::a_type`]).
+        expected: &'static str,
+        /// The type of the value (a [`ParamValue::type_name`], or `byte array`).
+        got: String,
+    },
+    /// Not finite ([`Range::Finite`]).
+    #[error("parameter `{name}` must be finite")]
+    NotFinite {
+        /// The parameter.
+        name: String,
+    },
+    /// Negative or not finite ([`Range::NonNegative`]).
+    #[error("parameter `{name}` must be >= 0, not {value}")]
+    Negative {
+        /// The parameter.
+        name: String,
+        /// The value.
+        value: f64,
+    },
+    /// Outside `[min, max]` ([`Range::Closed`]).
+    #[error("parameter `{name}` must be in [{min}, {max}], not {value}")]
+    NotInClosed {
+        /// The parameter.
+        name: String,
+        /// Smallest value.
+        min: f64,
+        /// Largest value.
+        max: f64,
+        /// The value.
+        value: f64,
+    },
+    /// Outside `(min, max]` ([`Range::OpenClosed`]).
+    #[error("parameter `{name}` must be in ({min}, {max}], not {value}")]
+    NotInOpenClosed {
+        /// The parameter.
+        name: String,
+        /// The bound above which values start.
+        min: f64,
+        /// Largest value.
+        max: f64,
+        /// The value.
+        value: f64,
+    },
+    /// An integer outside `min..=max` ([`Range::IntegerIn`]).
+    #[error("parameter `{name}` must be in {min}..={max}, not {value}")]
+    IntegerNotIn {
+        /// The parameter.
+        name: String,
+        /// Smallest value.
+        min: i64,
+        /// Largest value.
+        max: i64,
+        /// The value.
+        value: i64,
+    },
+    /// An element outside `min..end` ([`Range::EachIntegerIn`]).
+    #[error("parameter `{name}` must list {what} in {min}..{end}, not {value}")]
+    ElementNotIn {
+        /// The parameter.
+        name: String,
+        /// What the elements are (`CPU numbers`).
+        what: &'static str,
+        /// Smallest element.
+        min: i64,
+        /// One past the largest element.
+        end: i64,
+        /// The first element out of range.
+        value: i64,
+    },
+    /// None of the choices ([`Range::OneOf`]).
+    #[error("parameter `{name}` must be {}, not `{value}`", or_list(.choices))]
+    NotOneOf {
+        /// The parameter.
+        name: String,
+        /// The advertised choices.
+        choices: &'static [&'static str],
+        /// The value.
+        value: String,
+    },
+    /// An item that is none of the names ([`Range::EachOf`]).
+    #[error("parameter `{name}`: unknown {what} `{item}` ({})", .known.join(", "))]
+    UnknownItem {
+        /// The parameter.
+        name: String,
+        /// What an item is (`format`).
+        what: &'static str,
+        /// The first unknown item.
+        item: String,
+        /// The known names.
+        known: &'static [&'static str],
+    },
+    /// Not set at all.
+    #[error("parameter `{name}` is missing")]
+    Missing {
+        /// The parameter.
+        name: String,
+    },
+}
+
 /// The spec of a declared parameter.
 pub fn spec_of(name: &str) -> Option<&'static Spec> {
     SPECS.iter().find(|s| s.name == name)
@@ -299,13 +407,12 @@ impl Spec {
 
     /// `parameter `name` must be a double, not a string`: a value of type `got` (a
     /// [`ParamValue::type_name`], or `byte array`) is not one of this parameter.
-    pub fn type_error(&self, got: &str) -> String {
-        format!(
-            "parameter `{}` must be {}, not {}",
-            self.name,
-            self.kind.a_type(),
-            article(got)
-        )
+    pub fn type_error(&self, got: &str) -> ParamError {
+        ParamError::WrongType {
+            name: self.name.to_string(),
+            expected: self.kind.a_type(),
+            got: got.to_string(),
+        }
     }
 
     /// The descriptor's `additional_constraints`: the note, else the range in words.
@@ -343,37 +450,58 @@ impl Spec {
     }
 
     /// Is `v` (of this parameter's type) in the range? `Err` with the reason.
-    fn check_range(&self, v: &ParamValue) -> Result<(), String> {
-        let name = self.name;
+    fn check_range(&self, v: &ParamValue) -> Result<(), ParamError> {
+        let name = || self.name.to_string();
         let number = match v {
             ParamValue::Double(d) => Some(*d),
             _ => None,
         };
         match (self.range, number) {
             (Range::Finite, Some(x)) if !x.is_finite() => {
-                Err(format!("parameter `{name}` must be finite"))
+                Err(ParamError::NotFinite { name: name() })
             }
             (Range::NonNegative, Some(x)) if !(x.is_finite() && x >= 0.0) => {
-                Err(format!("parameter `{name}` must be >= 0, not {x}"))
+                Err(ParamError::Negative {
+                    name: name(),
+                    value: x,
+                })
             }
             (Range::Closed(a, b), Some(x)) if !(x.is_finite() && a <= x && x <= b) => {
-                Err(format!("parameter `{name}` must be in [{a}, {b}], not {x}"))
+                Err(ParamError::NotInClosed {
+                    name: name(),
+                    min: a,
+                    max: b,
+                    value: x,
+                })
             }
             (Range::OpenClosed(a, b), Some(x)) if !(x.is_finite() && a < x && x <= b) => {
-                Err(format!("parameter `{name}` must be in ({a}, {b}], not {x}"))
+                Err(ParamError::NotInOpenClosed {
+                    name: name(),
+                    min: a,
+                    max: b,
+                    value: x,
+                })
             }
             (Range::IntegerIn { min, max }, _) => match v {
-                ParamValue::Integer(i) if !(min..=max).contains(i) => Err(format!(
-                    "parameter `{name}` must be in {min}..={max}, not {i}"
-                )),
+                ParamValue::Integer(i) if !(min..=max).contains(i) => {
+                    Err(ParamError::IntegerNotIn {
+                        name: name(),
+                        min,
+                        max,
+                        value: *i,
+                    })
+                }
                 _ => Ok(()),
             },
             (Range::EachIntegerIn { min, max, what }, _) => match v {
                 ParamValue::IntegerArray(a) => match a.iter().find(|i| !(min..=max).contains(*i)) {
-                    Some(i) => Err(format!(
-                        "parameter `{name}` must list {what} in {min}..{}, not {i}",
-                        max + 1
-                    )),
+                    Some(i) => Err(ParamError::ElementNotIn {
+                        name: name(),
+                        what,
+                        min,
+                        end: max + 1,
+                        value: *i,
+                    }),
                     None => Ok(()),
                 },
                 _ => Ok(()),
@@ -382,19 +510,22 @@ impl Spec {
                 ParamValue::String(s)
                     if !names.contains(&s.as_str()) && !aliases.contains(&s.as_str()) =>
                 {
-                    Err(format!(
-                        "parameter `{name}` must be {}, not `{s}`",
-                        or_list(names)
-                    ))
+                    Err(ParamError::NotOneOf {
+                        name: name(),
+                        choices: names,
+                        value: s.clone(),
+                    })
                 }
                 _ => Ok(()),
             },
             (Range::EachOf { what, names }, _) => {
-                match items(v).iter().find(|x| !names.contains(&x.as_str())) {
-                    Some(x) => Err(format!(
-                        "parameter `{name}`: unknown {what} `{x}` ({})",
-                        names.join(", ")
-                    )),
+                match items(v).into_iter().find(|x| !names.contains(&x.as_str())) {
+                    Some(x) => Err(ParamError::UnknownItem {
+                        name: name(),
+                        what,
+                        item: x,
+                        known: names,
+                    }),
                     None => Ok(()),
                 }
             }
@@ -404,7 +535,7 @@ impl Spec {
 
     /// `v` checked against this parameter's type and range, and typed as it is stored
     /// (see [`Kind::coerce`]); `Err` with the reason, the same at start-up and on a set.
-    pub fn check(&self, v: &ParamValue) -> Result<ParamValue, String> {
+    pub fn check(&self, v: &ParamValue) -> Result<ParamValue, ParamError> {
         let typed = self
             .kind
             .coerce(v.clone())
@@ -416,12 +547,12 @@ impl Spec {
 
 /// The declared parameters of `p` (others are left out), each checked and typed as
 /// [`Spec::check`] does, in the table's order; `Err` for the first one missing or wrong.
-pub fn checked(p: &Params) -> Result<Params, String> {
+pub fn checked(p: &Params) -> Result<Params, ParamError> {
     let mut out = Params::default();
     for s in SPECS {
-        let v = p
-            .get(s.name)
-            .ok_or_else(|| format!("parameter `{}` is missing", s.name))?;
+        let v = p.get(s.name).ok_or_else(|| ParamError::Missing {
+            name: s.name.to_string(),
+        })?;
         out.set(s.name, s.check(v)?);
     }
     Ok(out)
@@ -481,7 +612,7 @@ mod tests {
         assert_eq!(c("joint_states_qos"), "sensor_data | reliable");
         assert_eq!(c("logger.formats"), "rosbag2, mcap, csv");
         assert_eq!(c("urdf_path"), "");
-        let e = |n: &str, v: ParamValue| spec_of(n).unwrap().check(&v).unwrap_err();
+        let e = |n: &str, v: ParamValue| spec_of(n).unwrap().check(&v).unwrap_err().to_string();
         use ParamValue as V;
         for (got, want) in [
             (

@@ -3,7 +3,7 @@
 //! and `*`), and the node's typed settings ([`NodeParams`]) read from them. The names,
 //! types, defaults and ranges are those of the table in [`super::param_table`].
 
-use super::param_table::{self, spec_of, SPECS};
+use super::param_table::{self, spec_of, ParamError, SPECS};
 use serde_yaml::Value;
 use std::cell::RefCell;
 use std::collections::BTreeMap;
@@ -86,6 +86,79 @@ impl ParamValue {
     }
 }
 
+/// Errors of a ROS 2 params file.
+#[derive(Debug, thiserror::Error)]
+pub enum ParamsFileError {
+    /// Not YAML.
+    #[error("bad YAML: {source}")]
+    Yaml {
+        /// The parser's error.
+        source: serde_yaml::Error,
+    },
+    /// The document is not a map.
+    #[error("a params file is a map of node names")]
+    NotAMap,
+    /// A key of the document is not a string.
+    #[error("node names must be strings")]
+    NodeNameNotString,
+    /// A matching node key without `ros__parameters`.
+    #[error("`{key}` has no ros__parameters")]
+    NoRosParameters {
+        /// The node key.
+        key: String,
+    },
+    /// A value that is no parameter value (a null, a mixed list, ...).
+    #[error("parameter `{name}`: unsupported value {value:?}")]
+    Unsupported {
+        /// The parameter.
+        name: String,
+        /// The YAML value.
+        value: Value,
+    },
+}
+
+/// Errors reading the node's settings from the parameters.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SettingsError {
+    /// A value the table refuses.
+    #[error(transparent)]
+    Param(#[from] ParamError),
+    /// A name read that the table does not declare (a bug of the reader).
+    #[error("parameter `{name}` is not in the parameter table")]
+    NotInTable {
+        /// The parameter.
+        name: String,
+    },
+    /// A `pairs` item without a `/`.
+    #[error("pair `{pair}` is not `link_a/link_b`")]
+    PairSyntax {
+        /// The item.
+        pair: String,
+    },
+    /// A `pairs` item that is not two distinct, non-empty links.
+    #[error("pair `{pair}` is not `link_a/link_b` of two links")]
+    PairLinks {
+        /// The item.
+        pair: String,
+    },
+    /// A value the table admits that the reader does not know (a bug of the reader).
+    #[error("parameter `{name}`: `{value}` is in the table but not handled")]
+    Unhandled {
+        /// The parameter.
+        name: &'static str,
+        /// The value.
+        value: String,
+    },
+    /// A checked integer that does not fit its field (a bug of the table's range).
+    #[error("parameter `{name}`: {source}")]
+    DoesNotFit {
+        /// The parameter.
+        name: &'static str,
+        /// The conversion's error.
+        source: std::num::TryFromIntError,
+    },
+}
+
 /// A set of parameters by full dotted name.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Params {
@@ -155,24 +228,32 @@ impl Params {
 
     /// Merges the `ros__parameters` of every node key of a ROS 2 params file that
     /// matches `fq_node_name`, in file order.
-    pub fn merge_params_file(&mut self, text: &str, fq_node_name: &str) -> Result<(), String> {
-        let doc: Value = serde_yaml::from_str(text).map_err(|e| format!("bad YAML: {e}"))?;
+    pub fn merge_params_file(
+        &mut self,
+        text: &str,
+        fq_node_name: &str,
+    ) -> Result<(), ParamsFileError> {
+        let doc: Value =
+            serde_yaml::from_str(text).map_err(|source| ParamsFileError::Yaml { source })?;
         let Value::Mapping(nodes) = doc else {
-            return Err("a params file is a map of node names".into());
+            return Err(ParamsFileError::NotAMap);
         };
         for (key, body) in &nodes {
-            let key = key.as_str().ok_or("node names must be strings")?;
+            let key = key.as_str().ok_or(ParamsFileError::NodeNameNotString)?;
             if !node_key_matches(key, fq_node_name) {
                 continue;
             }
             let Some(rp) = body.get("ros__parameters") else {
-                return Err(format!("`{key}` has no ros__parameters"));
+                return Err(ParamsFileError::NoRosParameters {
+                    key: key.to_string(),
+                });
             };
             let mut flat = Vec::new();
             flatten("", rp, &mut flat);
             for (name, v) in flat {
-                let pv = ParamValue::from_yaml(&v)
-                    .ok_or_else(|| format!("parameter `{name}`: unsupported value {v:?}"))?;
+                let Some(pv) = ParamValue::from_yaml(&v) else {
+                    return Err(ParamsFileError::Unsupported { name, value: v });
+                };
                 self.values.insert(name, pv);
             }
         }
@@ -302,50 +383,59 @@ impl Reader {
         }
     }
 
-    fn get(&self, name: &str) -> Result<&ParamValue, String> {
-        let s = spec_of(name)
-            .ok_or_else(|| format!("parameter `{name}` is not in the parameter table"))?;
+    fn get(&self, name: &str) -> Result<&ParamValue, SettingsError> {
+        let s = spec_of(name).ok_or_else(|| SettingsError::NotInTable {
+            name: name.to_string(),
+        })?;
         self.read.borrow_mut().push(s.name);
-        self.values
-            .get(name)
-            .ok_or_else(|| format!("parameter `{name}` is missing"))
+        self.values.get(name).ok_or_else(|| {
+            ParamError::Missing {
+                name: name.to_string(),
+            }
+            .into()
+        })
     }
 
     /// The refusal of a value that is not of the parameter's type (the checked values
     /// are: a getter that does not fit the table's type).
-    fn mismatch(name: &str, v: &ParamValue) -> String {
-        spec_of(name).map_or_else(String::new, |s| s.type_error(v.type_name()))
+    fn mismatch(name: &str, v: &ParamValue) -> SettingsError {
+        spec_of(name).map_or_else(
+            || SettingsError::NotInTable {
+                name: name.to_string(),
+            },
+            |s| s.type_error(v.type_name()).into(),
+        )
     }
 
-    fn string(&self, name: &str) -> Result<String, String> {
+    fn string(&self, name: &str) -> Result<String, SettingsError> {
         match self.get(name)? {
             ParamValue::String(s) => Ok(s.clone()),
             v => Err(Self::mismatch(name, v)),
         }
     }
 
-    fn double(&self, name: &str) -> Result<f64, String> {
+    fn double(&self, name: &str) -> Result<f64, SettingsError> {
         match self.get(name)? {
             ParamValue::Double(d) => Ok(*d),
             v => Err(Self::mismatch(name, v)),
         }
     }
 
-    fn integer(&self, name: &str) -> Result<i64, String> {
+    fn integer(&self, name: &str) -> Result<i64, SettingsError> {
         match self.get(name)? {
             ParamValue::Integer(i) => Ok(*i),
             v => Err(Self::mismatch(name, v)),
         }
     }
 
-    fn integers(&self, name: &str) -> Result<Vec<i64>, String> {
+    fn integers(&self, name: &str) -> Result<Vec<i64>, SettingsError> {
         match self.get(name)? {
             ParamValue::IntegerArray(v) => Ok(v.clone()),
             v => Err(Self::mismatch(name, v)),
         }
     }
 
-    fn bool(&self, name: &str) -> Result<bool, String> {
+    fn bool(&self, name: &str) -> Result<bool, SettingsError> {
         match self.get(name)? {
             ParamValue::Bool(b) => Ok(*b),
             v => Err(Self::mismatch(name, v)),
@@ -353,19 +443,23 @@ impl Reader {
     }
 
     /// A list parameter's items (a list, or a comma-separated string).
-    fn items(&self, name: &str) -> Result<Vec<String>, String> {
+    fn items(&self, name: &str) -> Result<Vec<String>, SettingsError> {
         self.get(name).map(param_table::items)
     }
 }
 
-fn parse_pair(s: &str) -> Result<(String, String), String> {
+fn parse_pair(s: &str) -> Result<(String, String), SettingsError> {
     let (a, b) = s
         .trim()
         .split_once('/')
-        .ok_or_else(|| format!("pair `{s}` is not `link_a/link_b`"))?;
+        .ok_or_else(|| SettingsError::PairSyntax {
+            pair: s.to_string(),
+        })?;
     let (a, b) = (a.trim(), b.trim());
     if a.is_empty() || b.is_empty() || b.contains('/') || a == b {
-        return Err(format!("pair `{s}` is not `link_a/link_b` of two links"));
+        return Err(SettingsError::PairLinks {
+            pair: s.to_string(),
+        });
     }
     Ok((a.to_string(), b.to_string()))
 }
@@ -373,11 +467,11 @@ fn parse_pair(s: &str) -> Result<(String, String), String> {
 impl NodeParams {
     /// Reads and checks the settings: every parameter of the table checked against its
     /// type and range ([`param_table::checked`]), then typed; `pairs` is parsed.
-    pub fn from_params(p: &Params) -> Result<NodeParams, String> {
+    pub fn from_params(p: &Params) -> Result<NodeParams, SettingsError> {
         Self::read(&Reader::new(param_table::checked(p)?))
     }
 
-    fn read(r: &Reader) -> Result<NodeParams, String> {
+    fn read(r: &Reader) -> Result<NodeParams, SettingsError> {
         let pairs = match r.get("pairs")? {
             ParamValue::String(s) if s == "all" => PairSelection::All,
             ParamValue::String(s) if s == "ground" => PairSelection::Ground,
@@ -396,19 +490,29 @@ impl NodeParams {
             "sensor_data" | "best_effort" => JointStatesQos::SensorData,
             "reliable" => JointStatesQos::Reliable,
             other => {
-                return Err(format!(
-                    "parameter `joint_states_qos`: `{other}` is in the table but not handled"
-                ))
+                return Err(SettingsError::Unhandled {
+                    name: "joint_states_qos",
+                    value: other.to_string(),
+                })
             }
         };
         // In range (the table's): these fit.
-        let thread_priority = u8::try_from(r.integer("thread_priority")?)
-            .map_err(|e| format!("parameter `thread_priority`: {e}"))?;
+        let thread_priority = u8::try_from(r.integer("thread_priority")?).map_err(|source| {
+            SettingsError::DoesNotFit {
+                name: "thread_priority",
+                source,
+            }
+        })?;
         let cpu_affinity = r
             .integers("cpu_affinity")?
             .into_iter()
-            .map(|c| usize::try_from(c).map_err(|e| format!("parameter `cpu_affinity`: {e}")))
-            .collect::<Result<Vec<usize>, String>>()?;
+            .map(|c| {
+                usize::try_from(c).map_err(|source| SettingsError::DoesNotFit {
+                    name: "cpu_affinity",
+                    source,
+                })
+            })
+            .collect::<Result<Vec<usize>, SettingsError>>()?;
         Ok(NodeParams {
             robot_description: r.string("robot_description")?,
             urdf_path: r.string("urdf_path")?,
@@ -530,14 +634,19 @@ mod tests {
         p.set("max_rate", ParamValue::String("fast".into()));
         assert!(NodeParams::from_params(&p)
             .unwrap_err()
+            .to_string()
             .contains("max_rate"));
         let mut p = defaults();
         p.set("pairs", ParamValue::String("a-b".into()));
-        assert!(NodeParams::from_params(&p).unwrap_err().contains("a-b"));
+        assert!(NodeParams::from_params(&p)
+            .unwrap_err()
+            .to_string()
+            .contains("a-b"));
         let mut p = defaults();
         p.set("joint_states_qos", ParamValue::String("fast".into()));
         assert!(NodeParams::from_params(&p)
             .unwrap_err()
+            .to_string()
             .contains("joint_states_qos"));
         assert!(Params::default()
             .merge_params_file("axode: {x: 1}", "/axode")
@@ -564,6 +673,7 @@ mod tests {
             match (NodeParams::from_params(&p), ok) {
                 (Ok(np), Some(want)) => assert_eq!(np.thread_priority, want),
                 (Err(e), None) => {
+                    let e = e.to_string();
                     assert!(e.contains("thread_priority") && e.contains("0..=99"), "{e}")
                 }
                 (got, want) => panic!("{v}: {got:?}, expected {want:?}"),
@@ -571,7 +681,7 @@ mod tests {
         }
         let mut p = defaults();
         p.set("thread_priority", ParamValue::Double(50.0));
-        let e = NodeParams::from_params(&p).unwrap_err();
+        let e = NodeParams::from_params(&p).unwrap_err().to_string();
         assert!(e.contains("must be an integer"), "{e}");
     }
 
@@ -593,6 +703,7 @@ mod tests {
             match (NodeParams::from_params(&p), ok) {
                 (Ok(np), Some(want)) => assert_eq!(np.cpu_affinity, want, "{text}"),
                 (Err(e), None) => {
+                    let e = e.to_string();
                     assert!(e.contains("cpu_affinity") && e.contains("0..1024"), "{e}")
                 }
                 (got, want) => panic!("{text}: {got:?}, expected {want:?}"),
@@ -600,7 +711,7 @@ mod tests {
         }
         let mut p = defaults();
         p.set("cpu_affinity", ParamValue::Integer(1));
-        let e = NodeParams::from_params(&p).unwrap_err();
+        let e = NodeParams::from_params(&p).unwrap_err().to_string();
         assert!(e.contains("must be an integer array"), "{e}");
     }
 
@@ -613,7 +724,10 @@ mod tests {
         let mut all: Vec<&str> = SPECS.iter().map(|s| s.name).collect();
         all.sort_unstable();
         assert_eq!(read, all);
-        let e = Reader::new(defaults()).get("max_rte").unwrap_err();
+        let e = Reader::new(defaults())
+            .get("max_rte")
+            .unwrap_err()
+            .to_string();
         assert_eq!(e, "parameter `max_rte` is not in the parameter table");
     }
 

@@ -4,7 +4,7 @@
 
 use super::clock::NodeClock;
 use super::engine::Analyzer;
-use super::names::{token, Names};
+use super::names::{token, Names, NamesError};
 use super::params::NodeParams;
 use super::qos;
 use axode_msg::axode::ScrewAxisArray;
@@ -24,12 +24,59 @@ use ros2_client::{
 use std::net::{IpAddr, Ipv4Addr};
 use std::time::Duration;
 
+/// Errors creating the node's DDS entities.
+#[derive(Debug, thiserror::Error)]
+pub enum DdsError {
+    /// `ROS_DOMAIN_ID` is not a domain id.
+    #[error("ROS_DOMAIN_ID `{value}` is not a domain id (0..232)")]
+    DomainId {
+        /// The variable's value.
+        value: String,
+    },
+    /// A ros2-client or RustDDS call failed.
+    #[error("{what}: {detail}")]
+    Call {
+        /// What was being done (`cannot create the node`).
+        what: &'static str,
+        /// The library's error, as its `Debug` shows it.
+        detail: String,
+    },
+    /// A parameter service could not be created.
+    #[error("cannot create the service {service}: {detail}")]
+    Service {
+        /// The service's full name.
+        service: String,
+        /// The library's error, as its `Debug` shows it.
+        detail: String,
+    },
+    /// The spinner's thread could not be started.
+    #[error("cannot start the node's spinner: {source}")]
+    Spinner {
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// A topic or service name is invalid.
+    #[error(transparent)]
+    Names(#[from] NamesError),
+    /// The poll of the loop (creating it, registering a reader).
+    #[error(transparent)]
+    Poll(#[from] std::io::Error),
+}
+
+/// The [`DdsError::Call`] of a failed call doing `what`.
+pub(crate) fn err<E: std::fmt::Debug>(what: &'static str) -> impl FnOnce(E) -> DdsError {
+    move |e| DdsError::Call {
+        what,
+        detail: format!("{e:?}"),
+    }
+}
+
 fn type_name<M: RosMessage>() -> MessageTypeName {
     MessageTypeName::new(M::PACKAGE, M::NAME)
 }
 
 /// ROS_DOMAIN_ID (0 when unset; an error when not a number in 0..=232).
-pub fn domain_id() -> Result<u16, String> {
+pub fn domain_id() -> Result<u16, DdsError> {
     match std::env::var("ROS_DOMAIN_ID") {
         Err(_) => Ok(0),
         Ok(s) if s.trim().is_empty() => Ok(0),
@@ -38,7 +85,7 @@ pub fn domain_id() -> Result<u16, String> {
             .parse::<u16>()
             .ok()
             .filter(|d| *d <= 232)
-            .ok_or_else(|| format!("ROS_DOMAIN_ID `{s}` is not a domain id (0..232)")),
+            .ok_or_else(|| DdsError::DomainId { value: s.clone() }),
     }
 }
 
@@ -61,7 +108,7 @@ pub fn localhost_only(default: bool) -> bool {
 }
 
 /// A ros2-client context honouring ROS_DOMAIN_ID and the localhost variables.
-pub fn context(localhost_default: bool) -> Result<(Context, u16, bool), String> {
+pub fn context(localhost_default: bool) -> Result<(Context, u16, bool), DdsError> {
     let domain = domain_id()?;
     let local = localhost_only(localhost_default);
     let mut b = DomainParticipantBuilder::new(domain);
@@ -70,9 +117,9 @@ pub fn context(localhost_default: bool) -> Result<(Context, u16, bool), String> 
     }
     let dp = b
         .build()
-        .map_err(|e| format!("cannot create the DDS participant: {e:?}"))?;
-    let ctx = Context::from_domain_participant(dp)
-        .map_err(|e| format!("cannot create the ROS 2 context: {e:?}"))?;
+        .map_err(err("cannot create the DDS participant"))?;
+    let ctx =
+        Context::from_domain_participant(dp).map_err(err("cannot create the ROS 2 context"))?;
     Ok((ctx, domain, local))
 }
 
@@ -118,7 +165,7 @@ pub struct Dds {
 }
 
 /// The reader of `/clock` (remappable, `-r /clock:=...`), with rclcpp's clock QoS.
-fn clock_subscription(node: &mut Node, names: &Names) -> Result<Subscription<Clock>, String> {
+fn clock_subscription(node: &mut Node, names: &Names) -> Result<Subscription<Clock>, DdsError> {
     let full = names.resolve("/clock")?;
     let n = Name::parse(&full).map_err(err("topic name"))?;
     let q = qos::clock();
@@ -127,10 +174,6 @@ fn clock_subscription(node: &mut Node, names: &Names) -> Result<Subscription<Clo
         .map_err(err("cannot create the /clock topic"))?;
     node.create_subscription::<Clock>(&t, Some(q))
         .map_err(err("cannot subscribe to /clock"))
-}
-
-fn err<E: std::fmt::Debug>(what: &str) -> impl FnOnce(E) -> String + '_ {
-    move |e| format!("{what}: {e:?}")
 }
 
 impl Drop for Dds {
@@ -161,7 +204,7 @@ impl Dds {
     }
 
     /// Creates the node, the subscriptions and the fixed publishers.
-    pub fn new(names: &Names, p: &NodeParams, demo: bool) -> Result<Dds, String> {
+    pub fn new(names: &Names, p: &NodeParams, demo: bool) -> Result<Dds, DdsError> {
         let (ctx, domain_id, localhost_only) = context(demo)?;
         let node_name = NodeName::new(&names.namespace, &names.node).map_err(err("node name"))?;
         let mut node = ctx
@@ -183,7 +226,7 @@ impl Dds {
                     crate::node_warn!("the node's spinner stopped: {e:?}");
                 }
             })
-            .map_err(|e| format!("cannot start the node's spinner: {e}"))?;
+            .map_err(|source| DdsError::Spinner { source })?;
         let topic = |node: &mut Node, name: &str, ty: MessageTypeName, q: &QosProfile| {
             let full = names.resolve(name)?;
             let n = Name::parse(&full).map_err(err("topic name"))?;
@@ -201,10 +244,9 @@ impl Dds {
         let mut js_sub = node
             .create_subscription::<JointState>(&js_topic, Some(js_qos))
             .map_err(err("cannot subscribe to joint_states"))?;
-        let poll = Poll::new().map_err(|e| e.to_string())?;
+        let poll = Poll::new()?;
         poll.registry()
-            .register(&mut js_sub, JS, Interest::READABLE)
-            .map_err(|e| e.to_string())?;
+            .register(&mut js_sub, JS, Interest::READABLE)?;
         let desc_sub = if p.robot_description_topic.is_empty() {
             None
         } else {
@@ -218,9 +260,7 @@ impl Dds {
             let mut s = node
                 .create_subscription::<RosString>(&t, Some(q))
                 .map_err(err("cannot subscribe to robot_description"))?;
-            poll.registry()
-                .register(&mut s, DESC, Interest::READABLE)
-                .map_err(|e| e.to_string())?;
+            poll.registry().register(&mut s, DESC, Interest::READABLE)?;
             Some(s)
         };
         let out = qos::output();
@@ -274,7 +314,7 @@ impl Dds {
 
     /// A `/clock` reader for `use_sim_time` (not yet the clock's source: see
     /// [`Dds::set_clock_source`]).
-    pub fn clock_subscription(&mut self, names: &Names) -> Result<Subscription<Clock>, String> {
+    pub fn clock_subscription(&mut self, names: &Names) -> Result<Subscription<Clock>, DdsError> {
         clock_subscription(self.node_mut(), names)
     }
 
@@ -285,7 +325,7 @@ impl Dds {
     }
 
     /// Creates one TwistStamped publisher per selected pair, `~/twist/<a>/<b>`.
-    pub fn set_pairs(&mut self, names: &Names, e: &Analyzer) -> Result<(), String> {
+    pub fn set_pairs(&mut self, names: &Names, e: &Analyzer) -> Result<(), DdsError> {
         self.twists.clear();
         let out = qos::output();
         for p in e.pairs() {
@@ -310,7 +350,7 @@ impl Dds {
         &mut self,
         names: &Names,
         mapping: ros2_client::ServiceMapping,
-    ) -> Result<super::param_services::ParamServers, String> {
+    ) -> Result<super::param_services::ParamServers, DdsError> {
         let topic = self._ctx.get_parameter_events_topic();
         let mut s =
             super::param_services::ParamServers::new(self.node_mut(), &topic, names, mapping)?;
