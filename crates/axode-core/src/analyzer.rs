@@ -623,9 +623,7 @@ impl Analyzer {
         let t = self.t_base_root();
         let mech = self.model.mechanism();
         let table = axis_table(mech, &self.ws);
-        // Zero is judged on the same scale as the table, moved to the base frame.
-        let mut scale = *self.ws.motion_scale();
-        scale.centre = t.transform_point(&scale.centre.into()).coords;
+        let scale = self.base_scale(&t);
         let snap = &mut self.snapshot;
         snap.mobility = c.mobility;
         snap.unit_rate = c.unit_rate;
@@ -669,6 +667,28 @@ impl Analyzer {
     /// The transform from the URDF root frame to the base frame.
     pub fn t_base_root(&self) -> Iso3 {
         self.solver.poses()[self.base_link].inverse()
+    }
+
+    /// The scale zero is judged on: the table's, moved to the frame `t` maps to.
+    fn base_scale(&self, t: &Iso3) -> MotionScale {
+        let mut scale = *self.ws.motion_scale();
+        scale.centre = t.transform_point(&scale.centre.into()).coords;
+        scale
+    }
+
+    /// Every link pair of the last computed instant, in table order ((0,1), (0,2), ...,
+    /// (1,2), ...: `a < b`), in the base frame: computed exactly as the snapshot's pairs
+    /// are (a selected pair `(a, b)` with `a < b` is bit for bit its [`PairSnapshot::axis`]).
+    /// Empty before the first computation. No allocation.
+    pub fn pairs_in_base(&self) -> impl Iterator<Item = PairAxis> + '_ {
+        self.table().into_iter().flat_map(move |table| {
+            let t = self.t_base_root();
+            let scale = self.base_scale(&t);
+            table
+                .pairs()
+                .iter()
+                .map(move |p| pair_in_frame(&table, p.a, p.b, &t, &scale))
+        })
     }
 
     /// Origin of (the URDF link of) Mechanism link `l`, in the base frame.
@@ -743,8 +763,9 @@ fn pair_in_frame(
     }
 }
 
-/// Is every finite axis of the table parallel and pitch-free (a planar instant)?
-fn planar(table: &AxisTable<'_>, length: Real) -> bool {
+/// Is every finite axis of the table parallel and pitch-free (a planar instant,
+/// `Snapshot::planar`)? `length` is the mechanism's size, the scale of a zero pitch.
+pub fn planar(table: &AxisTable<'_>, length: Real) -> bool {
     let mut first: Option<Vec3> = None;
     for p in table.pairs() {
         if let Some(Isa::Screw {
