@@ -2,7 +2,7 @@
 //! and other local subscribers (issue 6).
 //!
 //! An [`AxisFrame`] is `#[repr(C)]`, holds no pointer and no heap data, and has a fixed
-//! size ([`AxisFrame::SIZE`], about 11 KiB), so iceoryx2 can hand it to any number of
+//! size ([`AxisFrame::SIZE`], 11008 bytes), so iceoryx2 can hand it to any number of
 //! subscribers without copying (with the `ipc` feature it derives iceoryx2's
 //! `ZeroCopySend`). It carries:
 //! - a sequence number (set by the publisher, consecutive from 0: gaps mean loss),
@@ -11,10 +11,16 @@
 //!   ([`mechanism_hash`]), and the link names and base frame id, so that a subscriber
 //!   that joins late needs nothing else to name the pairs,
 //! - the joint positions and rates (one per freedom, at most [`MAX_FREEDOMS`]),
-//! - the ISA of every link pair (at most [`MAX_PAIRS`], i.e. [`MAX_LINKS`] links).
+//! - the ISA of every link pair (at most [`MAX_PAIRS`], i.e. [`MAX_LINKS`] links),
+//! - what the node's markers need besides (layout v2): the origin of every link in the
+//!   base frame, the mechanism's size and whether the instant is planar.
 //!
 //! A [`FrameModel`] is built once per mechanism (it checks the limits and packs the
-//! names); [`fill_frame`] then writes one instant into a frame without allocating.
+//! names); [`fill_frame_from`] (the node) or [`fill_frame`] then writes one instant into
+//! a frame without allocating. A subscriber reads it back as the node's own
+//! [`Snapshot`] ([`AxisFrame::snapshot_into`]), so that every message made from a frame
+//! is made by the node's converters ([`ScrewAxis::set_pair`],
+//! [`crate::markers::MarkerBuilder`]).
 //!
 //! ```
 //! use axode_msg::frame::{fill_frame, AxisFrame, FrameModel, FrameStamp, MOTION_SCREW};
@@ -45,10 +51,12 @@
 use iceoryx2::prelude::ZeroCopySend;
 
 use crate::axode::ScrewAxis;
-use axode_core::analyzer::{transform_isa, Analyzer};
-use axode_core::axis_table::axis_table;
+use axode_core::analyzer::{Analyzer, PairSnapshot, SelectedPair, Snapshot};
+use axode_core::axis_table::{axis_table, PairAxis};
 use axode_core::isa::Isa;
-use axode_core::mechanism::Mechanism;
+use axode_core::kennedy::AxisClass;
+use axode_core::math::{vec3, Vec3};
+use axode_core::mechanism::{LinkId, Mechanism};
 use axode_core::screw::Twist;
 use axode_core::workspace::Workspace;
 
@@ -64,9 +72,10 @@ pub const NAMES_BYTES: usize = 1024;
 pub const FRAME_ID_BYTES: usize = 64;
 /// Bytes for the mechanism name (NUL-padded; longer names are cut at a character boundary).
 pub const MECHANISM_NAME_BYTES: usize = 64;
-/// Layout version; part of the iceoryx2 type name, so a subscriber built with another
-/// layout cannot open the service.
-pub const FRAME_VERSION: u32 = 1;
+/// Layout version; part of the iceoryx2 type name (`axode::frame::AxisFrame/v<N>`), so a
+/// subscriber built with another layout cannot open the service. v2 added `planar`,
+/// `length` and `link_origins`.
+pub const FRAME_VERSION: u32 = 2;
 
 // The codes are those of `axode_msgs/msg/ScrewAxis` (src/msg/axode.rs).
 /// `PairRecord::motion`: screw motion (rotation when the pitch is 0) about a finite axis.
@@ -153,12 +162,77 @@ impl PairRecord {
     /// The twist `[w; v_O]` of b relative to a that this record describes
     /// (exact up to rounding: `rate * [d; r x d + h d]`, `rate * [0; d]`, or zero).
     pub fn twist(&self) -> Twist {
-        let v3 = |a: [f64; 3]| axode_core::math::vec3(a[0], a[1], a[2]);
         let d = v3(self.direction);
         match self.motion {
             MOTION_SCREW => Twist::new(d, v3(self.point).cross(&d) + d * self.pitch) * self.rate,
             MOTION_TRANSLATION => Twist::new(axode_core::math::Vec3::zeros(), d * self.rate),
             _ => Twist::ZERO,
+        }
+    }
+
+    /// The ISA this record describes, from its fields unchanged: `Screw` (direction, point,
+    /// pitch, rate), `Translation` (direction, speed = rate) or `Rest`.
+    pub fn isa(&self) -> Isa {
+        match self.motion {
+            MOTION_SCREW => Isa::Screw {
+                direction: v3(self.direction),
+                point: v3(self.point),
+                pitch: self.pitch,
+                rate: self.rate,
+            },
+            MOTION_TRANSLATION => Isa::Translation {
+                direction: v3(self.direction),
+                speed: self.rate,
+            },
+            _ => Isa::Rest,
+        }
+    }
+
+    /// The joint's own axis that a pair at rest carries ([`PAIR_FLAG_JOINT_AXIS`]), at
+    /// unit rate as `PairAxis::primary` has it; `None` otherwise (a moving pair's record
+    /// holds its ISA only, which is its axis).
+    pub fn joint_axis(&self) -> Option<Isa> {
+        if self.motion != MOTION_REST || self.flags & PAIR_FLAG_JOINT_AXIS == 0 {
+            return None;
+        }
+        Some(if self.pitch.is_finite() {
+            Isa::Screw {
+                direction: v3(self.direction),
+                point: v3(self.point),
+                pitch: self.pitch,
+                rate: 1.0,
+            }
+        } else {
+            Isa::Translation {
+                direction: v3(self.direction),
+                speed: 1.0,
+            }
+        })
+    }
+
+    /// The class of the geometric engine that `class` codes (an unknown code is
+    /// `Unresolved`, the code of [`CLASS_SECONDARY`]).
+    pub fn axis_class(&self) -> AxisClass {
+        match self.class {
+            CLASS_PRIMARY => AxisClass::Primary,
+            CLASS_DIRECT => AxisClass::Direct,
+            CLASS_INDETERMINATE => AxisClass::Indeterminate,
+            _ => AxisClass::Unresolved,
+        }
+    }
+
+    /// The record as the node's [`PairAxis`] (what `ScrewAxis::set_motion` and the
+    /// markers read): links `a`, `b`, [`PairRecord::twist`], [`PairRecord::isa`] and
+    /// [`PairRecord::joint_axis`] as `primary`. Its axis ([`PairAxis::axis`]), motion and
+    /// rate are those the record was written from, bit for bit; the twist is rebuilt from
+    /// them (exact up to rounding); `primary` is known only for a pair at rest.
+    pub fn pair_axis(&self) -> PairAxis {
+        PairAxis {
+            a: LinkId(self.a as usize),
+            b: LinkId(self.b as usize),
+            twist: self.twist(),
+            isa: self.isa(),
+            primary: self.joint_axis(),
         }
     }
 
@@ -220,7 +294,7 @@ impl PairRecord {
 /// One update of the node, fixed size (see the module documentation).
 #[repr(C)]
 #[cfg_attr(feature = "ipc", derive(ZeroCopySend))]
-#[cfg_attr(feature = "ipc", type_name("axode::frame::AxisFrame/v1"))]
+#[cfg_attr(feature = "ipc", type_name("axode::frame::AxisFrame/v2"))]
 #[derive(Clone, Copy, Debug)]
 pub struct AxisFrame {
     /// [`FRAME_VERSION`].
@@ -247,8 +321,13 @@ pub struct AxisFrame {
     pub names_len: u16,
     /// Mobility at this instant.
     pub mobility: u16,
+    /// 1 when every finite axis of the instant is parallel and pitch-free
+    /// (`Snapshot::planar`: the markers draw instant centres), else 0.
+    pub planar: u16,
     /// Padding (zero).
-    pub reserved: [u16; 2],
+    pub reserved: u16,
+    /// The mechanism's size (m), the scale of lengths (`Snapshot::length`); 0 when unknown.
+    pub length: f64,
     /// Joint positions, one per freedom (rad or m).
     pub positions: [f64; MAX_FREEDOMS],
     /// Joint rates, one per freedom (rad/s or m/s).
@@ -259,6 +338,9 @@ pub struct AxisFrame {
     pub frame_id: [u8; FRAME_ID_BYTES],
     /// The mechanism's name, NUL-padded.
     pub mechanism_name: [u8; MECHANISM_NAME_BYTES],
+    /// The origin of every link (`link_count` valid) in the base frame
+    /// (`Snapshot::link_origins`); zero when unknown (a frame of [`fill_frame`]).
+    pub link_origins: [[f64; 3]; MAX_LINKS],
     /// Pairs (0,1), (0,2), ..., (1,2), ... by link index.
     pub pairs: [PairRecord; MAX_PAIRS],
 }
@@ -282,12 +364,15 @@ impl AxisFrame {
             rate_count: 0,
             names_len: 0,
             mobility: 0,
-            reserved: [0; 2],
+            planar: 0,
+            reserved: 0,
+            length: 0.0,
             positions: [0.0; MAX_FREEDOMS],
             rates: [0.0; MAX_FREEDOMS],
             names: [0; NAMES_BYTES],
             frame_id: [0; FRAME_ID_BYTES],
             mechanism_name: [0; MECHANISM_NAME_BYTES],
+            link_origins: [[0.0; 3]; MAX_LINKS],
             pairs: [PairRecord::default(); MAX_PAIRS],
         }
     }
@@ -320,6 +405,92 @@ impl AxisFrame {
             .filter(|_| i < self.link_count as usize)
             .and_then(|s| std::str::from_utf8(s).ok())
     }
+
+    /// The origins of the valid links, in the base frame.
+    pub fn link_origins(&self) -> &[[f64; 3]] {
+        &self.link_origins[..(self.link_count as usize).min(MAX_LINKS)]
+    }
+
+    /// Writes the name of link `i` into `out` (its buffer reused): the frame's name, or
+    /// `link<i>` when the frame lacks it.
+    pub fn write_link_name(&self, i: usize, out: &mut String) {
+        match self.link_name(i) {
+            Some(n) => crate::set_str(out, n),
+            None => {
+                use std::fmt::Write;
+                out.clear();
+                let _ = write!(out, "link{i}");
+            }
+        }
+    }
+
+    /// The instant as the node's [`Snapshot`] (what its outputs are made from), refilled
+    /// in place, with the pairs `keep` keeps, in frame order: names from the frame's link
+    /// names ([`AxisFrame::write_link_name`]), classes and axes from the records
+    /// ([`PairRecord::axis_class`], [`PairRecord::pair_axis`]); and the mechanism name,
+    /// base frame, mobility, unit rate, joint positions and rates, link origins, planar
+    /// flag and length of the frame. The frame does not carry the position residual (0
+    /// here). A record naming a link the frame does not have is left out.
+    ///
+    /// For a pair `(a, b)` the node selected with `a < b`, the pair is the node's own
+    /// [`PairSnapshot`] of that instant but for the twist (rebuilt from the record, exact
+    /// up to rounding) and for `primary` of a moving pair (not carried; no output reads it).
+    pub fn snapshot_into(&self, snap: &mut Snapshot, mut keep: impl FnMut(&PairRecord) -> bool) {
+        crate::set_str(&mut snap.mechanism, self.mechanism_name());
+        crate::set_str(&mut snap.base_frame, self.frame_id());
+        snap.mobility = self.mobility as usize;
+        snap.unit_rate = self.flags & FRAME_FLAG_UNIT_RATE != 0;
+        snap.residual = 0.0;
+        snap.joint_positions.clear();
+        snap.joint_positions.extend_from_slice(self.positions());
+        snap.joint_rates.clear();
+        snap.joint_rates.extend_from_slice(self.rates());
+        snap.link_origins.clear();
+        snap.link_origins
+            .extend(self.link_origins().iter().map(|o| v3(*o)));
+        snap.planar = self.planar != 0;
+        snap.length = self.length;
+        let links = self.link_origins().len();
+        let mut n = 0;
+        for rec in self.pairs() {
+            if (rec.a as usize) >= links || (rec.b as usize) >= links || !keep(rec) {
+                continue;
+            }
+            let axis = rec.pair_axis();
+            if n == snap.pairs.len() {
+                snap.pairs.push(PairSnapshot {
+                    pair: SelectedPair {
+                        a: axis.a,
+                        b: axis.b,
+                        a_name: String::new(),
+                        b_name: String::new(),
+                    },
+                    axis,
+                    class: AxisClass::Unresolved,
+                });
+            }
+            let p = &mut snap.pairs[n];
+            p.pair.a = axis.a;
+            p.pair.b = axis.b;
+            self.write_link_name(rec.a as usize, &mut p.pair.a_name);
+            self.write_link_name(rec.b as usize, &mut p.pair.b_name);
+            p.axis = axis;
+            p.class = rec.axis_class();
+            n += 1;
+        }
+        snap.pairs.truncate(n);
+    }
+
+    /// [`AxisFrame::snapshot_into`] a new snapshot.
+    pub fn snapshot(&self, keep: impl FnMut(&PairRecord) -> bool) -> Snapshot {
+        let mut snap = Snapshot::default();
+        self.snapshot_into(&mut snap, keep);
+        snap
+    }
+}
+
+fn v3(a: [f64; 3]) -> Vec3 {
+    vec3(a[0], a[1], a[2])
 }
 
 fn nul_str(b: &[u8]) -> &str {
@@ -529,9 +700,10 @@ impl FrameModel {
 }
 
 /// Writes the last computed instant of `analyzer` into `frame` (no allocation): the stamp,
-/// the joint positions and rates of its [`Snapshot`](axode_core::analyzer::Snapshot), and
-/// the ISA of every link pair (not only the selected ones) expressed in the analyzer's
-/// base frame, with the geometric engine's class. `model` is
+/// the joint positions and rates of its [`Snapshot`], its link origins, size, planar and
+/// unit-rate flag, and the ISA of every link pair (not only the selected ones) expressed
+/// in the analyzer's base frame ([`Analyzer::pairs_in_base`]: as the snapshot's pairs),
+/// with the geometric engine's class. `model` is
 /// `FrameModel::new(analyzer.mechanism(), analyzer.base_frame())`.
 pub fn fill_frame_from(
     analyzer: &Analyzer,
@@ -556,13 +728,19 @@ pub fn fill_frame_from(
     } else {
         0
     };
-    let t = (!analyzer.base_is_root()).then(|| analyzer.t_base_root());
+    frame.planar = snap.planar as u16;
+    frame.length = snap.length;
+    for (o, s) in frame.link_origins.iter_mut().zip(&snap.link_origins) {
+        *o = [s.x, s.y, s.z];
+    }
     let n = frame.pair_count as usize;
     for (rec, p) in frame.pairs[..n].iter_mut().zip(table.pairs()) {
         rec.class = ScrewAxis::class_code(analyzer.pair_class(p.a, p.b));
-        if let Some(t) = &t {
-            let primary = p.primary.map(|i| transform_isa(&i, t));
-            rec.set(&transform_isa(&p.isa, t), primary.as_ref());
+    }
+    if !analyzer.base_is_root() {
+        // The snapshot's own conversion, so that a selected pair's record is its axis.
+        for (rec, p) in frame.pairs[..n].iter_mut().zip(analyzer.pairs_in_base()) {
+            rec.set(&p.isa, p.primary.as_ref());
         }
     }
     Ok(())
@@ -572,8 +750,10 @@ pub fn fill_frame_from(
 /// names, the positions given (one per freedom, or none), the solved rates and the axis
 /// table last computed by [`axode_core::axis_table::compute_axis_table`]. Every pair with a
 /// one-freedom joint gets [`CLASS_PRIMARY`], the others [`CLASS_SECONDARY`] (a caller
-/// with a Kennedy table may overwrite `class`). `sequence`, `publish_time_ns` and
-/// `flags` are left as they are (the publisher and the caller own them). No allocation.
+/// with a Kennedy table may overwrite `class`). The length is that of the workspace's
+/// motion scale; the link origins are zero (a workspace has no link poses).
+/// `sequence`, `publish_time_ns`, `flags` and `planar` are left as they are (the publisher
+/// and the caller own them). No allocation.
 ///
 /// Errors: a model of another mechanism, or more positions than freedoms.
 pub fn fill_frame(
@@ -610,6 +790,8 @@ pub fn fill_frame(
     frame.names_len = model.names_len as u16;
     frame.frame_id = model.frame_id;
     frame.mechanism_name = model.mechanism_name;
+    frame.length = ws.motion_scale().length;
+    frame.link_origins = [[0.0; 3]; MAX_LINKS];
     frame.position_count = positions.len() as u16;
     frame.positions[..positions.len()].copy_from_slice(positions);
     frame.positions[positions.len()..].fill(0.0);
@@ -660,8 +842,155 @@ mod tests {
         assert_eq!(std::mem::size_of::<PairRecord>(), 72);
         assert_eq!(std::mem::align_of::<AxisFrame>(), 8);
         assert_eq!(AxisFrame::SIZE % 8, 0);
-        // 56 B header + 2 x 48 x 8 joint values + 1024 + 64 + 64 name bytes + 120 x 72 pairs.
-        assert_eq!(AxisFrame::SIZE, 10616);
+        // 64 B header + 2 x 48 x 8 joint values + 1024 + 64 + 64 name bytes
+        // + 16 x 24 link origins + 120 x 72 pairs.
+        assert_eq!(AxisFrame::SIZE, 11008);
+        assert_eq!(std::mem::offset_of!(AxisFrame, length), 56);
+        assert_eq!(std::mem::offset_of!(AxisFrame, positions), 64);
+        assert_eq!(std::mem::offset_of!(AxisFrame, link_origins), 1984);
+        assert_eq!(std::mem::offset_of!(AxisFrame, pairs), 2368);
+    }
+
+    /// The frame of an analyzer's instant, read back as a Snapshot, is the analyzer's
+    /// Snapshot: every selected pair (all with `a < b` here) with its names, class and axis
+    /// bit for bit, the link origins, size and planar flag; the twists up to rounding.
+    fn snapshot_round_trip(urdf: &str, base: &str, joint: &str, q: f64, rate: f64) {
+        use axode_core::analyzer::PairSelection;
+        let path = format!("{}/../../urdf/{urdf}", env!("CARGO_MANIFEST_DIR"));
+        let model = axode_core::urdf::load_file(std::path::Path::new(&path)).unwrap();
+        let mut e = Analyzer::new(model, base, &PairSelection::All).unwrap();
+        e.ingest(&[joint], &[q], &[rate]).unwrap();
+        e.compute().unwrap();
+        let model = FrameModel::new(e.mechanism(), e.base_frame()).unwrap();
+        let mut frame = AxisFrame::zeroed();
+        fill_frame_from(&e, &model, FrameStamp { sec: 1, nanosec: 2 }, &mut frame).unwrap();
+        let snap = e.snapshot().unwrap();
+        let mut back = frame.snapshot(|_| true);
+        assert_eq!(back.pairs.len(), frame.pairs().len());
+        assert_eq!(back.mechanism, snap.mechanism);
+        assert_eq!(back.base_frame, snap.base_frame);
+        assert_eq!(back.mobility, snap.mobility);
+        assert_eq!(back.unit_rate, snap.unit_rate);
+        assert_eq!(back.joint_positions, snap.joint_positions);
+        assert_eq!(back.joint_rates, snap.joint_rates);
+        assert_eq!(back.link_origins, snap.link_origins);
+        assert_eq!(back.planar, snap.planar);
+        assert_eq!(back.length, snap.length);
+        let ctx = format!("{urdf} in `{base}`");
+        assert!(!snap.pairs.is_empty(), "{ctx}");
+        for p in &snap.pairs {
+            assert!(p.pair.a < p.pair.b, "{ctx}");
+            let b = back
+                .pairs
+                .iter()
+                .find(|b| (b.pair.a, b.pair.b) == (p.pair.a, p.pair.b))
+                .unwrap_or_else(|| panic!("{ctx}: {} not in the frame", p.pair.label()));
+            let what = format!("{ctx}: {}", p.pair.label());
+            assert_eq!(b.pair, p.pair, "{what}");
+            assert_eq!(b.class, p.class, "{what}");
+            assert_eq!(b.axis.isa, p.axis.isa, "{what}");
+            assert_eq!(b.axis.axis(), p.axis.axis(), "{what}");
+            let scale = e.workspace().motion_scale();
+            let err = scale.size_of(&(b.axis.twist - p.axis.twist));
+            assert!(
+                err <= 1e-12 * scale.size_of(&p.axis.twist).max(1.0),
+                "{what}"
+            );
+        }
+        // Refilled in place with fewer pairs: only those kept, in frame order.
+        frame.snapshot_into(&mut back, |r| r.a == 0);
+        assert!(!back.pairs.is_empty() && back.pairs.iter().all(|p| p.pair.a.0 == 0));
+        let n = frame.pairs().iter().filter(|r| r.a == 0).count();
+        assert_eq!(back.pairs.len(), n);
+    }
+
+    #[test]
+    fn frame_read_back_is_the_analyzers_snapshot() {
+        snapshot_round_trip("fourbar.urdf", "", "crank_joint", 0.4, 2.0);
+        snapshot_round_trip("fourbar.urdf", "coupler", "crank_joint", 0.4, 2.0);
+        snapshot_round_trip("fourbar.urdf", "", "crank_joint", 0.4, 0.0);
+        snapshot_round_trip("slider_crank.urdf", "crank", "crank_joint", 0.7, -1.5);
+        snapshot_round_trip("spherical_fourbar.urdf", "coupler", "crank_joint", 0.3, 1.0);
+    }
+
+    #[test]
+    fn records_read_back_as_what_they_were_written_from() {
+        let d = vec3(0.0, 0.6, 0.8);
+        let screw = Isa::Screw {
+            direction: d,
+            point: vec3(1.0, 0.0, 0.0),
+            pitch: 0.25,
+            rate: 3.0,
+        };
+        let slide = Isa::Translation {
+            direction: d,
+            speed: 2.0,
+        };
+        let unit = |i: Isa| match i {
+            Isa::Screw {
+                direction,
+                point,
+                pitch,
+                ..
+            } => Isa::Screw {
+                direction,
+                point,
+                pitch,
+                rate: 1.0,
+            },
+            Isa::Translation { direction, .. } => Isa::Translation {
+                direction,
+                speed: 1.0,
+            },
+            Isa::Rest => Isa::Rest,
+        };
+        for (isa, primary) in [
+            (screw, None),
+            (slide, None),
+            (Isa::Rest, None),
+            (Isa::Rest, Some(screw)),
+            (Isa::Rest, Some(slide)),
+        ] {
+            let mut r = PairRecord {
+                a: 1,
+                b: 3,
+                class: CLASS_DIRECT,
+                ..Default::default()
+            };
+            r.set(&isa, primary.as_ref());
+            let p = r.pair_axis();
+            assert_eq!((p.a, p.b), (LinkId(1), LinkId(3)));
+            assert_eq!(p.isa, isa);
+            assert_eq!(p.primary, primary.map(unit));
+            assert_eq!(
+                p.axis(),
+                if isa == Isa::Rest {
+                    primary.map(unit)
+                } else {
+                    Some(isa)
+                }
+            );
+            assert_eq!(p.twist, r.twist());
+            assert_eq!(r.axis_class(), AxisClass::Direct);
+            let mut m = ScrewAxis::default();
+            m.set_motion(&p);
+            assert_eq!(m.has_axis, p.axis().is_some());
+            assert_eq!(m.motion, r.motion);
+            assert_eq!(m.rate, r.rate);
+        }
+        for (code, class) in [
+            (CLASS_SECONDARY, AxisClass::Unresolved),
+            (CLASS_PRIMARY, AxisClass::Primary),
+            (CLASS_DIRECT, AxisClass::Direct),
+            (CLASS_INDETERMINATE, AxisClass::Indeterminate),
+        ] {
+            let r = PairRecord {
+                class: code,
+                ..Default::default()
+            };
+            assert_eq!(r.axis_class(), class);
+            assert_eq!(ScrewAxis::class_code(class), code);
+        }
     }
 
     #[test]

@@ -75,8 +75,10 @@ impl FixtureSource {
             ..self.input
         };
         solve_rates(mech, ws, &[input])?;
-        compute_axis_table(mech, ws);
+        let length = ws.motion_scale().length;
+        let planar = axode_core::analyzer::planar(&compute_axis_table(mech, ws), length);
         fill_frame(&self.model, mech, ws, &self.positions, stamp, frame)?;
+        frame.planar = planar as u16;
         Ok(())
     }
 }
