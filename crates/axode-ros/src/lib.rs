@@ -30,7 +30,7 @@ pub mod engine;
 pub mod frames;
 pub mod latency;
 pub mod log;
-pub mod markers;
+pub use axode_msg::markers;
 pub mod names;
 pub mod param_services;
 pub mod params;

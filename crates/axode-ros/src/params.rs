@@ -248,20 +248,7 @@ pub enum JointStatesQos {
     Reliable,
 }
 
-/// Marker style.
-#[derive(Clone, Debug, PartialEq)]
-pub struct MarkerStyle {
-    /// Length of each drawn axis segment (m); 0 = twice the mechanism's characteristic length.
-    pub axis_length: f64,
-    /// Line width (m); 0 = 1% of the mechanism's characteristic length.
-    pub line_width: f64,
-    /// Colour the axes by pitch (blue 0, red positive, green negative); else one colour.
-    pub color_by_pitch: bool,
-    /// Text labels with the pair and the pitch.
-    pub labels: bool,
-    /// Spheres at the instant centres of planar mechanisms.
-    pub instant_centres: bool,
-}
+pub use axode_msg::markers::MarkerStyle;
 
 /// The frame fan-out over iceoryx2 (`ipc.*`, `logger_config`).
 #[derive(Clone, Debug, PartialEq)]

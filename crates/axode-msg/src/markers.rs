@@ -10,16 +10,53 @@
 //! has its whole namespace cleared by DELETEALL. Deletions come first in the array; no
 //! (ns, id) appears twice; every number is finite (a pair whose geometry is not is left
 //! out and deleted).
+//!
+//! The one marker renderer of axode: the node draws its `~/markers` from the analyzer's
+//! [`Snapshot`] (re-exported as `axode_ros::markers`), the logger its `/axode/markers`
+//! from the Snapshot of a received frame
+//! ([`AxisFrame::snapshot_into`](crate::frame::AxisFrame::snapshot_into)), so that a
+//! recorded bag shows what the node showed live.
 
-use super::engine::{PairSnapshot, SelectedPair, Snapshot};
-use super::params::MarkerStyle;
+use crate::cdr::{CdrEncode, Encoded};
+use crate::geometry::{Point, Vector3};
+use crate::std::{ColorRGBA, Header, Time};
+use crate::visualization::{Marker, MarkerArray};
+use axode_core::analyzer::{PairSnapshot, SelectedPair, Snapshot};
 use axode_core::isa::Isa;
 use axode_core::math::{Real, Vec3};
-use axode_msg::cdr::{CdrEncode, Encoded};
-use axode_msg::geometry::{Point, Vector3};
-use axode_msg::std::{ColorRGBA, Header, Time};
-use axode_msg::visualization::{Marker, MarkerArray};
+use serde::{Deserialize, Serialize};
 use std::fmt::Write;
+
+/// Marker style: the node's `marker.*` parameters (and the `marker:` section of the
+/// logger's configuration, which draws with the same builder). The default is the
+/// node's.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct MarkerStyle {
+    /// Length of each drawn axis segment (m); 0 = twice the mechanism's characteristic length.
+    pub axis_length: f64,
+    /// Line width (m); 0 = 1% of the mechanism's characteristic length.
+    pub line_width: f64,
+    /// Colour the axes by pitch (blue 0, red positive, green negative); else one colour.
+    pub color_by_pitch: bool,
+    /// Text labels with the pair and the pitch.
+    pub labels: bool,
+    /// Spheres at the instant centres of planar mechanisms.
+    pub instant_centres: bool,
+}
+
+impl Default for MarkerStyle {
+    /// The node's defaults: lengths from the mechanism's size, everything drawn.
+    fn default() -> Self {
+        MarkerStyle {
+            axis_length: 0.0,
+            line_width: 0.0,
+            color_by_pitch: true,
+            labels: true,
+            instant_centres: true,
+        }
+    }
+}
 
 const ID_AXIS: i32 = 0;
 const ID_CENTRE: i32 = 1;
@@ -407,13 +444,7 @@ impl MarkerBuilder {
     /// Decides the markers of the engine's last computed instant: `deletions`, then
     /// `drafts`; updates what was drawn.
     fn plan(&mut self, snap: &Snapshot) {
-        let style = self.style.clone().unwrap_or(MarkerStyle {
-            axis_length: 0.0,
-            line_width: 0.0,
-            color_by_pitch: true,
-            labels: true,
-            instant_centres: true,
-        });
+        let style = self.style.clone().unwrap_or_default();
         let l = snap.length.max(1e-6);
         let len = if style.axis_length > 0.0 {
             style.axis_length
