@@ -17,8 +17,17 @@ logger:
   name: axode                    # session = <name>_<unix ms>
   formats: [rosbag2]             # any of: rosbag2, mcap, csv
   topic_prefix: /axode           # /axode/axes, /axode/markers, /axode/twist/<a>/<b>
+  # A frame holds every link pair; the axes topic has all of them. Markers and twists are
+  # made by the node's own converters (the same MarkerBuilder as ~/markers), for the pairs
+  # selected here: none | ground (pairs of link 0, the ground) | all.
   markers: true
-  marker_axis_length: 0.5        # m
+  marker_pairs: all
+  marker:                        # the node's marker.* parameters, with their defaults
+    axis_length: 0.0             # m; 0 = twice the mechanism's size
+    line_width: 0.0              # m; 0 = 1% of the mechanism's size
+    color_by_pitch: true
+    labels: true
+    instant_centres: true        # planar instants
   twists: ground                 # none | ground | all
   chunk_bytes: 1048576           # MCAP chunk size
   flush_interval_ms: 200         # a kill -9 loses at most this much

@@ -1,39 +1,69 @@
 //! An [`AxisFrame`] as the ROS 2 messages the node publishes: the axis array
 //! (`axode_msgs/msg/ScrewAxisArray`), the twists (`geometry_msgs/msg/TwistStamped`, one
 //! per selected pair) and the markers (`visualization_msgs/msg/MarkerArray`).
+//!
+//! Nothing here converts on its own: the frame is read back as the node's
+//! [`Snapshot`] ([`AxisFrame::snapshot_into`]) and the node's converters make the
+//! messages from it: [`ScrewAxisArray::set_snapshot`] (each axis by
+//! [`ScrewAxis::set_motion`]), the pair's `PairAxis::twist`, and the node's
+//! [`MarkerBuilder`]. So a bag shows what the node's `~/axes`, `~/twist/<a>/<b>` and
+//! `~/markers` showed.
+//!
+//! Which pairs: a frame holds every link pair of the mechanism, `(a, b)` with `a < b`
+//! in link order, whatever the node selected for its DDS topics (its `pairs` parameter
+//! is not in the frame). The axis array holds all of them; the twists and the markers
+//! are those of the pairs the logger's configuration selects ([`TwistPairs`]: `twists`
+//! and `marker_pairs` in `config/logger.yaml`), the markers drawn in the configured
+//! style (`marker:`, by default the node's default [`MarkerStyle`]). A pair drawn by
+//! both has the same markers in the bag as on the node's `~/markers` (same style); with
+//! the same selection (e.g. `all` or `ground` on both, the node's `base_frame` the URDF
+//! root and every link with geometry) the arrays are equal.
 
+use axode_core::analyzer::Snapshot;
 use axode_msg::axode::{ScrewAxis, ScrewAxisArray};
-use axode_msg::frame::{
-    AxisFrame, PairRecord, MOTION_REST, MOTION_SCREW, MOTION_TRANSLATION, PAIR_FLAG_JOINT_AXIS,
-};
-use axode_msg::geometry::{Point, Pose, Quaternion, Twist, TwistStamped, Vector3};
-use axode_msg::std::{ColorRGBA, Header, Time};
-use axode_msg::visualization::{Marker, MarkerArray};
+use axode_msg::frame::{AxisFrame, PairRecord};
+use axode_msg::geometry::TwistStamped;
+use axode_msg::markers::{MarkerBuilder, MarkerStyle};
+use axode_msg::std::{Header, Time};
+use axode_msg::visualization::MarkerArray;
 use serde::{Deserialize, Serialize};
 
-/// Which pairs get a TwistStamped topic.
+/// Which pairs of a frame get a TwistStamped topic, or are drawn.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum TwistPairs {
     /// None.
     None,
-    /// Every link relative to the ground (link 0 of the frame).
+    /// Every link relative to the ground: the pairs `(0, b)` (link 0 of the frame, the
+    /// mechanism's ground; of a URDF the root's body, as the node's `pairs: ground` with
+    /// `base_frame` the root).
     Ground,
-    /// Every pair.
+    /// Every pair of the frame.
     All,
+}
+
+impl TwistPairs {
+    /// Is the pair of `rec` selected?
+    pub fn selects(self, rec: &PairRecord) -> bool {
+        match self {
+            TwistPairs::None => false,
+            TwistPairs::Ground => rec.a == 0,
+            TwistPairs::All => true,
+        }
+    }
 }
 
 pub use axode_msg::name_token;
 
 /// The frame's link name `i`, or `link<i>` when the frame lacks it.
 pub fn link_name(frame: &AxisFrame, i: u16) -> String {
-    frame
-        .link_name(i as usize)
-        .map(str::to_string)
-        .unwrap_or_else(|| format!("link{i}"))
+    let mut s = String::new();
+    frame.write_link_name(i as usize, &mut s);
+    s
 }
 
-fn header(frame: &AxisFrame) -> Header {
+/// The header of every message of a frame: its stamp, its base frame.
+pub fn header(frame: &AxisFrame) -> Header {
     Header {
         stamp: Time {
             sec: frame.stamp.sec,
@@ -43,195 +73,130 @@ fn header(frame: &AxisFrame) -> Header {
     }
 }
 
-fn v3(a: [f64; 3]) -> Vector3 {
-    Vector3 {
-        x: a[0],
-        y: a[1],
-        z: a[2],
-    }
+/// The frame as a [`Snapshot`] of the pairs `which` selects
+/// ([`AxisFrame::snapshot_into`]).
+pub fn snapshot(frame: &AxisFrame, which: TwistPairs) -> Snapshot {
+    frame.snapshot(|r| which.selects(r))
 }
 
-fn p3(a: [f64; 3]) -> Point {
-    Point {
-        x: a[0],
-        y: a[1],
-        z: a[2],
-    }
-}
-
-/// One pair as `axode_msgs/msg/ScrewAxis` (the same content as
-/// `ScrewAxis::from_pair` on the node's side: pitch 0 and point 0 for a translation).
+/// One pair as `axode_msgs/msg/ScrewAxis`: [`ScrewAxis::set_motion`] of the record's
+/// [`PairAxis`](axode_core::axis_table::PairAxis), the frame's link names and the
+/// record's class, as the node's `ScrewAxis::set_pair`.
 pub fn screw_axis(frame: &AxisFrame, rec: &PairRecord) -> ScrewAxis {
-    let has_axis = rec.motion != MOTION_REST || rec.flags & PAIR_FLAG_JOINT_AXIS != 0;
-    let finite = rec.pitch.is_finite();
-    ScrewAxis {
-        a: link_name(frame, rec.a),
-        b: link_name(frame, rec.b),
-        motion: rec.motion,
-        axis_class: rec.class,
-        has_axis,
-        direction: v3(rec.direction),
-        point: p3(rec.point),
-        pitch: if finite { rec.pitch } else { 0.0 },
-        rate: rec.rate,
-        twist: rec.twist().into(),
-    }
+    let mut m = ScrewAxis::default();
+    m.set_motion(&rec.pair_axis());
+    frame.write_link_name(rec.a as usize, &mut m.a);
+    frame.write_link_name(rec.b as usize, &mut m.b);
+    m.axis_class = ScrewAxis::class_code(rec.axis_class());
+    m
 }
 
-/// The whole frame as `axode_msgs/msg/ScrewAxisArray`; `mechanism` is its name (the
-/// frame carries only the hash; the logger writes `hash:0x...` when it has no name).
+/// The whole frame as `axode_msgs/msg/ScrewAxisArray` ([`ScrewAxisArray::set_snapshot`]
+/// of every pair); `mechanism` is its name (the logger writes `hash:0x...` when the
+/// frame has none).
 pub fn axis_array(frame: &AxisFrame, mechanism: &str) -> ScrewAxisArray {
-    ScrewAxisArray {
-        header: header(frame),
-        mechanism: mechanism.to_string(),
-        mobility: frame.mobility as u32,
-        unit_rate: frame.flags & axode_msg::frame::FRAME_FLAG_UNIT_RATE != 0,
-        axes: frame.pairs().iter().map(|r| screw_axis(frame, r)).collect(),
-    }
+    let mut snap = snapshot(frame, TwistPairs::All);
+    snap.mechanism = mechanism.to_string();
+    ScrewAxisArray::from_snapshot(&header(frame), &snap)
 }
 
-/// The selected pairs' twists, each with its topic suffix `twist/<a>/<b>`.
+/// The selected pairs' twists (each the pair's `PairAxis::twist`, as the node's
+/// `~/twist/<a>/<b>`), each with its topic suffix `twist/<a>/<b>`.
 pub fn twists(frame: &AxisFrame, which: TwistPairs) -> Vec<(String, TwistStamped)> {
     let h = header(frame);
-    frame
-        .pairs()
+    snapshot(frame, which)
+        .pairs
         .iter()
-        .filter(|r| match which {
-            TwistPairs::None => false,
-            TwistPairs::Ground => r.a == 0,
-            TwistPairs::All => true,
-        })
-        .map(|r| {
+        .map(|p| {
             let topic = format!(
                 "twist/{}/{}",
-                name_token(&link_name(frame, r.a)),
-                name_token(&link_name(frame, r.b))
+                name_token(&p.pair.a_name),
+                name_token(&p.pair.b_name)
             );
-            let t: Twist = r.twist().into();
             (
                 topic,
                 TwistStamped {
                     header: h.clone(),
-                    twist: t,
+                    twist: p.axis.twist.into(),
                 },
             )
         })
         .collect()
 }
 
-/// Colour by pitch: red for rotations (pitch 0), blue for screws, green for translations.
-fn colour(rec: &PairRecord) -> ColorRGBA {
-    match rec.motion {
-        MOTION_TRANSLATION => ColorRGBA {
-            r: 0.1,
-            g: 0.8,
-            b: 0.2,
-            a: 1.0,
-        },
-        MOTION_SCREW if rec.pitch.abs() > 1e-9 => ColorRGBA {
-            r: 0.2,
-            g: 0.3,
-            b: 1.0,
-            a: 1.0,
-        },
-        _ => ColorRGBA {
-            r: 1.0,
-            g: 0.2,
-            b: 0.1,
-            a: 1.0,
-        },
+/// The logger's markers: the node's [`MarkerBuilder`] drawing the pairs it selects of
+/// each frame. It remembers what the previous array drew, as the node's does, so a
+/// marker no longer drawn is deleted in the bag as it was live.
+#[derive(Debug)]
+pub struct FrameMarkers {
+    builder: MarkerBuilder,
+    pairs: TwistPairs,
+    snap: Snapshot,
+}
+
+impl FrameMarkers {
+    /// Draws the pairs `pairs` selects, in `style`.
+    pub fn new(style: MarkerStyle, pairs: TwistPairs) -> Self {
+        FrameMarkers {
+            builder: MarkerBuilder::new(style),
+            pairs,
+            snap: Snapshot::default(),
+        }
+    }
+
+    /// The MarkerArray of `frame` ([`MarkerBuilder::build`] of its Snapshot), stamped and
+    /// framed as the frame.
+    pub fn build(&mut self, frame: &AxisFrame) -> MarkerArray {
+        let pairs = self.pairs;
+        frame.snapshot_into(&mut self.snap, |r| pairs.selects(r));
+        self.builder.build(&self.snap, &header(frame))
     }
 }
 
-/// Markers of a frame: per pair with an axis, a finite arrow of `length` along the
-/// axis centred on its foot point (a translation: from the origin along its direction)
-/// in namespace `axes`, and a label `a/b h=...` in namespace `labels`; ids are the pair
-/// indices, so (ns, id) never repeats. Every number is finite.
-///
-/// The node's own marker builder (issue 5) places the axes near the links; this is the
-/// logger's self-contained rendering for bags recorded from frames.
-pub fn markers(frame: &AxisFrame, length: f64) -> MarkerArray {
-    let h = header(frame);
-    let mut out = Vec::with_capacity(2 * frame.pairs().len());
-    let identity = Quaternion {
-        x: 0.0,
-        y: 0.0,
-        z: 0.0,
-        w: 1.0,
-    };
-    for (k, rec) in frame.pairs().iter().enumerate() {
-        let has_axis = rec.motion != MOTION_REST || rec.flags & PAIR_FLAG_JOINT_AXIS != 0;
-        let finite = |a: [f64; 3]| a.iter().all(|x| x.is_finite());
-        if !has_axis || !finite(rec.direction) || !finite(rec.point) {
-            continue;
-        }
-        let d = rec.direction;
-        let (start, end) = if rec.pitch.is_finite() {
-            let c = rec.point;
-            (
-                [
-                    c[0] - 0.5 * length * d[0],
-                    c[1] - 0.5 * length * d[1],
-                    c[2] - 0.5 * length * d[2],
-                ],
-                [
-                    c[0] + 0.5 * length * d[0],
-                    c[1] + 0.5 * length * d[1],
-                    c[2] + 0.5 * length * d[2],
-                ],
-            )
-        } else {
-            ([0.0; 3], [length * d[0], length * d[1], length * d[2]])
-        };
-        let name = format!("{}/{}", link_name(frame, rec.a), link_name(frame, rec.b));
-        let label = if rec.pitch.is_finite() {
-            format!("{name} h={:.4}", rec.pitch)
-        } else {
-            format!("{name} translation")
-        };
-        out.push(Marker {
-            header: h.clone(),
-            ns: "axes".into(),
-            id: k as i32,
-            type_: Marker::ARROW,
-            action: Marker::ADD,
-            pose: Pose {
-                orientation: identity,
-                ..Default::default()
-            },
-            scale: Vector3 {
-                x: 0.01 * length.max(1e-6),
-                y: 0.02 * length.max(1e-6),
-                z: 0.0,
-            },
-            color: colour(rec),
-            points: vec![p3(start), p3(end)],
-            ..Default::default()
-        });
-        out.push(Marker {
-            header: h.clone(),
-            ns: "labels".into(),
-            id: k as i32,
-            type_: Marker::TEXT_VIEW_FACING,
-            action: Marker::ADD,
-            pose: Pose {
-                position: p3(end),
-                orientation: identity,
-            },
-            scale: Vector3 {
-                x: 0.0,
-                y: 0.0,
-                z: 0.05 * length.max(1e-6),
-            },
-            color: ColorRGBA {
-                r: 1.0,
-                g: 1.0,
-                b: 1.0,
-                a: 1.0,
-            },
-            text: label,
-            ..Default::default()
-        });
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::logger::{Config, LoggerConfig};
+
+    #[test]
+    fn the_shipped_config_draws_every_pair_in_the_nodes_default_style() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../config/logger.yaml");
+        let c = Config::load(std::path::Path::new(path)).unwrap();
+        assert_eq!(c.logger.marker, MarkerStyle::default());
+        assert_eq!(c.logger.marker_pairs, TwistPairs::All);
+        assert_eq!(c.logger.twists, TwistPairs::Ground);
+        let d = LoggerConfig::default();
+        assert_eq!(
+            (d.marker, d.marker_pairs),
+            (c.logger.marker, c.logger.marker_pairs)
+        );
+        // A partial style keeps the node's defaults for the rest; unknown keys are named.
+        let c: LoggerConfig =
+            serde_yaml::from_str("marker_pairs: ground\nmarker: {labels: false}\n").unwrap();
+        assert_eq!(c.marker_pairs, TwistPairs::Ground);
+        assert_eq!(
+            c.marker,
+            MarkerStyle {
+                labels: false,
+                ..MarkerStyle::default()
+            }
+        );
+        let e = serde_yaml::from_str::<LoggerConfig>("marker_axis_length: 0.5\n").unwrap_err();
+        assert!(e.to_string().contains("marker_axis_length"), "{e}");
+        let e = serde_yaml::from_str::<LoggerConfig>("marker: {width: 1}\n").unwrap_err();
+        assert!(e.to_string().contains("width"), "{e}");
     }
-    MarkerArray { markers: out }
+
+    #[test]
+    fn selections_pick_the_frames_pairs() {
+        let rec = |a, b| PairRecord {
+            a,
+            b,
+            ..Default::default()
+        };
+        let (g, o) = (rec(0, 3), rec(1, 3));
+        assert!(TwistPairs::All.selects(&g) && TwistPairs::All.selects(&o));
+        assert!(TwistPairs::Ground.selects(&g) && !TwistPairs::Ground.selects(&o));
+        assert!(!TwistPairs::None.selects(&g) && !TwistPairs::None.selects(&o));
+    }
 }

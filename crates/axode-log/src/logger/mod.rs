@@ -19,9 +19,10 @@ use crate::ipc::{FrameSubscriber, IpcConfig, IpcError, SequenceCheck};
 use axode_msg::axode::ScrewAxisArray;
 use axode_msg::frame::AxisFrame;
 use axode_msg::geometry::TwistStamped;
+use axode_msg::markers::MarkerStyle;
 use axode_msg::visualization::MarkerArray;
 use axode_msg::RosMessage;
-use convert::TwistPairs;
+use convert::{FrameMarkers, TwistPairs};
 use serde::{Deserialize, Serialize};
 use sink::{CsvSink, McapSink, Policy, SinkError};
 use std::path::{Path, PathBuf};
@@ -74,8 +75,11 @@ pub struct LoggerConfig {
     pub topic_prefix: String,
     /// Record the MarkerArray topic.
     pub markers: bool,
-    /// Length of the drawn axis segments (m).
-    pub marker_axis_length: f64,
+    /// Which pairs are drawn (a frame holds every pair; see [`convert`]).
+    pub marker_pairs: TwistPairs,
+    /// How they are drawn: the node's `marker.*` settings, by default the node's
+    /// defaults (the node's own builder draws them).
+    pub marker: MarkerStyle,
     /// Which pairs get a TwistStamped topic.
     pub twists: TwistPairs,
     /// MCAP chunk size (bytes).
@@ -96,7 +100,8 @@ impl Default for LoggerConfig {
             formats: vec![Format::Rosbag2],
             topic_prefix: "/axode".into(),
             markers: true,
-            marker_axis_length: 0.5,
+            marker_pairs: TwistPairs::All,
+            marker: MarkerStyle::default(),
             twists: TwistPairs::Ground,
             chunk_bytes: 1 << 20,
             flush_interval_ms: 200,
@@ -213,6 +218,7 @@ pub struct Recorder {
     summary: LoggerSummary,
     topic_axes: String,
     topic_markers: String,
+    markers: FrameMarkers,
 }
 
 impl Recorder {
@@ -255,6 +261,7 @@ impl Recorder {
         Ok(Recorder {
             topic_axes: format!("{prefix}/axes"),
             topic_markers: format!("{prefix}/markers"),
+            markers: FrameMarkers::new(cfg.marker.clone(), cfg.marker_pairs),
             cfg: cfg.clone(),
             session,
             mcap,
@@ -285,10 +292,7 @@ impl Recorder {
             };
             let axes = cdr(&convert::axis_array(frame, &name), "ScrewAxisArray")?;
             let markers = if self.cfg.markers {
-                Some(cdr(
-                    &convert::markers(frame, self.cfg.marker_axis_length),
-                    "MarkerArray",
-                )?)
+                Some(cdr(&self.markers.build(frame), "MarkerArray")?)
             } else {
                 None
             };
