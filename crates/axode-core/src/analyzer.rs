@@ -18,6 +18,22 @@
 //! `mobility` measured joints, or a unit rate of them when the input had no velocities.
 //! Ingesting is cheap, so a burst is coalesced by ingesting all of it and computing once.
 //!
+//! ```
+//! use axode_core::analyzer::{Analyzer, PairSelection};
+//! use axode_core::isa::MotionKind;
+//! let urdf = include_str!("../../../urdf/fourbar.urdf");
+//! let model = axode_core::urdf::load_str(urdf, "fourbar.urdf", None)?;
+//! let mut analyzer = Analyzer::new(model, "", &PairSelection::Ground)?;
+//! analyzer.ingest(&["crank_joint"], &[0.3], &[2.0])?;
+//! let snap = analyzer.compute()?;
+//! assert_eq!((snap.mobility, snap.base_frame.as_str()), (1, "ground"));
+//! let coupler = snap.pairs.iter().find(|p| p.pair.b_name == "coupler").unwrap();
+//! // A planar linkage: the coupler turns about its instant centre relative to the ground.
+//! assert_eq!(coupler.axis.motion(), MotionKind::Screw);
+//! assert!(snap.planar && coupler.axis.twist.w.z.abs() > 0.0);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
 //! Model and data (Pinocchio's split): the [`KinematicModel`] never changes; the
 //! position solver, the [`Workspace`] and the snapshot are allocated once per model (and
 //! per selection), so the steady state does not allocate.
