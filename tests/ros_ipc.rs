@@ -644,3 +644,33 @@ fn two_nodes_on_one_machine_get_their_own_frame_services() {
         );
     }
 }
+
+/// The demo shows the axes themselves, not only rates: with stderr not a terminal, one
+/// compact line of every selected pair's axis follows each status line.
+#[test]
+fn demo_status_lists_the_axes() {
+    let mut node = NodeProcess::spawn(198, &["--demo"], &["-p", "ipc.enabled:=false"], &[]);
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
+    let line = loop {
+        let err = node.stderr();
+        if let Some(l) = err.lines().find(|l| l.starts_with("axode: axes: ")) {
+            break l.to_string();
+        }
+        assert!(std::time::Instant::now() < deadline, "no axes line:\n{err}");
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    };
+    assert!(node.stop("INT"));
+    // The built-in crank-rocker, every pair of its four links (pairs: all).
+    let pairs: Vec<&str> = line["axode: axes: ".len()..].split(" | ").collect();
+    assert_eq!(pairs.len(), 6, "{line}");
+    assert!(pairs[0].starts_with("ground/crank screw point"), "{line}");
+    for p in &pairs {
+        assert!(!p.contains("NaN") && !p.contains("inf"), "{line}");
+    }
+    // The crank turns about its joint (at the origin of the ground frame).
+    let nums: Vec<f64> = pairs[0]
+        .split(|c: char| !(c.is_ascii_digit() || c == '.' || c == '-'))
+        .filter_map(|t| t.parse().ok())
+        .collect();
+    assert!(nums[..3].iter().all(|x| x.abs() < 1e-3), "{line}");
+}

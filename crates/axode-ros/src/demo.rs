@@ -2,8 +2,10 @@
 //! built-in mechanism (or of the loaded URDF) at a constant speed, and prints a live
 //! status line on stderr.
 
-use super::engine::Analyzer;
+use super::engine::{Analyzer, Snapshot};
 use super::params::NodeParams;
+use axode_core::isa::Isa;
+use axode_core::math::Vec3;
 use axode_msg::sensor::JointState;
 use axode_msg::std::{Header, Time};
 use std::io::{IsTerminal, Write};
@@ -90,13 +92,114 @@ impl Demo {
     }
 }
 
-/// Prints the status line: in place on a terminal, one line per call otherwise.
-pub fn status(line: &str) {
-    let mut err = std::io::stderr();
-    if err.is_terminal() {
-        let _ = write!(err, "\r\x1b[2Kaxode: {line}");
-        let _ = err.flush();
-    } else {
-        let _ = writeln!(err, "axode: {line}");
+/// At most this many pairs are listed under the status line.
+pub const MAX_LISTED_PAIRS: usize = 12;
+
+/// One line per selected pair (at most [`MAX_LISTED_PAIRS`]) of the instant: the pair,
+/// its motion, the axis point and direction in the base frame, the pitch and the rate.
+pub fn axes_lines(snap: &Snapshot) -> Vec<String> {
+    // Printed to 3 decimals: what rounds to zero is shown as 0, not -0.
+    let z = |x: f64, eps: f64| if x.abs() < eps { 0.0 } else { x };
+    let v = |a: Vec3| {
+        let c = |x| z(x, 5e-4);
+        format!("({:7.3}, {:7.3}, {:7.3})", c(a.x), c(a.y), c(a.z))
+    };
+    let width = snap
+        .pairs
+        .iter()
+        .take(MAX_LISTED_PAIRS)
+        .map(|p| p.pair.label().len())
+        .max()
+        .unwrap_or(0);
+    let mut lines: Vec<String> = snap
+        .pairs
+        .iter()
+        .take(MAX_LISTED_PAIRS)
+        .map(|p| {
+            let label = p.pair.label();
+            let what = match p.axis.axis() {
+                Some(Isa::Screw {
+                    direction,
+                    point,
+                    pitch,
+                    rate,
+                }) => format!(
+                    "screw        point {} dir {} pitch {:8.4} rate {:8.3}",
+                    v(point),
+                    v(direction),
+                    z(pitch, 5e-5),
+                    z(rate, 5e-4)
+                ),
+                Some(Isa::Translation { direction, speed }) => {
+                    format!(
+                        "translation  dir {} speed {:8.3}",
+                        v(direction),
+                        z(speed, 5e-4)
+                    )
+                }
+                Some(Isa::Rest) | None => "at rest".to_string(),
+            };
+            let what = if p.axis.isa == Isa::Rest && p.axis.primary.is_some() {
+                format!("{what} (joint axis, at rest)")
+            } else {
+                what
+            };
+            format!("  {label:<width$}  {what}")
+        })
+        .collect();
+    if snap.pairs.len() > MAX_LISTED_PAIRS {
+        lines.push(format!(
+            "  ... and {} more pairs (~/axes has them all)",
+            snap.pairs.len() - MAX_LISTED_PAIRS
+        ));
     }
+    lines
+}
+
+/// The status display: on a terminal the status line and, under it, the axes of the
+/// last instant, redrawn in place; otherwise one status line per call, followed by
+/// one compact line of the axes.
+#[derive(Debug, Default)]
+pub struct StatusDisplay {
+    /// Lines drawn last time on the terminal (to move back over them).
+    drawn: usize,
+}
+
+impl StatusDisplay {
+    /// Shows `line` and `axes` (from [`axes_lines`]).
+    pub fn show(&mut self, line: &str, axes: &[String]) {
+        let mut err = std::io::stderr();
+        if err.is_terminal() {
+            let mut out = String::new();
+            if self.drawn > 0 {
+                // Back to the first line drawn, and clear from there down.
+                out.push_str(&format!("\x1b[{}F", self.drawn));
+            } else {
+                out.push('\r');
+            }
+            out.push_str("\x1b[Jaxode: ");
+            out.push_str(line);
+            for a in axes {
+                out.push('\n');
+                out.push_str(a);
+            }
+            self.drawn = axes.len();
+            let _ = write!(err, "{out}");
+            let _ = err.flush();
+        } else {
+            let _ = writeln!(err, "axode: {line}");
+            if !axes.is_empty() {
+                let compact: Vec<String> = axes
+                    .iter()
+                    .map(|a| a.split_whitespace().collect::<Vec<_>>().join(" "))
+                    .collect();
+                let _ = writeln!(err, "axode: axes: {}", compact.join(" | "));
+            }
+        }
+    }
+}
+
+/// Prints the status line alone: in place on a terminal, one line per call otherwise.
+pub fn status(line: &str) {
+    StatusDisplay::default().show(line, &[]);
 }

@@ -488,6 +488,7 @@ pub struct Node {
     unknown: UnknownNames,
     stats: Stats,
     show_status: bool,
+    status_display: demo::StatusDisplay,
     next_status: Instant,
     last_compute: Option<Instant>,
     /// The stamp and the arrival of the newest JointState used.
@@ -585,6 +586,7 @@ impl Node {
                 ..Default::default()
             },
             show_status: args.demo || std::env::var_os("AXODE_STATUS").is_some(),
+            status_display: demo::StatusDisplay::default(),
             next_status: started + Duration::from_secs(1),
             last_compute: None,
             stamp: Time::default(),
@@ -764,7 +766,11 @@ impl Node {
             line.push_str(", ");
             line.push_str(&f);
         }
-        demo::status(&line);
+        let axes = e
+            .and_then(|e| e.snapshot())
+            .map(demo::axes_lines)
+            .unwrap_or_default();
+        self.status_display.show(&line, &axes);
     }
 
     /// The exit summary, the markers cleared (DELETEALL), the frame output finished and
