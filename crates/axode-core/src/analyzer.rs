@@ -409,7 +409,7 @@ impl Analyzer {
         self.body_link = s.body_link;
         let mech = self.model.mechanism();
         let snap = &mut self.snapshot;
-        snap.mechanism.clone_from(&self.model.name().to_string());
+        snap.mechanism = self.model.name().to_string();
         snap.base_frame.clone_from(&self.base_frame);
         snap.length = self.model.length();
         snap.pairs = self
@@ -424,15 +424,6 @@ impl Analyzer {
         snap.link_origins = vec![Vec3::zeros(); mech.links().len()];
         snap.joint_positions = vec![0.0; mech.freedoms()];
         snap.joint_rates = Vec::with_capacity(mech.freedoms());
-    }
-
-    /// Would [`Analyzer::reselect`] accept this base frame and selection?
-    pub fn check_selection(
-        &self,
-        base_frame: &str,
-        pairs: &PairSelection,
-    ) -> Result<(), SetupError> {
-        select(&self.model, base_frame, pairs).map(|_| ())
     }
 
     /// The model.
@@ -707,11 +698,6 @@ impl Analyzer {
         })
     }
 
-    /// Origin of (the URDF link of) Mechanism link `l`, in the base frame.
-    pub fn link_origin(&self, l: LinkId) -> Vec3 {
-        self.snapshot.link_origins[l.0]
-    }
-
     fn selected(&self, p: &SelectedPair) -> Option<&PairSnapshot> {
         self.computed?;
         self.snapshot
@@ -724,12 +710,6 @@ impl Analyzer {
     /// selected pair; `None` before the first computation).
     pub fn twist(&self, p: &SelectedPair) -> Option<Twist> {
         self.selected(p).map(|s| s.axis.twist)
-    }
-
-    /// The axis of a selected pair in the base frame (`None` for a pair at rest with no
-    /// joint of its own, or before the first computation).
-    pub fn axis(&self, p: &SelectedPair) -> Option<Isa> {
-        self.selected(p)?.axis.axis()
     }
 
     /// The class of the axis of a pair: the geometric engine's, or, before it ran,

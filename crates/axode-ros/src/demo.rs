@@ -198,8 +198,3 @@ impl StatusDisplay {
         }
     }
 }
-
-/// Prints the status line alone: in place on a terminal, one line per call otherwise.
-pub fn status(line: &str) {
-    StatusDisplay::default().show(line, &[]);
-}

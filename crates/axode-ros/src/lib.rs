@@ -41,6 +41,7 @@ pub mod sched;
 pub mod signals;
 pub mod update;
 
+use axode_core::kinematics::KinematicModel;
 use axode_core::urdf::UrdfError;
 pub mod warm;
 
@@ -220,9 +221,12 @@ impl Stats {
 /// `urdf_path` (a URDF or a YAML closure sidecar naming one, as the CLI takes), else,
 /// with `--demo`, the built-in four-bar. `None`: no source yet (the topic may bring one).
 fn load_model(p: &NodeParams, demo: bool) -> Result<Option<(Analyzer, String)>, LoadError> {
-    let (model, origin) = if !p.robot_description.is_empty() {
-        let model = axode_core::urdf::load_str(&p.robot_description, "robot_description", None)?;
-        (model, "robot_description".to_string())
+    let (e, origin) = if !p.robot_description.is_empty() {
+        let origin = "robot_description";
+        (
+            load_engine(&p.robot_description, origin, p)?,
+            origin.to_string(),
+        )
     } else if !p.urdf_path.is_empty() {
         let model = axode_core::urdf::load_file(std::path::Path::new(&p.urdf_path)).map_err(
             |e| match e {
@@ -230,23 +234,30 @@ fn load_model(p: &NodeParams, demo: bool) -> Result<Option<(Analyzer, String)>, 
                 other => LoadError::Urdf(other),
             },
         )?;
-        (model, p.urdf_path.clone())
+        (analyzer_for(model, &p.urdf_path, p)?, p.urdf_path.clone())
     } else if demo {
-        let model = axode_core::urdf::load_str(demo::BUILTIN_URDF, "built-in four-bar", None)?;
-        (model, "built-in four-bar".to_string())
+        let origin = "built-in four-bar";
+        (
+            load_engine(demo::BUILTIN_URDF, origin, p)?,
+            origin.to_string(),
+        )
     } else {
         return Ok(None);
     };
-    let e = Analyzer::new(model, &p.base_frame, &p.pairs).map_err(|source| LoadError::Setup {
-        origin: origin.clone(),
-        source,
-    })?;
     Ok(Some((e, origin)))
 }
 
 /// Builds an analyzer from URDF text (a `robot_description` message).
 pub fn load_engine(text: &str, origin: &str, p: &NodeParams) -> Result<Analyzer, LoadError> {
-    let model = axode_core::urdf::load_str(text, origin, None)?;
+    analyzer_for(axode_core::urdf::load_str(text, origin, None)?, origin, p)
+}
+
+/// The analyzer of `model` with the parameters' base frame and pair selection.
+fn analyzer_for(
+    model: KinematicModel,
+    origin: &str,
+    p: &NodeParams,
+) -> Result<Analyzer, LoadError> {
     Analyzer::new(model, &p.base_frame, &p.pairs).map_err(|source| LoadError::Setup {
         origin: origin.to_string(),
         source,
