@@ -660,3 +660,54 @@ fn a_gear_coupling_gives_a_primary_axis_and_resolves_the_geared_five_bar() {
     }
     assert!(!locate_axes(&free, &ws).unwrap().is_complete());
 }
+
+/// Boxes of an SVG's labels (every `<text>` but the grey legend), by the drawing's own
+/// size rule for its text: 0.62 em per character, 0.8 em high above the baseline.
+fn label_boxes(svg: &str) -> Vec<(String, [f64; 4])> {
+    let attr = |tag: &str, name: &str| -> f64 {
+        let i = tag.find(&format!(" {name}=\"")).unwrap() + name.len() + 3;
+        tag[i..i + tag[i..].find('"').unwrap()].parse().unwrap()
+    };
+    svg.split("<text ")
+        .skip(1)
+        .filter(|t| !t.contains("fill=\"#333\""))
+        .map(|t| {
+            let tag = format!(" {}", &t[..t.find('>').unwrap()]);
+            let tag = tag.as_str();
+            let text = &t[t.find('>').unwrap() + 1..t.find("</text>").unwrap()];
+            let (x, y, font) = (attr(tag, "x"), attr(tag, "y"), attr(tag, "font-size"));
+            let w = 0.62 * font * text.chars().count() as f64;
+            (text.to_string(), [x, y - 0.8 * font, x + w, y])
+        })
+        .collect()
+}
+
+#[test]
+fn planar_and_spherical_pictures_do_not_overlap_their_labels() {
+    // The six-bar's centres crowd (23, 26 and 36 within a label's width): before labels
+    // could move off their point, 23/26, 35/56 and 34/46 were drawn over each other.
+    for f in common::fixture_files() {
+        let fx = Fixture::load(&f).unwrap();
+        if !matches!(fx.subalgebra.as_str(), "planar" | "spherical") {
+            continue;
+        }
+        let inst = fx.instantiate().unwrap();
+        let table = locate_axes(&inst.mechanism, &inst.workspace).unwrap();
+        let svg = axode::draw::svg(&inst.mechanism, &inst.workspace, &table).unwrap();
+        let boxes = label_boxes(&svg);
+        assert!(boxes.len() >= table.pairs.len(), "{}", fx.name);
+        for (i, (ta, a)) in boxes.iter().enumerate() {
+            for (tb, b) in &boxes[i + 1..] {
+                let dx = (a[2].min(b[2]) - a[0].max(b[0])).max(0.0);
+                let dy = (a[3].min(b[3]) - a[1].max(b[1])).max(0.0);
+                let smaller = ((a[2] - a[0]) * (a[3] - a[1])).min((b[2] - b[0]) * (b[3] - b[1]));
+                assert!(
+                    dx * dy <= 0.02 * smaller,
+                    "{}: labels {ta:?} and {tb:?} overlap ({:.0}% of the smaller)",
+                    fx.name,
+                    100.0 * dx * dy / smaller
+                );
+            }
+        }
+    }
+}

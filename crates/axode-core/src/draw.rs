@@ -438,7 +438,12 @@ fn planar(mech: &Mechanism, ws: &Workspace, table: &KennedyTable, normal: Vec3) 
     let mut labels = Labels::new(&dots);
     for ((p, _), &(x, y, r)) in centres.iter().zip(&dots) {
         let text = label(mech, p.a, p.b) + if p.at_rest { " (at rest)" } else { "" };
-        let (tx, ty) = labels.place(x, y, r, &text, font);
+        let Placed {
+            x: tx,
+            y: ty,
+            leader,
+        } = labels.place(x, y, r, &text, font);
+        leader_line(&mut s, leader, line_w);
         let _ = writeln!(
             s,
             r#"<text x="{tx:.4}" y="{ty:.4}" font-size="{font:.4}" fill="{}">{}</text>"#,
@@ -447,7 +452,12 @@ fn planar(mech: &Mechanism, ws: &Workspace, table: &KennedyTable, normal: Vec3) 
         );
     }
     for ((x, y), text, colour) in link_names {
-        let (tx, ty) = labels.place(x, y, font * 0.2, &text, font * 1.1);
+        let Placed {
+            x: tx,
+            y: ty,
+            leader,
+        } = labels.place(x, y, font * 0.2, &text, font * 1.1);
+        leader_line(&mut s, leader, line_w);
         let _ = writeln!(
             s,
             r#"<text x="{tx:.4}" y="{ty:.4}" font-size="{:.4}" fill="{colour}" font-weight="bold">{}</text>"#,
@@ -479,11 +489,28 @@ fn xml(t: &str) -> String {
         .replace('>', "&gt;")
 }
 
-/// Greedy label placement: each label goes to the one of eight positions around its
-/// point that overlaps least with the labels and points placed before it.
+/// Greedy label placement: each label goes to the position around its point that
+/// overlaps least with the labels and points placed before it: eight positions next to
+/// the point first, then the same directions on rings farther out (a crowd of centres,
+/// e.g. 23, 26 and 36 of a six-bar within a label's width), each ring costing a little
+/// more than the one inside it, so a label leaves its point only to avoid an overlap.
+/// A label placed off the first ring gets a leader line to its point ([`Placed::leader`]).
 struct Labels {
     boxes: Vec<[Real; 4]>,
 }
+
+/// Where [`Labels::place`] put a label.
+struct Placed {
+    /// Baseline start of the text (SVG coordinates).
+    x: Real,
+    y: Real,
+    /// From the point's edge to the label's nearest corner or side, when the label sits
+    /// off the first ring.
+    leader: Option<((Real, Real), (Real, Real))>,
+}
+
+/// Rings of candidate positions around a point, the first next to it.
+const LABEL_RINGS: usize = 5;
 
 impl Labels {
     fn new(points: &[(Real, Real, Real)]) -> Self {
@@ -495,39 +522,64 @@ impl Labels {
         }
     }
 
-    /// Top-left baseline position (x, y) of `text` of size `font` next to the point
-    /// (x, y) of radius r (SVG coordinates, y down).
-    fn place(&mut self, x: Real, y: Real, r: Real, text: &str, font: Real) -> (Real, Real) {
+    /// Position of `text` of size `font` next to the point (x, y) of radius r (SVG
+    /// coordinates, y down). Its box is kept, so later labels avoid it.
+    fn place(&mut self, x: Real, y: Real, r: Real, text: &str, font: Real) -> Placed {
         let w = 0.62 * font * text.chars().count() as Real;
         let h = 0.8 * font;
-        let g = r * 1.2;
-        let candidates = [
-            (x + g, y - g),
-            (x + g, y + g + h),
-            (x - g - w, y - g),
-            (x - g - w, y + g + h),
-            (x - w / 2.0, y - g - 0.2 * h),
-            (x - w / 2.0, y + g + h),
-            (x + g, y + h / 2.0),
-            (x - g - w, y + h / 2.0),
-        ];
         let overlap = |b: &[Real; 4], c: &[Real; 4]| {
             let dx = (b[2].min(c[2]) - b[0].max(c[0])).max(0.0);
             let dy = (b[3].min(c[3]) - b[1].max(c[1])).max(0.0);
             dx * dy
         };
-        let mut best = (Real::MAX, candidates[0]);
-        for (k, &(tx, ty)) in candidates.iter().enumerate() {
-            let bx = [tx, ty - h, tx + w, ty];
-            let cost: Real =
-                self.boxes.iter().map(|b| overlap(b, &bx)).sum::<Real>() + k as Real * 1e-6 * w * h;
-            if cost < best.0 {
-                best = (cost, (tx, ty));
+        let mut best = (Real::MAX, (x + r, y), 0);
+        for ring in 0..LABEL_RINGS {
+            // The gap between the point and the label's box on this ring.
+            let g = r * 1.2 + ring as Real * 1.1 * h;
+            let candidates = [
+                (x + g, y - g),
+                (x + g, y + g + h),
+                (x - g - w, y - g),
+                (x - g - w, y + g + h),
+                (x - w / 2.0, y - g - 0.2 * h),
+                (x - w / 2.0, y + g + h),
+                (x + g, y + h / 2.0),
+                (x - g - w, y + h / 2.0),
+            ];
+            for (k, &(tx, ty)) in candidates.iter().enumerate() {
+                let bx = [tx, ty - h, tx + w, ty];
+                let cost: Real = self.boxes.iter().map(|b| overlap(b, &bx)).sum::<Real>()
+                    + (ring as Real * 0.05 + k as Real * 1e-6) * w * h;
+                if cost < best.0 {
+                    best = (cost, (tx, ty), ring);
+                }
             }
         }
-        let (tx, ty) = best.1;
-        self.boxes.push([tx, ty - h, tx + w, ty]);
-        (tx, ty)
+        let ((tx, ty), ring) = (best.1, best.2);
+        let bx = [tx, ty - h, tx + w, ty];
+        self.boxes.push(bx);
+        let leader = (ring > 0).then(|| {
+            // The box point nearest the dot, and the dot's edge towards it.
+            let (nx, ny) = (x.clamp(bx[0], bx[2]), y.clamp(bx[1], bx[3]));
+            let (dx, dy) = (nx - x, ny - y);
+            let d = (dx * dx + dy * dy).sqrt().max(Real::MIN_POSITIVE);
+            ((x + dx / d * r, y + dy / d * r), (nx, ny))
+        });
+        Placed {
+            x: tx,
+            y: ty,
+            leader,
+        }
+    }
+}
+
+/// A thin grey line from a point to its label placed away from it.
+fn leader_line(s: &mut String, leader: Option<((Real, Real), (Real, Real))>, width: Real) {
+    if let Some(((x1, y1), (x2, y2))) = leader {
+        let _ = writeln!(
+            s,
+            r##"<line x1="{x1:.4}" y1="{y1:.4}" x2="{x2:.4}" y2="{y2:.4}" stroke="#999" stroke-width="{width:.4}"/>"##
+        );
     }
 }
 
@@ -764,7 +816,12 @@ fn spherical(mech: &Mechanism, ws: &Workspace, table: &KennedyTable, centre: Vec
     let mut labels = Labels::new(&dots.iter().map(|d| d.1).collect::<Vec<_>>());
     for (p, (x, y, r)) in &dots {
         let text = label(mech, p.a, p.b) + if p.at_rest { " (at rest)" } else { "" };
-        let (tx, ty) = labels.place(*x, *y, *r, &text, font);
+        let Placed {
+            x: tx,
+            y: ty,
+            leader,
+        } = labels.place(*x, *y, *r, &text, font);
+        leader_line(&mut s, leader, 1.0);
         let _ = writeln!(
             s,
             r#"<text x="{tx:.2}" y="{ty:.2}" font-size="{font:.1}" fill="{}">{}</text>"#,
@@ -773,7 +830,12 @@ fn spherical(mech: &Mechanism, ws: &Workspace, table: &KennedyTable, centre: Vec
         );
     }
     for ((x, y), text, colour) in names {
-        let (tx, ty) = labels.place(x, y, 2.0, &text, font * 1.1);
+        let Placed {
+            x: tx,
+            y: ty,
+            leader,
+        } = labels.place(x, y, 2.0, &text, font * 1.1);
+        leader_line(&mut s, leader, 1.0);
         let _ = writeln!(
             s,
             r#"<text x="{tx:.2}" y="{ty:.2}" font-size="{:.1}" font-weight="bold" fill="{colour}">{}</text>"#,
