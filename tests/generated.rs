@@ -654,3 +654,89 @@ fn scalable_families_follow_small_steps_in_a_few_iterations() {
         );
     }
 }
+
+/// The crank-rocker of [`four_bar`] at crank angle `t` on the assembly branch nearest
+/// `near`: (A, B) joint points.
+fn crank_rocker_at(t: Real, near: Vec3) -> (Vec3, Vec3) {
+    let pa = vec3(A * t.cos(), A * t.sin(), 0.0);
+    let o4 = vec3(D, 0.0, 0.0);
+    let up = circle_intersection(pa, B, o4, C, true).unwrap();
+    let down = circle_intersection(pa, B, o4, C, false).unwrap();
+    let pb = if (up - near).norm() < (down - near).norm() {
+        up
+    } else {
+        down
+    };
+    (pa, pb)
+}
+
+#[test]
+fn the_default_tolerances_still_find_the_toggle_and_the_flattened_four_bar() {
+    // The rank rule that accepts CAD-rounded models (issue 16 item 4: 1e-5 relative) must
+    // still see the true singularities: a crank-rocker at its toggle (the rocker cannot
+    // drive) and a four-bar flattened onto one line (mobility 2); a milliradian away from
+    // either, the mechanism is regular and the rates are the closed form's.
+    let tol = axode::analyzer::Tolerances::default().rank;
+    let mech = four_bar();
+    let o4 = vec3(D, 0.0, 0.0);
+    let toggle_b = circle_intersection(Vec3::zeros(), A + B, o4, C, true).unwrap();
+    let t_star = toggle_b.y.atan2(toggle_b.x);
+    for delta in [0.0, 1e-3, -1e-3, 1e-2] {
+        let (pa, pb) = crank_rocker_at(t_star + delta, toggle_b);
+        let mut ws = Workspace::new(&mech);
+        ws.set_rank_tolerance(tol);
+        for (j, p) in [Vec3::zeros(), pa, pb, o4].iter().enumerate() {
+            ws.set_joint_screws(&mech, JointId(j), &[planar_r(*p)])
+                .unwrap();
+        }
+        let an = analyse(&mech, &mut ws, Some(1)).unwrap();
+        assert_eq!(an.mobility, 1, "delta {delta}");
+        assert!(!an.singular, "delta {delta}");
+        let driven = solve_rates(&mech, &mut ws, &[Input::unit(JointId(3))]);
+        if delta == 0.0 {
+            match driven {
+                Err(VelocityError::Underdetermined { locked, .. }) => {
+                    assert_eq!(locked, vec!["J41".to_string()])
+                }
+                other => panic!("toggle: {other:?}"),
+            }
+            continue;
+        }
+        driven.unwrap_or_else(|e| panic!("delta {delta}: {e}"));
+        // Kennedy: I24 is where the coupler line meets the ground line (y = 0); there
+        // crank and rocker move alike, so w4 / w2 = x24 / (x24 - D). The rocker's rate
+        // is 1 and the joint J41 (rocker to ground) turns at -w4.
+        let x24 = pa.x - pa.y * (pb.x - pa.x) / (pb.y - pa.y);
+        let ratio = x24 / (x24 - D);
+        let w2 = ws.rate_of(&mech, JointId(0), 0);
+        let w4 = -ws.rate_of(&mech, JointId(3), 0);
+        assert!(
+            (w4 / w2 - ratio).abs() < 1e-9 * ratio.abs().max(1.0),
+            "delta {delta}: w4/w2 {} vs closed form {ratio}",
+            w4 / w2
+        );
+    }
+
+    // Flattened: the change-point four-bar 0.1 + 0.25 = 0.3 + 0.05 lies on one line.
+    let (a, b, c, d) = (0.1, 0.25, 0.05, 0.3);
+    for eps in [0.0, 1e-3, 1e-2] {
+        let pa = vec3(a * Real::cos(eps), a * Real::sin(eps), 0.0);
+        let q = vec3(d, 0.0, 0.0);
+        let pb = if eps == 0.0 {
+            vec3(a + b, 0.0, 0.0)
+        } else {
+            circle_intersection(pa, b, q, c, false).unwrap()
+        };
+        assert!(((pb - pa).norm() - b).abs() < 1e-12 && ((pb - q).norm() - c).abs() < 1e-12);
+        let mut ws = Workspace::new(&mech);
+        ws.set_rank_tolerance(tol);
+        for (j, p) in [Vec3::zeros(), pa, pb, q].iter().enumerate() {
+            ws.set_joint_screws(&mech, JointId(j), &[planar_r(*p)])
+                .unwrap();
+        }
+        let an = analyse(&mech, &mut ws, Some(1)).unwrap();
+        let want = if eps == 0.0 { 2 } else { 1 };
+        assert_eq!(an.mobility, want, "flattened, eps {eps}");
+        assert_eq!(an.singular, eps == 0.0, "flattened, eps {eps}");
+    }
+}

@@ -131,7 +131,9 @@ fn every_mjcf_model_loads_with_its_stated_mobility() {
             "knee_leg",
             "parallel_gripper",
             "rssr",
-            "spherical_3rrr"
+            "spherical_3rrr",
+            "stewart",
+            "stewart_sps"
         ]
     );
     let readme = std::fs::read_to_string(dir.join("README.md")).unwrap();
@@ -422,4 +424,166 @@ fn the_cli_reads_mjcf() {
         String::from_utf8_lossy(&out.stdout).lines().count(),
         1 + 4 * 6
     );
+}
+
+/// The anchors of tools/gen_mjcf.py's Stewart platforms, computed here again from the
+/// stated dimensions: (base anchor, platform anchor) of each leg at the written pose.
+fn stewart_anchors() -> Vec<([f64; 3], [f64; 3])> {
+    let (rb, db, rp, dp, h) = (0.5f64, 15.0f64, 0.3f64, 10.0f64, 0.8f64);
+    let at = |r: f64, deg: f64, z: f64| {
+        let a = deg.to_radians();
+        [r * a.cos(), r * a.sin(), z]
+    };
+    (0..6)
+        .map(|i| {
+            let (k, s) = ((i / 2) as f64, if i % 2 == 1 { 1.0 } else { -1.0 });
+            (
+                at(rb, 120.0 * k + s * db, 0.0),
+                at(rp, 120.0 * k + 60.0 * s - s * dp, h),
+            )
+        })
+        .collect()
+}
+
+/// The platform's twist [w; v_O] from the leg rates, independently of the loader and the
+/// closure solver: a leg's rate is the platform's twist read along the leg's line, the
+/// zero-pitch screw (u; p x u) of unit direction u through the platform anchor p, so
+/// `rate_i = u_i . v_O + (p_i x u_i) . w`; six legs give six equations.
+fn stewart_platform_twist(rates: &[f64; 6]) -> [f64; 6] {
+    use axode::math::Real;
+    let mut j = nalgebra::SMatrix::<Real, 6, 6>::zeros();
+    for (i, (b, p)) in stewart_anchors().iter().enumerate() {
+        let d = nalgebra::Vector3::new(p[0] - b[0], p[1] - b[1], p[2] - b[2]);
+        let u = d / d.norm();
+        let p = nalgebra::Vector3::new(p[0], p[1], p[2]);
+        let m = p.cross(&u);
+        for k in 0..3 {
+            j[(i, k)] = m[k];
+            j[(i, 3 + k)] = u[k];
+        }
+    }
+    let t = j
+        .lu()
+        .solve(&nalgebra::SVector::<Real, 6>::from_column_slice(rates))
+        .unwrap();
+    [t[0], t[1], t[2], t[3], t[4], t[5]]
+}
+
+fn world_platform_twist(model: KinematicModel, rates: &[f64; 6]) -> (usize, Vec<String>, [f64; 6]) {
+    use axode::analyzer::{Analyzer, PairSelection};
+    let mut an = Analyzer::new(model, "", &PairSelection::All).unwrap();
+    let names: Vec<String> = (1..=6).map(|i| format!("leg{i}_slide")).collect();
+    an.ingest(&names, &[0.0; 6], rates).unwrap();
+    let snap = an.compute().unwrap();
+    let p = snap
+        .pairs
+        .iter()
+        .find(|p| {
+            (p.pair.a_name == "world" && p.pair.b_name == "platform")
+                || (p.pair.a_name == "platform" && p.pair.b_name == "world")
+        })
+        .expect("the world/platform pair");
+    assert!(p.axis.determined);
+    let sign = if p.pair.a_name == "world" { 1.0 } else { -1.0 };
+    let (w, v) = (p.axis.twist.w * sign, p.axis.twist.v * sign);
+    (
+        snap.mobility,
+        snap.idle_spins.clone(),
+        [w.x, w.y, w.z, v.x, v.y, v.z],
+    )
+}
+
+#[test]
+fn stewart_platform_moves_as_its_leg_lengths_say() {
+    // Every leg rate alone and a mixed one: the platform's twist is the leg Jacobian's
+    // solution (6-UPS); the S-P-S variant has six more, idle, freedoms (each leg's spin
+    // about its line), named, and the same platform twist.
+    let ups = load("models/mjcf/stewart.xml");
+    let sps = load("models/mjcf/stewart_sps.xml");
+    let mut cases: Vec<[f64; 6]> = (0..6)
+        .map(|i| {
+            let mut r = [0.0; 6];
+            r[i] = 1.0;
+            r
+        })
+        .collect();
+    cases.push([0.3, -0.2, 0.5, 0.1, -0.4, 0.25]);
+    for rates in &cases {
+        let want = stewart_platform_twist(rates);
+        let (m, spins, got) = world_platform_twist(ups.clone(), rates);
+        assert_eq!(m, 6);
+        assert!(spins.is_empty(), "{spins:?}");
+        let (m2, spins2, got2) = world_platform_twist(sps.clone(), rates);
+        assert_eq!(m2, 12);
+        assert_eq!(spins2.len(), 6, "{spins2:?}");
+        let scale = want.iter().fold(1.0f64, |s, x| s.max(x.abs()));
+        for k in 0..6 {
+            assert!(
+                (got[k] - want[k]).abs() < 1e-9 * scale,
+                "UPS {rates:?}: {got:?} vs {want:?}"
+            );
+            assert!(
+                (got2[k] - want[k]).abs() < 1e-9 * scale,
+                "SPS {rates:?}: {got2:?} vs {want:?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn a_cad_rounded_spherical_3rrr_keeps_mobility_three() {
+    // Leg 2 of the 3-RRR moved 0.3 um off the centre, as a CAD export rounds it: in exact
+    // arithmetic the platform could then only turn about the line through both centres,
+    // but the default tolerances see the spherical manipulator it is (three tiny singular
+    // values against O(1) ones) and its axes agree with the exact model's to the rounding.
+    let path = root().join("models/mjcf/spherical_3rrr.xml");
+    let exact_text = std::fs::read_to_string(&path).unwrap();
+    let rounded_text = exact_text.replace(
+        r#"<body name="proximal2" pos="0 0 0.3">"#,
+        r#"<body name="proximal2" pos="0.0000003 0 0.3">"#,
+    );
+    assert_ne!(rounded_text, exact_text);
+    use axode::analyzer::{Analyzer, PairSelection, Tolerances};
+    let set = (
+        ["leg1_base", "leg2_base", "leg3_base"],
+        [0.1, 0.2, -0.1],
+        [1.0, 0.3, -0.7],
+    );
+    let run = |text: &str, tol: Tolerances| {
+        let model = axode::urdf::load_str(text, "spm.xml", None).unwrap();
+        let mut an = Analyzer::new(model, "", &PairSelection::All).unwrap();
+        an.set_tolerances(tol);
+        an.ingest(&set.0, &set.1, &set.2).unwrap();
+        an.compute().cloned()
+    };
+    let exact = run(&exact_text, Tolerances::default()).unwrap();
+    let rounded = run(&rounded_text, Tolerances::default()).unwrap();
+    assert_eq!((exact.mobility, rounded.mobility), (3, 3));
+    assert!(
+        rounded.rank_margin > 100.0,
+        "margin {}",
+        rounded.rank_margin
+    );
+    assert_eq!(exact.pairs.len(), rounded.pairs.len());
+    for (e, r) in exact.pairs.iter().zip(&rounded.pairs) {
+        let (te, tr) = (e.axis.twist, r.axis.twist);
+        let d = (te.w - tr.w).norm() + (te.v - tr.v).norm();
+        let scale = te.w.norm() + te.v.norm();
+        assert!(
+            d < 1e-4 * scale.max(1.0),
+            "{}-{}: {te:?} vs {tr:?}",
+            e.pair.a_name,
+            e.pair.b_name
+        );
+    }
+    // The rank rule of exact arithmetic calls the rounded model (nearly) rigid.
+    let strict = Tolerances {
+        rank: 1e-12,
+        closure: 1e-12,
+        ..Tolerances::default()
+    };
+    match run(&rounded_text, strict) {
+        Err(_) => {}
+        Ok(s) => assert!(s.mobility < 3, "strict tolerance: mobility {}", s.mobility),
+    }
 }

@@ -223,3 +223,73 @@ write("spherical_3rrr.xml", f"""<!-- 3-RRR spherical parallel manipulator: three
   </equality>
 </mujoco>
 """)
+
+# Stewart platform (hexapod): six legs from base anchors B_i (radius RB, pairs 2*DB apart
+# in angle about 0, 120, 240 deg) to platform anchors P_i (radius RPL at height H, pairs
+# about 60, 180, 300 deg). Each leg is a lower body on the base (a universal joint: two
+# hinges perpendicular to the leg, or a ball for the S-P-S variant), an upper body sliding
+# along the leg (the actuator), and a connect (ball) to the platform, a free body.
+RB, DB, RPL, DP, H = 0.5, 15.0, 0.3, 10.0, 0.8
+
+
+def stewart(name, lower, comment, mobility):
+    legs, conns = "", ""
+    for i in range(6):
+        k, sign = divmod(i, 2)
+        sign = 1 if sign else -1
+        b = rz(120 * k + sign * DB, [RB, 0.0, 0.0])
+        # platform anchor: the neighbour pair about 60 deg, so that the legs incline
+        p = rz(120 * k + 60 * sign + (-sign) * DP, [RPL, 0.0, 0.0])
+        p = [p[0], p[1], H]
+        d = [p[j] - b[j] for j in range(3)]
+        length = math.sqrt(sum(x * x for x in d))
+        u = unit(d)
+        a1 = unit([-u[1], u[0], 0.0])  # z x u: horizontal, perpendicular to the leg
+        a2 = [u[1] * a1[2] - u[2] * a1[1], u[2] * a1[0] - u[0] * a1[2], u[0] * a1[1] - u[1] * a1[0]]
+        if lower == "u":
+            joints = (f'<joint name="leg{i + 1}_swing" axis="{f(*a1)}"/>\n'
+                      f'      <joint name="leg{i + 1}_tilt" axis="{f(*a2)}"/>')
+        else:
+            joints = f'<joint name="leg{i + 1}_ball" type="ball"/>'
+        half = [0.5 * length * x for x in u]
+        top = [length * x for x in u]
+        legs += f"""
+    <body name="leg{i + 1}_lower" pos="{f(*b)}">
+      {joints}
+      <geom fromto="0 0 0 {f(*half)}"/>
+      <body name="leg{i + 1}_upper">
+        <joint name="leg{i + 1}_slide" type="slide" axis="{f(*u)}"/>
+        <geom fromto="{f(*half)} {f(*top)}" size="0.004"/>
+      </body>
+    </body>"""
+        conns += (f'\n    <connect name="leg{i + 1}_top" body1="leg{i + 1}_upper" body2="platform" '
+                  f'anchor="{f(*top)}"/>')
+    write(name, f"""<!-- {comment}
+     base radius {RB}, platform radius {RPL} at height {H}; leg pairs {2 * DB} deg apart on
+     the base, {2 * DP} deg on the platform. mobility: {mobility} -->
+<mujoco model="{name[:-4]}">
+  <compiler angle="degree"/>
+  <option><flag contact="disable" gravity="disable"/></option>
+  <default><geom type="capsule" size="0.006"/></default>
+  <worldbody>
+    <geom name="base" type="cylinder" size="0.55 0.005" pos="0 0 -0.01"/>{legs}
+    <body name="platform" pos="0 0 {f(H)}">
+      <freejoint name="platform_free"/>
+      <geom type="cylinder" size="{RPL} 0.005"/>
+    </body>
+  </worldbody>
+  <equality>{conns}
+  </equality>
+</mujoco>
+""")
+
+
+stewart("stewart.xml", "u",
+        "Stewart platform (6-UPS hexapod): each leg a universal joint on the base (two hinges\n"
+        "     in one body), a slide along the leg (the actuator) and a connect (ball) to the\n"
+        "     platform, a free body. The platform's six freedoms are the six leg lengths.",
+        "6 (the platform's six freedoms)")
+stewart("stewart_sps.xml", "s",
+        "Stewart platform with S-P-S legs (a ball joint on the base): each leg also spins\n"
+        "     idly about its own line, which the leg lengths do not fix.",
+        "12 (the platform's six freedoms and six idle leg spins)")

@@ -38,6 +38,18 @@ CASES = {
         {"leg1_base": 1.0, "leg2_base": 0.3, "leg3_base": -0.7},
         None,
     ),
+    "stewart.xml": (
+        {f"leg{i}_slide": v for i, v in zip(range(1, 7), (0.05, -0.03, 0.02, 0.04, -0.01, 0.03))},
+        {f"leg{i}_slide": v for i, v in zip(range(1, 7), (0.3, -0.2, 0.5, 0.1, -0.4, 0.25))},
+        None,
+    ),
+    # Each S-P-S leg spins idly about its line (axode: undetermined pairs): compare the
+    # platform with the world only.
+    "stewart_sps.xml": (
+        {f"leg{i}_slide": v for i, v in zip(range(1, 7), (0.05, -0.03, 0.02, 0.04, -0.01, 0.03))},
+        {f"leg{i}_slide": v for i, v in zip(range(1, 7), (0.3, -0.2, 0.5, 0.1, -0.4, 0.25))},
+        ["world", "platform"],
+    ),
 }
 
 
@@ -152,4 +164,5 @@ def test_axode_twists_are_mujocos(model):
         assert np.abs(got - expected).max() < TOL * scale, (
             f"{model} {p['a']}-{p['b']}: axode {got} vs MuJoCo {expected}")
         compared += 1
-    assert compared >= 3, f"{model}: only {compared} pairs compared"
+    least = 1 if links is not None and len(links) == 2 else 3
+    assert compared >= least, f"{model}: only {compared} pairs compared"

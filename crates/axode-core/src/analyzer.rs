@@ -296,7 +296,8 @@ pub struct Snapshot {
     /// Directions of motion the inputs leave free (idle freedoms); pairs they move are
     /// reported undetermined.
     pub free_directions: usize,
-    /// Links that spin idly about the line of their two spherical joints (S-S rods).
+    /// Links that spin idly about the line of their two spherical joints (S-S rods), one
+    /// entry per spinning group (`leg1_lower+leg1_upper`: an S-P-S leg spinning whole).
     pub idle_spins: Vec<String>,
     /// Ratio of the smallest kept to the largest dropped pivot of the rank decision
     /// (infinite when none dropped): below about 100 the instant is near a singularity.
@@ -349,7 +350,7 @@ pub struct Analyzer {
     normal: Vec<Real>,
     /// The links found to spin idly, for the count of free directions they were found
     /// at (found again only when that count changes: it allocates).
-    idle: Option<(usize, Vec<LinkId>)>,
+    idle: Option<(usize, Vec<Vec<LinkId>>)>,
     /// Closure residual of the last solve.
     residual: Real,
     /// Relative residual of the last measured rates.
@@ -659,8 +660,8 @@ impl Analyzer {
             return Vec::new();
         }
         idle_links(&self.model, &ws)
-            .into_iter()
-            .map(|l| mech.link(l).name.clone())
+            .iter()
+            .map(|g| spin_name(mech, g))
             .collect()
     }
 
@@ -1427,7 +1428,7 @@ impl Analyzer {
             snap.idle_spins.clear();
         } else if self.idle.as_ref().map(|(n, _)| *n) != Some(free) {
             let links = idle_links(&self.model, &self.ws);
-            snap.idle_spins = links.iter().map(|&l| mech.link(l).name.clone()).collect();
+            snap.idle_spins = links.iter().map(|g| spin_name(mech, g)).collect();
             self.idle = Some((free, links));
         }
     }
@@ -1613,11 +1614,13 @@ fn solve_dense(a: &mut [Real], n: usize, b: &mut [Real]) -> bool {
     b.iter().all(|x| x.is_finite())
 }
 
-/// The links that spin idly: link `L` does when some motion along the free directions
-/// moves `L` alone (every other link that is a body of its own, and the ground, at
-/// rest), as the spin of an S-S rod about the line of its ball centres does. That is:
-/// the free twists of the other bodies have a rank below the number of free directions.
-fn idle_links(model: &KinematicModel, ws: &Workspace) -> Vec<LinkId> {
+/// The links that spin idly, in groups: a group spins when some motion along the free
+/// directions moves it alone, rigidly (every other body, and the ground, at rest), as
+/// an S-S rod spins about the line of its ball centres, or an S-P-S leg (two bodies on a
+/// slide) about its own line. That is: for a moving body `L`, its group is every body
+/// whose free twists are `L`'s in every free direction, and the free twists of the
+/// bodies outside the group have a rank below the number of free directions.
+fn idle_links(model: &KinematicModel, ws: &Workspace) -> Vec<Vec<LinkId>> {
     let mech = model.mechanism();
     let n = mech.links().len();
     let free = ws.free_directions();
@@ -1636,22 +1639,46 @@ fn idle_links(model: &KinematicModel, ws: &Workspace) -> Vec<LinkId> {
     if big == 0.0 {
         return Vec::new();
     }
-    bodies
-        .iter()
-        .copied()
-        .filter(|&l| {
-            let moves = (0..free).any(|d| entries(d, l).iter().any(|x| x.abs() > 1e-7 * big));
-            if !moves {
-                return false;
+    let tol = 1e-7 * big;
+    let mut grouped = vec![false; n];
+    let mut groups = Vec::new();
+    for &l in &bodies {
+        if grouped[l] || !(0..free).any(|d| entries(d, l).iter().any(|x| x.abs() > tol)) {
+            continue;
+        }
+        let group: Vec<usize> = bodies
+            .iter()
+            .copied()
+            .filter(|&o| {
+                (0..free).all(|d| {
+                    let (a, b) = (entries(d, l), entries(d, o));
+                    (0..6).all(|k| (a[k] - b[k]).abs() <= tol)
+                })
+            })
+            .collect();
+        let others: Vec<usize> = bodies
+            .iter()
+            .copied()
+            .filter(|o| !group.contains(o))
+            .collect();
+        let m = nalgebra::DMatrix::from_fn(6 * others.len().max(1), free, |r, d| {
+            others.get(r / 6).map_or(0.0, |&o| entries(d, o)[r % 6])
+        });
+        if m.svd(false, false).rank(tol) < free {
+            for &g in &group {
+                grouped[g] = true;
             }
-            let others: Vec<usize> = bodies.iter().copied().filter(|&o| o != l).collect();
-            let m = nalgebra::DMatrix::from_fn(6 * others.len().max(1), free, |r, d| {
-                others.get(r / 6).map_or(0.0, |&o| entries(d, o)[r % 6])
-            });
-            m.svd(false, false).rank(1e-7 * big) < free
-        })
-        .map(LinkId)
-        .collect()
+            groups.push(group.into_iter().map(LinkId).collect());
+        }
+    }
+    groups
+}
+
+/// The name of a group of links spinning idly together: their names joined by `+`
+/// (`rod1` for a binary rod, `leg1_lower+leg1_upper` for an S-P-S leg).
+fn spin_name(mech: &Mechanism, group: &[LinkId]) -> String {
+    let names: Vec<&str> = group.iter().map(|&l| mech.link(l).name.as_str()).collect();
+    names.join("+")
 }
 
 /// Is every finite axis of the table parallel and pitch-free (a planar instant,

@@ -627,7 +627,11 @@ impl KinematicModel {
             }
             coaxial
         });
-        // Characteristic length: spread of the joint frames about their centroid.
+        // Characteristic length: spread of the joint frames about their centroid. When
+        // the frames (nearly) coincide, as in a spherical mechanism whose axes all pass
+        // through one centre (exactly, or to a CAD export's rounding: 0.3 um off), the
+        // spread is no size at all, and 1 m is used, the same for the exact and the
+        // rounded model.
         let centres: Vec<Vec3> = model
             .joints
             .iter()
@@ -636,7 +640,11 @@ impl KinematicModel {
         if !centres.is_empty() {
             let c = centres.iter().sum::<Vec3>() / centres.len() as Real;
             let l = centres.iter().map(|p| (p - c).norm()).fold(0.0, Real::max);
-            model.length = if l > 1e-9 { l } else { 1.0 };
+            model.length = if l > 1e-9 && l > 1e-5 * c.norm() {
+                l
+            } else {
+                1.0
+            };
         }
         // Frames that cannot be rigid bodies of their own (not the root's body, no
         // geometry, two or more joints, at the reference pose): the intermediate frames

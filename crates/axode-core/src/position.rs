@@ -558,6 +558,7 @@ impl PositionSolver {
                 }
             }
             let mut accepted = false;
+            let mut stalled = false;
             let mut tries = 0;
             while tries < 24 {
                 tries += 1;
@@ -582,6 +583,9 @@ impl PositionSolver {
                 self.trial(model);
                 let tres = norm(&self.tr);
                 if tres.is_finite() && tres < res {
+                    // Within tolerance and no longer improving (a least-squares closure
+                    // of rounded geometry, not an exact one): stop here.
+                    stalled = tres <= self.opts.tol && tres > 0.5 * res;
                     std::mem::swap(&mut self.wq, &mut self.tq);
                     std::mem::swap(&mut self.wsph, &mut self.tsph);
                     std::mem::swap(&mut self.r, &mut self.tr);
@@ -600,7 +604,7 @@ impl PositionSolver {
                 }
                 lambda *= 10.0;
             }
-            if !accepted {
+            if !accepted || stalled {
                 break;
             }
             // tposes now holds the poses of the accepted trial, i.e. of wq.
