@@ -49,6 +49,8 @@
     # originates (the demo's joint states, parameter events, marker deletions); the computed
     # outputs carry the stamp of the JointState they answer either way.
     use_sim_time: false
+    # Most ~/twist/<a>/<b> topics (a DDS writer each), pairs with the base frame first; 0 = all.
+    max_twist_topics: 200
     marker:
       # Length of each drawn axis segment in metres; 0 = twice the mechanism's size.
       axis_length: 0.0
@@ -57,6 +59,8 @@
       color_by_pitch: true
       labels: true
       instant_centres: true
+      # Most pairs drawn, those with the base frame first (0 = all); the axis array has every pair.
+      max_pairs: 200
     demo:
       # --demo: rate (Hz) and speed (rad/s or m/s) of the driven joint; empty joint = the first actuated one.
       rate: 50.0

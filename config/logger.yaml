@@ -32,6 +32,7 @@ logger:
     color_by_pitch: true
     labels: true
     instant_centres: true        # planar instants
+    max_pairs: 200               # most pairs drawn, base-frame pairs first; 0 = all
   twists: ground                 # none | ground | all
   chunk_bytes: 1048576           # MCAP chunk size
   flush_interval_ms: 200         # a kill -9 loses at most this much

@@ -93,7 +93,7 @@ fn run(mode: Mode, args: args::NodeArgs) -> Result<(), String> {
     };
     let mut dds = publish::Dds::new(&names, &p, false).map_err(|e| e.to_string())?;
     if let Some(e) = &engine {
-        dds.set_pairs(&names, e).map_err(|e| e.to_string())?;
+        dds.set_pairs(&names, e, 0).map_err(|e| e.to_string())?;
     }
     let mut builder = markers::MarkerBuilder::new(p.marker.clone());
     let mut markers_cdr = Shared::<Encoded<MarkerArray>>::default();

@@ -943,3 +943,71 @@ fn a_bad_passive_joint_does_not_silence_the_node() {
     let err = node.stderr();
     assert!(err.contains("cannot compute this instant"), "{err}");
 }
+
+/// A 50-link model (issue 20 item 5): the axis array of its 1,225 pairs and the capped
+/// marker array, both far above 64 KB (DDS fragments them), reach the Cyclone peer
+/// whole; the markers are those of `marker.max_pairs` pairs, the base frame's first, and
+/// the node says so.
+#[test]
+fn a_fifty_link_model_sends_its_big_arrays_whole_to_a_foreign_peer() {
+    use axode::generate::{Family, Generated};
+    let domain = 215;
+    let g = Generated::with_links(Family::ScissorLift, 50, 3);
+    let dir = std::env::temp_dir().join(format!("axode-big-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let urdf = dir.join("scissor50.urdf");
+    std::fs::write(&urdf, &g.urdf).unwrap();
+    let mut node = Node::start(
+        domain,
+        &[
+            "--ros-args",
+            "-p",
+            &format!("urdf_path:={}", urdf.display()),
+            "-p",
+            "marker.max_pairs:=120",
+        ],
+    );
+    let spec = json!({
+        "steps": [
+            {"publish": js([31, 1], &[g.driver.as_str()], &[0.02], &[1.5]), "until_reply": true},
+            {"expect": [31, 1]},
+        ]
+    });
+    let r = peer(domain, &spec, T);
+    assert_ok(&r, &node);
+    let e = &r["expect"][0];
+    let exp = expected(
+        urdf.to_str().unwrap(),
+        &[(&[g.driver.as_str()], &[0.02])],
+        Some(&[1.5]),
+    );
+    assert_eq!(exp.pairs.len(), 50 * 49 / 2);
+    let base = e["axes"]["header"]["frame_id"]
+        .as_str()
+        .unwrap()
+        .to_string();
+    check_axes(&e["axes"], &exp, [31, 1], &base, false);
+    // The markers: every ADD in the namespace of one of 120 pairs, the 49 with the base
+    // among them, each with its axis segment.
+    let list = e["markers"]["markers"].as_array().unwrap();
+    let drawn: std::collections::BTreeSet<&str> = list
+        .iter()
+        .filter(|m| m["action"] == 0)
+        .map(|m| m["ns"].as_str().unwrap())
+        .collect();
+    assert_eq!(drawn.len(), 120);
+    let with_base = drawn
+        .iter()
+        .filter(|ns| ns.split('/').any(|l| l == base))
+        .count();
+    assert_eq!(with_base, 49);
+    let bytes = serde_json::to_string(&e["markers"]).unwrap().len();
+    assert!(bytes > 64 * 1024, "{bytes} bytes of markers");
+    assert!(node.stop("INT"), "SIGINT: clean exit\n{}", node.stderr());
+    assert!(
+        node.stderr().contains("markers for 120 of them"),
+        "{}",
+        node.stderr()
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -24,7 +24,7 @@ use std::sync::mpsc::{channel, Receiver};
 use std::time::Duration;
 
 /// Every parameter of the node.
-const ALL: [&str; 31] = [
+const ALL: [&str; 33] = [
     "base_frame",
     "cpu_affinity",
     "demo.joint",
@@ -45,7 +45,9 @@ const ALL: [&str; 31] = [
     "marker.instant_centres",
     "marker.labels",
     "marker.line_width",
+    "marker.max_pairs",
     "max_rate",
+    "max_twist_topics",
     "pairs",
     "robot_description",
     "robot_description_topic",
@@ -304,7 +306,7 @@ fn parameters_are_listed_typed_gettable_and_described() {
         "list_parameters",
         json!({"prefixes": ["marker"], "depth": 0}),
     );
-    assert_eq!(names_of(&marker["result"]["names"]).len(), 5, "{marker}");
+    assert_eq!(names_of(&marker["result"]["names"]).len(), 6, "{marker}");
 
     let v = c.get(&[
         "max_rate",
@@ -325,7 +327,7 @@ fn parameters_are_listed_typed_gettable_and_described() {
     assert_eq!(typed(&v[4]), (STRING, json!("sensor_data")));
     assert_eq!(v[5]["type"], 0, "undeclared: NOT_SET");
 
-    let all_types = c.call("get_parameter_types", json!({ "names": ALL }));
+    let all_types = c.call("get_parameter_types", json!({ "names": &ALL[..] }));
     let types: Vec<u64> = all_types["types"]
         .as_array()
         .unwrap()

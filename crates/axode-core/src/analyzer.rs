@@ -1761,3 +1761,35 @@ pub fn transform_isa(isa: &Isa, t_a_b: &Iso3) -> Isa {
         Isa::Rest => Isa::Rest,
     }
 }
+
+/// The pairs of `pairs` shown where a display has room for at most `cap` of them (the
+/// node's markers and twist topics on a big model: 200 links give 19,900 pairs): first
+/// every pair that has the link `base` (the base frame) as one of its links, then the
+/// others, each in selection order, until `cap` are taken; `cap` 0 means no limit.
+/// `shown[i]` is set for the pairs taken (resized to `pairs.len()`); returns how many
+/// were left out. Does not allocate once `shown` has the selection's size.
+pub fn shown_pairs<'a, I>(pairs: I, base: &str, cap: usize, shown: &mut Vec<bool>) -> usize
+where
+    I: ExactSizeIterator<Item = &'a SelectedPair> + Clone,
+{
+    let n = pairs.len();
+    shown.clear();
+    shown.resize(n, false);
+    if cap == 0 || n <= cap {
+        shown.iter_mut().for_each(|s| *s = true);
+        return 0;
+    }
+    let mut taken = 0;
+    for on_base in [true, false] {
+        for (i, p) in pairs.clone().enumerate() {
+            if taken == cap {
+                break;
+            }
+            if (p.a_name == base || p.b_name == base) == on_base && !shown[i] {
+                shown[i] = true;
+                taken += 1;
+            }
+        }
+    }
+    n - taken
+}

@@ -43,6 +43,11 @@ pub struct MarkerStyle {
     pub labels: bool,
     /// Spheres at the instant centres of planar mechanisms.
     pub instant_centres: bool,
+    /// Most pairs drawn (0: every selected pair). A big model's selection (200 links:
+    /// 19,900 pairs, three markers each) is more than rviz draws at a useful rate, so the
+    /// pairs with the base frame are drawn first, then the others in selection order
+    /// ([`axode_core::analyzer::shown_pairs`]); the axis array still has every pair.
+    pub max_pairs: usize,
 }
 
 impl Default for MarkerStyle {
@@ -54,6 +59,7 @@ impl Default for MarkerStyle {
             color_by_pitch: true,
             labels: true,
             instant_centres: true,
+            max_pairs: 200,
         }
     }
 }
@@ -89,6 +95,12 @@ pub struct MarkerBuilder {
     /// each marker's `header.stamp` (for [`MarkerBuilder::restamp`]).
     encoded_len: usize,
     stamp_offsets: Vec<usize>,
+    /// Per selected pair (as `labels`): drawn at all ([`MarkerStyle::max_pairs`]).
+    shown: Vec<bool>,
+    /// Selected pairs not drawn for [`MarkerStyle::max_pairs`].
+    hidden: usize,
+    /// The `max_pairs` and base frame `shown` was decided for.
+    shown_for: Option<(usize, String)>,
     /// Markers left over when an array shrinks, kept (with their buffers) for one that
     /// grows again: with [`MarkerBuilder::build_into`] on the same array, a build
     /// allocates nothing once the buffers have grown to the size of the instant's strings
@@ -467,6 +479,18 @@ impl MarkerBuilder {
                 .any(|(l, p)| !is_label_of(l, &p.pair))
         {
             self.reselect(pairs);
+            self.shown_for = None;
+        }
+        if self.shown_for.as_ref().map_or(true, |(cap, base)| {
+            *cap != style.max_pairs || *base != snap.base_frame
+        }) {
+            self.hidden = axode_core::analyzer::shown_pairs(
+                pairs.iter().map(|p| &p.pair),
+                &snap.base_frame,
+                style.max_pairs,
+                &mut self.shown,
+            );
+            self.shown_for = Some((style.max_pairs, snap.base_frame.clone()));
         }
         self.drafts.clear();
         self.deletions.clear();
@@ -482,7 +506,11 @@ impl MarkerBuilder {
             planar,
         };
         for (i, p) in pairs.iter().enumerate() {
-            let mask = pair_markers(snap, p, i, &draw, &mut self.drafts);
+            let mask = if self.shown.get(i).copied().unwrap_or(true) {
+                pair_markers(snap, p, i, &draw, &mut self.drafts)
+            } else {
+                0
+            };
             let before = std::mem::replace(&mut self.drawn[i], mask);
             if mask == 0 {
                 // Nothing drawable now: a namespace drawn before is cleared whole.
@@ -499,6 +527,11 @@ impl MarkerBuilder {
                 }
             }
         }
+    }
+
+    /// Selected pairs the last build left out for [`MarkerStyle::max_pairs`].
+    pub fn pairs_not_drawn(&self) -> usize {
+        self.hidden
     }
 
     /// A new selection of pairs: what each pair still selected drew is carried over, the

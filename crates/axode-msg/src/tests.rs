@@ -549,3 +549,74 @@ fn the_direct_encoder_writes_axis_arrays_and_twists_as_cdr_encoding_does() {
     // both such tails modulo 16, with and without a last 8-byte word.
     assert_eq!(lengths.len(), 2, "{lengths:?}");
 }
+
+#[test]
+fn a_big_selection_draws_the_base_pairs_first_up_to_max_pairs() {
+    use super::markers::{MarkerBuilder, MarkerStyle};
+    use axode_core::analyzer::{Analyzer, PairSelection};
+    use axode_core::generate::{Family, Generated};
+    // A 10-link scissor lift: 45 pairs, 9 of them with the ground (the base frame).
+    let g = Generated::new(Family::ScissorLift, 4, 7);
+    let model = axode_core::urdf::load_str(&g.urdf, "scissor.urdf", None).unwrap();
+    let mut an = Analyzer::new(model, "", &PairSelection::All).unwrap();
+    an.ingest(&[g.driver.as_str()], &[0.01], &[1.0]).unwrap();
+    let snap = an.compute().unwrap().clone();
+    assert_eq!(snap.pairs.len(), 45);
+    let base = snap.base_frame.clone();
+    let namespaces = |arr: &MarkerArray| {
+        let mut ns: Vec<String> = arr
+            .markers
+            .iter()
+            .filter(|m| m.action == Marker::ADD)
+            .map(|m| m.ns.clone())
+            .collect();
+        ns.dedup();
+        ns
+    };
+    let mut b = MarkerBuilder::new(MarkerStyle {
+        max_pairs: 12,
+        ..MarkerStyle::default()
+    });
+    let capped = b.build(&snap, &header());
+    assert_eq!(b.pairs_not_drawn(), 33);
+    let drawn = namespaces(&capped);
+    // The 9 pairs with the base, then the first 3 others in selection order.
+    let on_base: Vec<String> = snap
+        .pairs
+        .iter()
+        .filter(|p| p.pair.a_name == base || p.pair.b_name == base)
+        .map(|p| p.pair.label())
+        .collect();
+    let others: Vec<String> = snap
+        .pairs
+        .iter()
+        .filter(|p| p.pair.a_name != base && p.pair.b_name != base)
+        .map(|p| p.pair.label())
+        .take(3)
+        .collect();
+    assert_eq!(on_base.len(), 9);
+    let mut want: Vec<String> = on_base.iter().chain(&others).cloned().collect();
+    let mut got = drawn.clone();
+    want.sort();
+    got.sort();
+    assert_eq!(got, want);
+    // No cap: every pair drawn; a smaller cap clears the namespaces it no longer draws.
+    b.set_style(MarkerStyle {
+        max_pairs: 0,
+        ..MarkerStyle::default()
+    });
+    let all = b.build(&snap, &header());
+    assert_eq!((b.pairs_not_drawn(), namespaces(&all).len()), (0, 45));
+    b.set_style(MarkerStyle {
+        max_pairs: 5,
+        ..MarkerStyle::default()
+    });
+    let five = b.build(&snap, &header());
+    assert_eq!((b.pairs_not_drawn(), namespaces(&five).len()), (40, 5));
+    let cleared = five
+        .markers
+        .iter()
+        .filter(|m| m.action == Marker::DELETEALL)
+        .count();
+    assert_eq!(cleared, 40);
+}

@@ -345,8 +345,9 @@ impl Outputs {
                 "no link pair is selected: nothing will be published (see parameter `pairs`)"
             );
         }
+        warn_marker_cap(&e, p.marker.max_pairs, p.max_twist_topics);
         self.clear_markers();
-        if let Err(err) = self.dds.set_pairs(names, &e) {
+        if let Err(err) = self.dds.set_pairs(names, &e, p.max_twist_topics) {
             node_warn!("twist publishers: {err}");
         }
         self.frames.set_model(&e);
@@ -362,14 +363,32 @@ impl Outputs {
     }
 
     /// A new selection (`base_frame`, `pairs`) took effect: the publishers follow.
-    fn reselected(&mut self, names: &names::Names) {
+    fn reselected(&mut self, names: &names::Names, p: &NodeParams) {
         let Some(e) = self.engine.as_ref() else {
             return;
         };
-        if let Err(err) = self.dds.set_pairs(names, e) {
+        warn_marker_cap(e, p.marker.max_pairs, p.max_twist_topics);
+        if let Err(err) = self.dds.set_pairs(names, e, p.max_twist_topics) {
             node_warn!("twist publishers: {err}");
         }
         self.frames.set_model(e);
+    }
+}
+
+/// Says how many selected pairs `marker.max_pairs` leaves undrawn and
+/// `max_twist_topics` without a twist topic, if any.
+fn warn_marker_cap(e: &Analyzer, max_pairs: usize, max_twists: usize) {
+    let n = e.pairs().len();
+    if max_pairs > 0 && n > max_pairs {
+        node_warn!(
+            "{n} pairs selected: markers for {max_pairs} of them (those with the base frame `{}` first; parameter `marker.max_pairs`, 0 = all); the axis array has every pair",
+            e.base_frame()
+        );
+    }
+    if max_twists > 0 && n > max_twists {
+        node_warn!(
+            "{n} pairs selected: twist topics for {max_twists} of them (those with the base frame first; parameter `max_twist_topics`, 0 = all)"
+        );
     }
 }
 
@@ -441,7 +460,7 @@ impl param_services::Apply for Live<'_> {
             self.out
                 .install(e, &origin, self.names, new, self.demo_mode);
         } else if reselect {
-            self.out.reselected(self.names);
+            self.out.reselected(self.names, new);
         }
         if (reselect || style_changed)
             && self

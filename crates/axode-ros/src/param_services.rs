@@ -776,6 +776,7 @@ mod tests {
             "marker.color_by_pitch",
             "marker.labels",
             "marker.instant_centres",
+            "marker.max_pairs",
         ] {
             assert!(spec_of(n).unwrap().runtime, "{n}");
         }
@@ -852,7 +853,8 @@ mod tests {
                 "marker.color_by_pitch",
                 "marker.instant_centres",
                 "marker.labels",
-                "marker.line_width"
+                "marker.line_width",
+                "marker.max_pairs"
             ])
         );
         assert_eq!(marker.prefixes, strings(&["marker"]));

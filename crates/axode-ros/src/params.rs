@@ -330,6 +330,9 @@ pub struct NodeParams {
     /// Keep-warm passes per second while no JointState arrives (see [`super::warm`]);
     /// 0 = none.
     pub keep_warm_rate: f64,
+    /// Most `~/twist/<a>/<b>` topics (one DDS writer each), the pairs with the base frame
+    /// first ([`axode_core::analyzer::shown_pairs`]); 0 = one per selected pair.
+    pub max_twist_topics: usize,
     /// ROS time from `/clock` instead of the system clock (for what the node stamps
     /// itself; see [`super::clock`]).
     pub use_sim_time: bool,
@@ -520,6 +523,7 @@ impl NodeParams {
             thread_priority,
             cpu_affinity,
             keep_warm_rate: r.double("keep_warm_rate")?,
+            max_twist_topics: usize::try_from(r.integer("max_twist_topics")?).unwrap_or(0),
             use_sim_time: r.bool("use_sim_time")?,
             marker: MarkerStyle {
                 axis_length: r.double("marker.axis_length")?,
@@ -527,6 +531,7 @@ impl NodeParams {
                 color_by_pitch: r.bool("marker.color_by_pitch")?,
                 labels: r.bool("marker.labels")?,
                 instant_centres: r.bool("marker.instant_centres")?,
+                max_pairs: usize::try_from(r.integer("marker.max_pairs")?).unwrap_or(0),
             },
             demo_rate: r.double("demo.rate")?,
             demo_speed: r.double("demo.speed")?,
@@ -742,6 +747,7 @@ mod tests {
             thread_priority,
             cpu_affinity,
             keep_warm_rate,
+            max_twist_topics,
             use_sim_time,
             marker,
             demo_rate,
@@ -756,6 +762,7 @@ mod tests {
             color_by_pitch,
             labels,
             instant_centres,
+            max_pairs,
         } = marker;
         let IpcParams {
             enabled: ipc_enabled,
@@ -789,12 +796,14 @@ mod tests {
             "thread_priority": thread_priority,
             "cpu_affinity": cpu_affinity,
             "keep_warm_rate": keep_warm_rate,
+            "max_twist_topics": max_twist_topics,
             "use_sim_time": use_sim_time,
             "marker.axis_length": axis_length,
             "marker.line_width": line_width,
             "marker.color_by_pitch": color_by_pitch,
             "marker.labels": labels,
             "marker.instant_centres": instant_centres,
+            "marker.max_pairs": max_pairs,
             "demo.rate": demo_rate,
             "demo.speed": demo_speed,
             "demo.joint": demo_joint,

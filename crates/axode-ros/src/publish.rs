@@ -149,7 +149,8 @@ pub struct Dds {
     markers: Publisher<Shared<Encoded<MarkerArray>>>,
     axes: Publisher<Shared<Encoded<ScrewAxisArray>>>,
     /// Per selected pair, its twist publisher.
-    twists: Vec<TwistPublisher>,
+    /// Per selected pair: its writer, or none beyond `max_twist_topics`.
+    twists: Vec<Option<TwistPublisher>>,
     demo_pub: Option<Publisher<JointState>>,
     demo_gid: Option<Gid>,
     /// ROS time: the system clock, or `/clock` with `use_sim_time`.
@@ -325,10 +326,16 @@ impl Dds {
     }
 
     /// Creates one TwistStamped publisher per selected pair, `~/twist/<a>/<b>`.
-    pub fn set_pairs(&mut self, names: &Names, e: &Analyzer) -> Result<(), DdsError> {
+    pub fn set_pairs(&mut self, names: &Names, e: &Analyzer, cap: usize) -> Result<(), DdsError> {
         self.twists.clear();
         let out = qos::output();
-        for p in e.pairs() {
+        let mut shown = Vec::new();
+        axode_core::analyzer::shown_pairs(e.pairs().iter(), e.base_frame(), cap, &mut shown);
+        for (p, shown) in e.pairs().iter().zip(shown) {
+            if !shown {
+                self.twists.push(None);
+                continue;
+            }
             let name = format!("~/twist/{}/{}", token(&p.a_name), token(&p.b_name));
             let full = names.resolve(&name)?;
             let n = Name::parse(&full).map_err(err("topic name"))?;
@@ -339,7 +346,7 @@ impl Dds {
             let publ = node
                 .create_publisher(&t, Some(out.clone()))
                 .map_err(err("cannot publish a twist"))?;
-            self.twists.push(publ);
+            self.twists.push(Some(publ));
         }
         Ok(())
     }
@@ -449,11 +456,12 @@ impl super::update::OutputSink for Dds {
     fn twist_wanted(&self, i: usize) -> bool {
         self.twists
             .get(i)
+            .and_then(Option::as_ref)
             .is_some_and(|p| p.get_subscription_count(self.node()) > 0)
     }
 
     fn send_twist(&mut self, i: usize, cdr: &Shared<Encoded<TwistStamped>>) {
-        if let Some(p) = self.twists.get(i) {
+        if let Some(Some(p)) = self.twists.get(i) {
             let _ = p.publish(cdr.clone());
         }
     }

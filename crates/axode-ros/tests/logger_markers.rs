@@ -157,6 +157,7 @@ fn the_loggers_markers_are_the_nodes() {
         color_by_pitch: false,
         labels: false,
         instant_centres: true,
+        max_pairs: 0,
     };
     let cases = [
         // Planar: instant centres; at rest, the joints' axes and deletions.
