@@ -437,3 +437,54 @@ fn the_geometric_engine_can_run_on_a_worker_thread() {
     assert_eq!(got, want);
     assert!(want.contains(&axode::kennedy::AxisClass::Direct));
 }
+
+#[test]
+fn held_classes_wait_for_the_caller() {
+    // A node answering a stamp it answered before holds the worker's classes, so one
+    // input never gets two sets of classes: while held, none is taken up, however long
+    // the worker has been done; the first compute without hold takes them.
+    let text = urdf("watt_sixbar.urdf");
+    let mut bg = analyzer(&text);
+    let joint = bg.actuated_joints()[0].clone();
+    bg.set_background_classes(true);
+    bg.ingest(&[joint.as_str()], &[0.2], &[]).unwrap();
+    bg.compute().unwrap();
+    let before: Vec<_> = bg
+        .snapshot()
+        .unwrap()
+        .pairs
+        .iter()
+        .map(|p| p.class)
+        .collect();
+    bg.hold_classes(true);
+    for _ in 0..40 {
+        std::thread::sleep(std::time::Duration::from_millis(10));
+        bg.ingest(&[joint.as_str()], &[0.2], &[]).unwrap();
+        let now: Vec<_> = bg
+            .compute()
+            .unwrap()
+            .pairs
+            .iter()
+            .map(|p| p.class)
+            .collect();
+        assert!(!bg.classes_ready());
+        assert_eq!(now, before);
+    }
+    bg.hold_classes(false);
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(30);
+    while !bg.classes_ready() {
+        assert!(
+            std::time::Instant::now() < deadline,
+            "the worker did not finish"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(5));
+        bg.ingest(&[joint.as_str()], &[0.2], &[]).unwrap();
+        bg.compute().unwrap();
+    }
+    assert!(bg
+        .snapshot()
+        .unwrap()
+        .pairs
+        .iter()
+        .any(|p| p.class == axode::kennedy::AxisClass::Direct));
+}

@@ -1003,6 +1003,32 @@ fn a_fifty_link_model_sends_its_big_arrays_whole_to_a_foreign_peer() {
     assert_eq!(with_base, 49);
     let bytes = serde_json::to_string(&e["markers"]).unwrap().len();
     assert!(bytes > 64 * 1024, "{bytes} bytes of markers");
+    // Above 30 links the geometric engine runs on its worker thread: the first answers
+    // carry the joints' classes (primary or not), and a later stamp the engine's (some
+    // centres found by Kennedy's theorem, class 2). Bounded: 40 stamps, a peer each.
+    let kennedy = |axes: &Value| {
+        axes["axes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|m| m["axis_class"] == 2)
+            .count()
+    };
+    let mut found = kennedy(&e["axes"]);
+    let mut k = 2;
+    while found == 0 && k <= 40 {
+        let spec = json!({
+            "steps": [
+                {"publish": js([31, k], &[g.driver.as_str()], &[0.02], &[1.5]), "until_reply": true},
+                {"expect": [31, k]},
+            ]
+        });
+        let r = peer(domain, &spec, T);
+        assert_ok(&r, &node);
+        found = kennedy(&r["expect"][0]["axes"]);
+        k += 1;
+    }
+    assert!(found > 0, "no Kennedy class after {k} stamps");
     assert!(node.stop("INT"), "SIGINT: clean exit\n{}", node.stderr());
     assert!(
         node.stderr().contains("markers for 120 of them"),

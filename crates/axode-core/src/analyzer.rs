@@ -368,6 +368,8 @@ pub struct Analyzer {
     /// links, so a node does not run it on its update path).
     classes: Classes,
     background: bool,
+    /// A finished worker's classes wait ([`Analyzer::hold_classes`]).
+    hold: bool,
     /// Why the geometric engine failed, until [`Analyzer::take_warning`].
     warning: Option<String>,
 }
@@ -561,6 +563,7 @@ impl Analyzer {
             snapshot: Snapshot::default(),
             classes: Classes::NotYet,
             background: false,
+            hold: false,
             warning: None,
             model,
         };
@@ -674,6 +677,14 @@ impl Analyzer {
         self.background = on;
     }
 
+    /// While `hold` is set, classes the worker thread has finished are not taken up by
+    /// [`Analyzer::compute`] (they wait for a compute without hold): a node holds them
+    /// when it answers a stamp it answered before, so that the same input never gets
+    /// two sets of classes.
+    pub fn hold_classes(&mut self, hold: bool) {
+        self.hold = hold;
+    }
+
     /// True when the geometric engine's classes are in (not the joints-only fallback).
     pub fn classes_ready(&self) -> bool {
         self.classes.ready().is_some()
@@ -709,6 +720,7 @@ impl Analyzer {
                     }
                 };
             }
+            Classes::Pending(_) if self.hold => {}
             Classes::Pending(rx) => match rx.try_recv() {
                 Ok((classes, warning)) => {
                     self.classes = Classes::Ready(classes);

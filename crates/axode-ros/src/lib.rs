@@ -252,6 +252,10 @@ pub fn load_engine(text: &str, origin: &str, p: &NodeParams) -> Result<Analyzer,
     analyzer_for(axode_core::urdf::load_str(text, origin, None)?, origin, p)
 }
 
+/// Models of more links than this find their classes on a worker thread (the geometric
+/// engine takes about 0.1 s at 50 links and grows as a power of the links).
+const BACKGROUND_CLASSES_LINKS: usize = 30;
+
 /// The analyzer of `model` with the parameters' base frame and pair selection.
 fn analyzer_for(
     model: KinematicModel,
@@ -264,9 +268,12 @@ fn analyzer_for(
             source,
         })?;
     a.set_tolerances(p.tolerances);
-    // The geometric engine runs in the first update of each model (not yet on its
-    // worker thread, `Analyzer::set_background_classes`: a class changing between two
-    // answers to the same stamp is a difference the bag and the live topics must not see).
+    // The geometric engine grows as a power of the links: on a big model it runs on its
+    // worker thread, and the axes are published meanwhile with the classes the joints
+    // give; the engine's classes are taken at a new stamp only (`hold_classes`), so
+    // two answers to one stamp never differ. A small model's engine takes milliseconds
+    // and runs in its first update.
+    a.set_background_classes(a.mechanism().links().len() > BACKGROUND_CLASSES_LINKS);
     Ok(a)
 }
 
@@ -548,6 +555,9 @@ pub struct Node {
     last_compute: Option<Instant>,
     /// The stamp and the arrival of the newest JointState used.
     stamp: Time,
+    /// The stamp of the last computed instant: a repeated stamp is answered with the
+    /// classes it was answered with before ([`Analyzer::hold_classes`]).
+    computed_stamp: Option<Time>,
     received_at: Instant,
     js_buf: Vec<JointState>,
     params_pending: bool,
@@ -645,6 +655,7 @@ impl Node {
             next_status: started + Duration::from_secs(1),
             last_compute: None,
             stamp: Time::default(),
+            computed_stamp: None,
             received_at: started,
             js_buf: Vec::with_capacity(64),
             params_pending: false,
@@ -778,7 +789,9 @@ impl Node {
             return;
         };
         let analysis_started = Instant::now();
+        e.hold_classes(self.computed_stamp == Some(self.stamp));
         let result = e.compute().map(|_| ());
+        self.computed_stamp = Some(self.stamp);
         let analysis_took = analysis_started.elapsed();
         if let Some(w) = e.take_warning() {
             self.throttle.warn("analysis", Duration::from_secs(2), || w);
