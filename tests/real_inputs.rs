@@ -488,3 +488,21 @@ fn held_classes_wait_for_the_caller() {
         .iter()
         .any(|p| p.class == axode::kennedy::AxisClass::Direct));
 }
+
+#[test]
+fn a_model_beyond_the_size_limit_is_refused_by_name() {
+    // 1,001 bodies: refused before any table of pairs is allocated (a 10,000-link model
+    // took 12 GB and minutes before the limit).
+    use axode::generate::{Family, Generated};
+    let g = Generated::new(Family::ScissorLift, 500, 1);
+    let model = axode::urdf::load_str(&g.urdf, "lift.urdf", None).unwrap();
+    let links = model.mechanism().links().len();
+    assert!(links > axode::analyzer::MAX_LINKS, "{links}");
+    match Analyzer::new(model, "", &PairSelection::All) {
+        Err(axode::analyzer::SetupError::TooBig { links: l, max }) => {
+            assert_eq!((l, max), (links, 1000))
+        }
+        Err(e) => panic!("{e}"),
+        Ok(_) => panic!("accepted {links} links"),
+    }
+}

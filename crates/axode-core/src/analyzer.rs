@@ -241,7 +241,21 @@ pub enum SetupError {
     /// Both links of a pair are one rigid body.
     #[error("pair `{0}`: both links are one rigid body (joined by fixed joints)")]
     SameBody(String),
+    /// The mechanism has more links than an analyzer takes.
+    #[error("the mechanism has {links} links; the analysis takes at most {max} (its tables grow as the square of the links)")]
+    TooBig {
+        /// Links of the mechanism (bodies, after merging fixed joints).
+        links: usize,
+        /// [`MAX_LINKS`].
+        max: usize,
+    },
 }
+
+/// Most links (rigid bodies) an [`Analyzer`] takes: 1,000 links are 499,500 pairs, whose
+/// tables take about 100 MB; a 10,000-link model would need over 10 GB, so it is refused
+/// by name rather than left to exhaust the memory. The frames have the same limit
+/// (`axode_msg::frame::MAX_LINKS`).
+pub const MAX_LINKS: usize = 1000;
 
 /// One selected pair at one instant, in the base frame.
 #[derive(Clone, Debug, PartialEq)]
@@ -519,6 +533,13 @@ impl Analyzer {
         base_frame: &str,
         pairs: &PairSelection,
     ) -> Result<Analyzer, SetupError> {
+        let links = model.mechanism().links().len();
+        if links > MAX_LINKS {
+            return Err(SetupError::TooBig {
+                links,
+                max: MAX_LINKS,
+            });
+        }
         let s = select(&model, base_frame, pairs)?;
         let solver = PositionSolver::new(&model);
         let ws = Workspace::new(model.mechanism());
