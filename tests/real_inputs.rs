@@ -396,6 +396,34 @@ fn a_huge_joint_state_is_handled_in_one_pass() {
     assert_eq!(e.to_string(), "joint `crank_joint` appears twice");
 }
 
+/// The class of every pair of the instant `joint = q`, computed now.
+fn classes_at(an: &mut Analyzer, joint: &str, q: f64) -> Vec<axode::kennedy::AxisClass> {
+    an.ingest(&[joint], &[q], &[]).unwrap();
+    an.compute()
+        .unwrap()
+        .pairs
+        .iter()
+        .map(|p| p.class)
+        .collect()
+}
+
+/// Computes `joint = q` until the worker's classes are in (bounded: 30 s); how many
+/// computes that took.
+fn until_classes_ready(an: &mut Analyzer, joint: &str, q: f64) -> usize {
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(30);
+    let mut k = 0;
+    while !an.classes_ready() {
+        assert!(
+            std::time::Instant::now() < deadline,
+            "the worker did not finish"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(5));
+        classes_at(an, joint, q);
+        k += 1;
+    }
+    k
+}
+
 #[test]
 fn the_geometric_engine_can_run_on_a_worker_thread() {
     // The Watt six-bar: classes by the engine (not only the joints') once the worker is
@@ -403,38 +431,14 @@ fn the_geometric_engine_can_run_on_a_worker_thread() {
     let text = urdf("watt_sixbar.urdf");
     let mut sync = analyzer(&text);
     let joint = sync.actuated_joints()[0].clone();
-    sync.ingest(&[joint.as_str()], &[0.2], &[]).unwrap();
-    let want: Vec<_> = sync
-        .compute()
-        .unwrap()
-        .pairs
-        .iter()
-        .map(|p| p.class)
-        .collect();
+    let want = classes_at(&mut sync, &joint, 0.2);
     let mut bg = analyzer(&text);
     bg.set_background_classes(true);
-    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(30);
-    let mut k = 0;
-    while !bg.classes_ready() {
-        assert!(
-            std::time::Instant::now() < deadline,
-            "the worker did not finish"
-        );
-        bg.ingest(&[joint.as_str()], &[0.2], &[]).unwrap();
-        bg.compute().unwrap();
-        k += 1;
-        std::thread::sleep(std::time::Duration::from_millis(5));
-    }
-    assert!(k >= 1);
-    bg.ingest(&[joint.as_str()], &[0.2], &[]).unwrap();
-    let got: Vec<_> = bg
-        .compute()
-        .unwrap()
-        .pairs
-        .iter()
-        .map(|p| p.class)
-        .collect();
-    assert_eq!(got, want);
+    classes_at(&mut bg, &joint, 0.2);
+    // The first compute starts the worker; its classes come with a later one.
+    assert!(!bg.classes_ready());
+    until_classes_ready(&mut bg, &joint, 0.2);
+    assert_eq!(classes_at(&mut bg, &joint, 0.2), want);
     assert!(want.contains(&axode::kennedy::AxisClass::Direct));
 }
 
@@ -447,46 +451,16 @@ fn held_classes_wait_for_the_caller() {
     let mut bg = analyzer(&text);
     let joint = bg.actuated_joints()[0].clone();
     bg.set_background_classes(true);
-    bg.ingest(&[joint.as_str()], &[0.2], &[]).unwrap();
-    bg.compute().unwrap();
-    let before: Vec<_> = bg
-        .snapshot()
-        .unwrap()
-        .pairs
-        .iter()
-        .map(|p| p.class)
-        .collect();
+    let before = classes_at(&mut bg, &joint, 0.2);
     bg.hold_classes(true);
     for _ in 0..40 {
         std::thread::sleep(std::time::Duration::from_millis(10));
-        bg.ingest(&[joint.as_str()], &[0.2], &[]).unwrap();
-        let now: Vec<_> = bg
-            .compute()
-            .unwrap()
-            .pairs
-            .iter()
-            .map(|p| p.class)
-            .collect();
+        assert_eq!(classes_at(&mut bg, &joint, 0.2), before);
         assert!(!bg.classes_ready());
-        assert_eq!(now, before);
     }
     bg.hold_classes(false);
-    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(30);
-    while !bg.classes_ready() {
-        assert!(
-            std::time::Instant::now() < deadline,
-            "the worker did not finish"
-        );
-        std::thread::sleep(std::time::Duration::from_millis(5));
-        bg.ingest(&[joint.as_str()], &[0.2], &[]).unwrap();
-        bg.compute().unwrap();
-    }
-    assert!(bg
-        .snapshot()
-        .unwrap()
-        .pairs
-        .iter()
-        .any(|p| p.class == axode::kennedy::AxisClass::Direct));
+    until_classes_ready(&mut bg, &joint, 0.2);
+    assert!(classes_at(&mut bg, &joint, 0.2).contains(&axode::kennedy::AxisClass::Direct));
 }
 
 #[test]
