@@ -399,6 +399,56 @@ fn cli_writes_the_axode_files() {
     assert!(out.join("cones.svg").exists() && !out.join("centrodes.svg").exists());
     assert_eq!(ply_counts(&out.join("fixed.ply")).0, 61 * k);
 
+    // Spatial (Bennett): axodes.svg, both surfaces in the ground's frame; the moving
+    // axode placed at the first instant touches the fixed one along the first ruling, so
+    // the first blue and orange segments coincide.
+    let out = dir.join("bennett");
+    let run = Command::new(env!("CARGO_BIN_EXE_axode"))
+        .args(["axodes", urdf("bennett.urdf").to_str().unwrap()])
+        .args(["--pair", "ground/link2", "--joint", "J1"])
+        .args(["--from", "-0.6", "--to", "0.6", "--steps", "120"])
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let svg = std::fs::read_to_string(out.join("axodes.svg")).unwrap();
+    assert!(!out.join("cones.svg").exists() && !out.join("centrodes.svg").exists());
+    let segments = |colour: &str| -> Vec<[f64; 4]> {
+        svg.lines()
+            .filter(|l| l.starts_with("<line") && l.contains(&format!("stroke=\"{colour}\"")))
+            .map(|l| {
+                let v = |k: &str| -> f64 {
+                    let i = l.find(&format!(" {k}=\"")).unwrap() + k.len() + 3;
+                    l[i..i + l[i..].find('"').unwrap()].parse().unwrap()
+                };
+                [v("x1"), v("y1"), v("x2"), v("y2")]
+            })
+            .collect()
+    };
+    let (blue, orange, red) = (
+        segments("#4e79a7"),
+        segments("#f28e2b"),
+        segments("#d1401f"),
+    );
+    // 121 rulings, every second drawn.
+    assert_eq!((blue.len(), orange.len(), red.len()), (61, 61, 1));
+    for k in 0..4 {
+        assert!(
+            (blue[0][k] - orange[0][k]).abs() < 0.5,
+            "{:?} vs {:?}",
+            blue[0],
+            orange[0]
+        );
+        assert!((blue[0][k] - red[0][k]).abs() < 1e-9);
+    }
+    assert!(blue.iter().flatten().all(|x| x.is_finite()));
+    assert_eq!(svg.matches("<path").count(), 2, "the two striction curves");
+
     // A pair that is not one: a named error, no files.
     let run = Command::new(env!("CARGO_BIN_EXE_axode"))
         .args(["axodes", urdf("fourbar.urdf").to_str().unwrap()])

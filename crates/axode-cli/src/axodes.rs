@@ -7,7 +7,8 @@
 //! * `axodes.csv`: per instant the striction points (a's and b's frame), directions,
 //!   pitch and distribution parameters (and the centrode points for a planar motion);
 //! * `centrodes.svg` (planar motions) or `cones.svg` (spherical ones), with the
-//!   mechanism drawn at the first instant.
+//!   mechanism drawn at the first instant, or `axodes.svg` (spatial ones): both ruled
+//!   surfaces in a view of link a's frame.
 //!
 //! Instants that cannot be analysed, or where the pair translates, rests or is
 //! undetermined, are reported on stderr and left out (they split the surfaces); the
@@ -182,7 +183,7 @@ pub fn run(args: AxodesArgs) -> Result<(), CliError> {
     let picture = match axodes.kind {
         AxodeKind::Planar { .. } => Some(("centrodes.svg", axodes.centrodes_svg(&sketch))),
         AxodeKind::Spherical { .. } => Some(("cones.svg", axodes.cones_svg(&sketch))),
-        AxodeKind::Spatial => None,
+        AxodeKind::Spatial => Some(("axodes.svg", Ok(axodes.ruled_svg()))),
     };
     let mut written = vec!["fixed.ply", "moving.ply", "axodes.csv"];
     if let Some((name, svg)) = picture {

@@ -32,7 +32,9 @@
 //! Writers: [`Axodes::write_ply`] (an ASCII PLY triangle mesh of either axode, each
 //! ruling a segment of length `2 L` centred on its striction point, L the mechanism's
 //! size), [`Axodes::write_csv`] (the descriptors per instant), [`Axodes::centrodes_svg`]
-//! and [`Axodes::cones_svg`] (with the mechanism drawn at the first instant).
+//! and [`Axodes::cones_svg`] (with the mechanism drawn at the first instant), and
+//! [`Axodes::ruled_svg`] (both surfaces in a view of link a's frame: a spatial pair's
+//! picture).
 
 use crate::analyzer::{transform_isa, Analyzer};
 use crate::isa::Isa;
@@ -871,6 +873,140 @@ impl Axodes {
         }
         s.push_str("</svg>\n");
         Ok(s)
+    }
+
+    /// The SVG of both ruled surfaces (any motion; the picture of a spatial one):
+    /// an orthographic view of link a's frame, looking across the mean ruling direction
+    /// from 30 degrees above it, with the fixed axode's rulings (blue) and the moving
+    /// axode's placed at the first instant (orange), each ruling the segment of length
+    /// `2 L` the meshes use, their striction curves drawn thick, and the contact ruling
+    /// of the first instant (the ISA both axodes share then) in red. At most 80 rulings
+    /// of each are drawn, evenly spread.
+    pub fn ruled_svg(&self) -> String {
+        const W: Real = 900.0;
+        let near: Vec<&Ruling> = self.rulings.iter().filter(|r| r.fixed.near).collect();
+        let mean = near
+            .iter()
+            .fold(Vec3::zeros(), |s, r| s + r.fixed.direction)
+            .try_normalize(1e-9)
+            .unwrap_or_else(Vec3::z);
+        // Look across the rulings: perpendicular to the mean, tilted 30 degrees along it.
+        let across = mean
+            .cross(&Vec3::z())
+            .try_normalize(1e-6)
+            .unwrap_or_else(|| mean.cross(&Vec3::x()).normalize());
+        let view =
+            (across * 30f64.to_radians().cos() + mean * 30f64.to_radians().sin()).normalize();
+        let e2 = (mean - view * mean.dot(&view)).normalize();
+        let e1 = e2.cross(&view);
+        let to_a = self.t_a_b0;
+        let l = self.length;
+        let seg = |line: &RulingLine, moving: bool| {
+            let (c, d) = if moving {
+                (
+                    to_a.transform_point(&line.mesh_centre.into()).coords,
+                    to_a.rotation * line.direction,
+                )
+            } else {
+                (line.mesh_centre, line.direction)
+            };
+            (c - d * l, c + d * l)
+        };
+        let every = near.len().div_ceil(80).max(1);
+        let mut lines: Vec<(Vec3, Vec3, &str, Real)> = Vec::new();
+        for (i, r) in near.iter().enumerate() {
+            if i % every == 0 {
+                let (p, q) = seg(&r.fixed, false);
+                lines.push((p, q, "#4e79a7", 1.2));
+                let (p, q) = seg(&r.moving, true);
+                lines.push((p, q, "#f28e2b", 1.2));
+            }
+        }
+        if let Some(r) = near.first() {
+            let (p, q) = seg(&r.fixed, false);
+            lines.push((p, q, "#d1401f", 3.0));
+        }
+        let striction = |moving: bool| -> Vec<Vec3> {
+            near.iter()
+                .map(|r| {
+                    if moving {
+                        to_a.transform_point(&r.moving.striction.into()).coords
+                    } else {
+                        r.fixed.striction
+                    }
+                })
+                .collect()
+        };
+        let curves = [(striction(false), "#1f4e79"), (striction(true), "#b35806")];
+        let flat = |p: Vec3| (p.dot(&e1), -p.dot(&e2));
+        let pts = lines
+            .iter()
+            .flat_map(|(p, q, _, _)| [*p, *q])
+            .chain(curves.iter().flat_map(|(c, _)| c.iter().copied()));
+        let (mut x0, mut y0, mut x1, mut y1) = (Real::MAX, Real::MAX, Real::MIN, Real::MIN);
+        for p in pts {
+            let (x, y) = flat(p);
+            if x.is_finite() && y.is_finite() {
+                (x0, y0, x1, y1) = (x0.min(x), y0.min(y), x1.max(x), y1.max(y));
+            }
+        }
+        if x0 > x1 {
+            (x0, y0, x1, y1) = (-1.0, -1.0, 1.0, 1.0);
+        }
+        let scale = (W - 60.0) / (x1 - x0).max(y1 - y0).max(1e-12);
+        let to_px = |p: Vec3| {
+            let (x, y) = flat(p);
+            (30.0 + (x - x0) * scale, 30.0 + (y - y0) * scale)
+        };
+        let font = 15.0;
+        let legend = wrap(
+            &format!(
+                "Axodes of {} relative to {} (orthographic view of {}'s frame, across the mean ruling): fixed axode (in {}, blue) and moving axode (in {}, orange) placed at the first instant, rulings of length 2 L = {:.3} m; thick: the striction curves; red: the ruling both share at the first instant.",
+                self.b, self.a, self.a, self.a, self.b, 2.0 * l
+            ),
+            100,
+        );
+        let h = 60.0 + (y1 - y0) * scale + font * 1.3 * (legend.len() + 1) as Real;
+        let mut s = String::new();
+        let _ = writeln!(
+            s,
+            r#"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 {W:.0} {h:.1}" width="{W:.0}" height="{h:.0}" font-family="sans-serif">"#
+        );
+        let _ = writeln!(s, r#"<rect width="{W:.0}" height="{h:.1}" fill="white"/>"#);
+        for (p, q, colour, width) in &lines {
+            let ((x1, y1), (x2, y2)) = (to_px(*p), to_px(*q));
+            let _ = writeln!(
+                s,
+                r#"<line x1="{x1:.2}" y1="{y1:.2}" x2="{x2:.2}" y2="{y2:.2}" stroke="{colour}" stroke-width="{width}" stroke-opacity="0.8"/>"#
+            );
+        }
+        for (curve, colour) in &curves {
+            let d: Vec<String> = curve
+                .iter()
+                .map(|p| {
+                    let (x, y) = to_px(*p);
+                    format!("{x:.2} {y:.2}")
+                })
+                .collect();
+            if !d.is_empty() {
+                let _ = writeln!(
+                    s,
+                    r#"<path d="M {}" fill="none" stroke="{colour}" stroke-width="3.5"/>"#,
+                    d.join(" L ")
+                );
+            }
+        }
+        let mut ly = 60.0 + (y1 - y0) * scale + font;
+        for line in legend {
+            let _ = writeln!(
+                s,
+                r##"<text x="20" y="{ly:.1}" font-size="{font}" fill="#333">{}</text>"##,
+                xml(&line)
+            );
+            ly += font * 1.3;
+        }
+        s.push_str("</svg>\n");
+        s
     }
 
     /// The SVG of the axode cones on the unit sphere (orthographic view along the mean
