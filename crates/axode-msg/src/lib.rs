@@ -20,6 +20,7 @@ pub mod cdr;
 mod dds;
 pub mod frame;
 pub mod geometry;
+pub mod live_axodes;
 pub mod markers;
 pub mod rosgraph;
 pub mod sensor;
