@@ -19,7 +19,7 @@
 use crate::geometry::Point;
 use crate::std::{ColorRGBA, Header};
 use crate::visualization::{Marker, MarkerArray};
-use axode_core::analyzer::{shown_pairs, Analyzer, SelectedPair};
+use axode_core::analyzer::{shown_pairs, Analyzer};
 use axode_core::isa::Isa;
 use axode_core::math::{Iso3, Real, Vec3};
 
