@@ -25,6 +25,17 @@
 //!   their full queues stop counting as undelivered; a restarted logger resumes (with
 //!   `ipc.history` > 0 it first gets the frames the publisher still holds).
 //!
+//! - Beside the frames, the side streams a bag needs to be replayed (issue 17,
+//!   [`axode_log::ipc::records`]): at every model install (and re-selection) the model
+//!   record (the robot description text as the node got it, the mechanism hash, the
+//!   freedoms' names in frame order, the resolved input and description topics), and for
+//!   every JointState the analyzer ingested, the message's CDR bytes with the sequence
+//!   number of the frame computed next ([`FrameOutput::note_input`], encoded into a reused
+//!   buffer and copied into a loaned sample: no allocation once grown). A replay of those
+//!   messages, one frame per message as they came, into a fresh node on the same model
+//!   recomputes the same frames bit for bit (the analyzer is deterministic: the same
+//!   inputs in the same order give the same warm starts).
+//!
 //! Without the `ipc` cargo feature the node still accepts the parameters and warns when
 //! `ipc.enabled` is true.
 
@@ -62,6 +73,41 @@ pub enum FramesError {
 pub fn service_for_node(fq_name: &str) -> String {
     format!("{}/frames", fq_name.trim_start_matches('/'))
 }
+
+/// The names of the Mechanism's freedoms in frame order (the frame's positions and
+/// rates): a one-freedom joint's name, `<joint>/<k>` for freedom k of a multi-freedom one.
+pub fn freedom_names(mech: &axode_core::Mechanism) -> Vec<String> {
+    let mut out = Vec::with_capacity(mech.freedoms());
+    for j in mech.joints() {
+        let dof = j.kind.dof();
+        if dof == 1 {
+            out.push(j.name.clone());
+        } else {
+            out.extend((0..dof).map(|k| format!("{}/{k}", j.name)));
+        }
+    }
+    out
+}
+
+/// The robot description text of a model loaded from the file `path` (as the node's
+/// `urdf_path`): the file, or for a YAML closure sidecar the URDF it names (the
+/// sidecar's closures are not part of that text). Empty when it cannot be read.
+pub fn description_of_file(path: &str) -> String {
+    let p = std::path::Path::new(path);
+    let Ok(text) = std::fs::read_to_string(p) else {
+        return String::new();
+    };
+    if !matches!(p.extension().and_then(|e| e.to_str()), Some("yaml" | "yml")) {
+        return text;
+    }
+    match axode_core::urdf::Sidecar::parse(&text, path) {
+        Ok(axode_core::urdf::Sidecar {
+            urdf: Some(urdf), ..
+        }) => std::fs::read_to_string(p.parent().unwrap_or(std::path::Path::new(".")).join(urdf))
+            .unwrap_or_default(),
+        _ => String::new(),
+    }
+}
 #[cfg(not(feature = "ipc"))]
 pub use stub::FrameOutput;
 
@@ -69,9 +115,13 @@ pub use stub::FrameOutput;
 mod imp {
     use super::*;
     use crate::{node_info, node_warn};
-    use axode_log::ipc::{FramePublisher, PublishStats};
+    use axode_log::ipc::{
+        FramePublisher, InputRecord, ModelRecord, PublishStats, RecordPublisher, Stream,
+    };
     use axode_log::logger::{Config, Format, LoggerThread};
+    use axode_msg::cdr::Encoded;
     use axode_msg::frame::{fill_frame_from, FrameModel, FrameStamp};
+    use axode_msg::sensor::JointState;
     use std::path::{Path, PathBuf};
     use std::time::{Duration, Instant};
 
@@ -132,6 +182,14 @@ mod imp {
         service: String,
         fill_errors: u64,
         next_cleanup: Instant,
+        /// The side streams (None when not opened).
+        model_pub: Option<RecordPublisher>,
+        input_pub: Option<RecordPublisher>,
+        /// The current model's record (its description kept for re-selections).
+        model_record: ModelRecord,
+        /// The last JointState noted, encoded (reused).
+        input_cdr: Encoded<JointState>,
+        input_errors: u64,
     }
 
     impl FrameOutput {
@@ -149,6 +207,11 @@ mod imp {
                 service: String::new(),
                 fill_errors: 0,
                 next_cleanup: Instant::now() + Duration::from_secs(2),
+                model_pub: None,
+                input_pub: None,
+                model_record: ModelRecord::default(),
+                input_cdr: Encoded::default(),
+                input_errors: 0,
             };
             if !p.ipc.enabled {
                 if p.logger.enabled {
@@ -176,6 +239,21 @@ mod imp {
                         }
                     );
                     out.publisher = Some(publ);
+                    for (stream, slot, tag) in [
+                        (Stream::Model, &mut out.model_pub, "model"),
+                        (Stream::Inputs, &mut out.input_pub, "inputs"),
+                    ] {
+                        match RecordPublisher::new(
+                            &config.ipc,
+                            stream,
+                            &format!("{node_name}_{tag}_{pid}"),
+                        ) {
+                            Ok(p) => *slot = Some(p),
+                            Err(e) => node_warn!(
+                                "no {tag} stream beside the frames (bags will lack it): {e}"
+                            ),
+                        }
+                    }
                 }
                 Err(e) => {
                     node_warn!("no frame fan-out (the node keeps running on DDS): {e}");
@@ -201,10 +279,28 @@ mod imp {
             Ok(out)
         }
 
+        /// The node's resolved input and description topics, recorded with every model.
+        pub fn set_topics(&mut self, input_topic: &str, description_topic: &str) {
+            self.model_record.input_topic = input_topic.to_string();
+            self.model_record.description_topic = description_topic.to_string();
+        }
+
         /// A new model: its frame model, and room for its frames in shared memory (a
         /// mechanism beyond the frame's limits, or whose frames need more shared memory
-        /// than `ipc.max_shared_memory`, gets no frames, with a warning).
-        pub fn set_model(&mut self, e: &Analyzer) {
+        /// than `ipc.max_shared_memory`, gets no frames, with a warning); then its model
+        /// record is sent. `description`: the model's robot description text, `None` on a
+        /// re-selection (the current model's is kept).
+        pub fn set_model(&mut self, e: &Analyzer, description: Option<&str>) {
+            if let Some(d) = description {
+                self.model_record.description = d.to_string();
+            }
+            self.model_record.mechanism_hash = axode_msg::frame::mechanism_hash(e.mechanism());
+            self.model_record.freedoms = super::freedom_names(e.mechanism());
+            if let Some(p) = self.model_pub.as_mut() {
+                if let Err(err) = p.publish(&self.model_record.to_bytes()) {
+                    node_warn!("model record not sent: {err}");
+                }
+            }
             let Some(publ) = self.publisher.as_mut() else {
                 return;
             };
@@ -221,6 +317,43 @@ mod imp {
                     None
                 }
             };
+        }
+
+        /// Sends one JointState the analyzer ingested (it counted: some joint of the
+        /// model was named), tagged with the sequence number of the next frame. Never
+        /// blocks; no allocation once the buffers have grown to the message's size.
+        pub fn note_input(&mut self, js: &JointState) {
+            let (Some(ipub), Some(fpub)) = (self.input_pub.as_mut(), self.publisher.as_ref())
+            else {
+                return;
+            };
+            self.input_cdr.encode(js);
+            let body = self.input_cdr.body();
+            let frame_seq = fpub.next_sequence();
+            let hash = self.model_record.mechanism_hash;
+            let now = axode_log::ipc::now_ns();
+            let len = InputRecord::len_for(body.len() + 4);
+            let r = ipub.publish_with(len, |out| {
+                InputRecord::write_into(
+                    out,
+                    0,
+                    frame_seq,
+                    hash,
+                    js.header.stamp.sec,
+                    js.header.stamp.nanosec,
+                    now,
+                    body,
+                );
+            });
+            if let Err(err) = r {
+                self.input_errors += 1;
+                if self.input_errors.is_power_of_two() {
+                    node_warn!(
+                        "input not sent to the logger ({} so far): {err}",
+                        self.input_errors
+                    );
+                }
+            }
         }
 
         /// Publishes the engine's last computed instant, stamped `stamp`. Never blocks.
@@ -350,7 +483,11 @@ mod stub {
             Ok(FrameOutput)
         }
         /// Nothing.
-        pub fn set_model(&mut self, _e: &Analyzer) {}
+        pub fn set_topics(&mut self, _input_topic: &str, _description_topic: &str) {}
+        /// Nothing.
+        pub fn set_model(&mut self, _e: &Analyzer, _description: Option<&str>) {}
+        /// Nothing.
+        pub fn note_input(&mut self, _js: &axode_msg::sensor::JointState) {}
         /// Nothing.
         pub fn publish(&mut self, _e: &Analyzer, _stamp: Time) {}
         /// Nothing.

@@ -220,7 +220,8 @@ impl Stats {
 /// Where the model comes from: the `robot_description` text, else the file
 /// `urdf_path` (a URDF or a YAML closure sidecar naming one, as the CLI takes), else,
 /// with `--demo`, the built-in four-bar. `None`: no source yet (the topic may bring one).
-fn load_model(p: &NodeParams, demo: bool) -> Result<Option<(Analyzer, String)>, LoadError> {
+/// With the analyzer: the origin and the description text (what the logger records).
+fn load_model(p: &NodeParams, demo: bool) -> Result<Option<(Analyzer, String, String)>, LoadError> {
     let (e, origin) = if !p.robot_description.is_empty() {
         let origin = "robot_description";
         (
@@ -244,7 +245,14 @@ fn load_model(p: &NodeParams, demo: bool) -> Result<Option<(Analyzer, String)>, 
     } else {
         return Ok(None);
     };
-    Ok(Some((e, origin)))
+    let text = if !p.robot_description.is_empty() {
+        p.robot_description.clone()
+    } else if !p.urdf_path.is_empty() {
+        frames::description_of_file(&p.urdf_path)
+    } else {
+        demo::BUILTIN_URDF.to_string()
+    };
+    Ok(Some((e, origin, text)))
 }
 
 /// Builds an analyzer from URDF text (a `robot_description` message).
@@ -321,6 +329,7 @@ impl Outputs {
         &mut self,
         e: Analyzer,
         origin: &str,
+        description: &str,
         names: &names::Names,
         p: &NodeParams,
         demo_mode: bool,
@@ -349,7 +358,7 @@ impl Outputs {
         if let Err(err) = self.dds.set_pairs(names, &e) {
             node_warn!("twist publishers: {err}");
         }
-        self.frames.set_model(&e);
+        self.frames.set_model(&e, Some(description));
         if demo_mode {
             match demo::Demo::new(&e, p) {
                 Ok(d) => self.demo = Some(d),
@@ -369,7 +378,7 @@ impl Outputs {
         if let Err(err) = self.dds.set_pairs(names, e) {
             node_warn!("twist publishers: {err}");
         }
-        self.frames.set_model(e);
+        self.frames.set_model(e, None);
     }
 }
 
@@ -410,7 +419,7 @@ impl param_services::Apply for Live<'_> {
         } else {
             None
         };
-        if let (Some((e, _)), true) = (&loaded, self.demo_mode) {
+        if let (Some((e, _, _)), true) = (&loaded, self.demo_mode) {
             demo::Demo::new(e, new)?;
         }
         let reselect =
@@ -437,9 +446,9 @@ impl param_services::Apply for Live<'_> {
             self.out.clear_markers();
             self.out.enc.builder = markers::MarkerBuilder::new(new.marker.clone());
         }
-        if let Some((e, origin)) = loaded {
+        if let Some((e, origin, text)) = loaded {
             self.out
-                .install(e, &origin, self.names, new, self.demo_mode);
+                .install(e, &origin, &text, self.names, new, self.demo_mode);
         } else if reselect {
             self.out.reselected(self.names);
         }
@@ -589,8 +598,14 @@ impl Node {
             dirty: false,
             min_period: min_period(p.max_rate),
         };
-        if let Some((e, origin)) = loaded {
-            out.install(e, &origin, &names, &p, args.demo);
+        let description_topic = match p.robot_description_topic.as_str() {
+            "" => "/robot_description".to_string(),
+            t => names.resolve(t)?,
+        };
+        out.frames
+            .set_topics(&out.dds.joint_states_topic, &description_topic);
+        if let Some((e, origin, text)) = loaded {
+            out.install(e, &origin, &text, &names, &p, args.demo);
         }
         let mapping = param_services::mapping_from_env();
         let servers = out.dds.param_servers(&names, mapping)?;
@@ -667,7 +682,7 @@ impl Node {
                 Ok(e) => {
                     let origin = self.p.robot_description_topic.clone();
                     self.out
-                        .install(e, &origin, &self.names, &self.p, self.demo_mode);
+                        .install(e, &origin, &text, &self.names, &self.p, self.demo_mode);
                 }
                 Err(e) => node_warn!("ignoring the new robot description: {e}"),
             }
@@ -737,6 +752,8 @@ impl Node {
                         node_warn!("{w}");
                     }
                     if ing.used > 0 {
+                        // To the logger: what this instant is computed from.
+                        self.out.frames.note_input(&js);
                         self.out.dirty = true;
                         self.stamp = js.header.stamp;
                         self.received_at = Instant::now();

@@ -19,11 +19,20 @@
 //! `/dev/shm/<prefix>*`) is private to one `root_path` + `prefix`, so parallel tests
 //! with their own values cannot collide. Stale resources of dead processes (kill -9)
 //! are removed whenever a node is created ([`cleanup_dead_nodes`]).
+//!
+//! Beside the frames, two side streams carry what a bag needs to be replayed (issue 17,
+//! [`records`], [`stream`]): the model (`<service_name>/model`, the robot description,
+//! the freedoms' names, with history) and the JointStates the frames were computed from
+//! (`<service_name>/inputs`). The frames stay as they are (zero-copy, layout v3).
 
 mod publisher;
+pub mod records;
+pub mod stream;
 mod subscriber;
 
 pub use publisher::{FramePublisher, PublishStats};
+pub use records::{InputRecord, ModelRecord, RecordError};
+pub use stream::{RecordPublisher, RecordSubscriber, Stream};
 pub use subscriber::{FrameSubscriber, GapEvent, GapTracker, SequenceCheck};
 
 use axode_msg::frame::{AxisFrame, FrameShape, FrameWord, FRAME_TYPE_NAME};

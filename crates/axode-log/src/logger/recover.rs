@@ -89,6 +89,9 @@ impl Default for RecoverOptions {
 pub struct TopicCount {
     /// The ROS 2 type (the name of the channel's schema; empty without a schema).
     pub type_name: String,
+    /// The channel's `offered_qos_profiles` (its metadata, as rosbag2 writes it; empty
+    /// without), carried into a rebuilt metadata.yaml.
+    pub offered_qos_profiles: String,
     /// Messages recovered.
     pub messages: u64,
 }
@@ -436,6 +439,11 @@ impl<W: Write + Seek> State<'_, W> {
                             .get(&c.schema_id)
                             .map(|s| s.name.clone())
                             .unwrap_or_default(),
+                        offered_qos_profiles: c
+                            .metadata
+                            .get("offered_qos_profiles")
+                            .cloned()
+                            .unwrap_or_default(),
                         messages: 0,
                     });
                 topic.messages += 1;
@@ -776,6 +784,7 @@ pub fn recover_bag_dir_with(
         for (name, t) in &r.topics {
             let e = topics.entry(name.clone()).or_insert_with(|| TopicCount {
                 type_name: t.type_name.clone(),
+                offered_qos_profiles: t.offered_qos_profiles.clone(),
                 messages: 0,
             });
             e.messages += t.messages;
@@ -799,6 +808,7 @@ pub fn recover_bag_dir_with(
         .map(|(name, t)| BagTopic {
             name,
             type_name: &t.type_name,
+            offered_qos_profiles: &t.offered_qos_profiles,
             messages: t.messages,
         })
         .collect();

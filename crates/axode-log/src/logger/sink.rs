@@ -51,6 +51,7 @@ pub struct Policy {
 
 struct Topic {
     type_name: &'static str,
+    qos: String,
     count: u64,
 }
 
@@ -91,6 +92,8 @@ pub struct McapSink {
     index: u32,
     finished: Vec<FileInfo>,
     topics: BTreeMap<String, Topic>,
+    qos: BTreeMap<String, String>,
+    default_qos: String,
     last_flush: Instant,
 }
 
@@ -122,6 +125,8 @@ impl McapSink {
             index: 0,
             finished: Vec::new(),
             topics: BTreeMap::new(),
+            qos: BTreeMap::new(),
+            default_qos: String::new(),
             last_flush: Instant::now(),
         };
         s.open_next()?;
@@ -154,6 +159,18 @@ impl McapSink {
         Ok(())
     }
 
+    /// The `offered_qos_profiles` of `topic` ([`super::qos::Profile::yaml`]), written in
+    /// its channel's metadata and in metadata.yaml; set before its first message.
+    pub fn set_qos(&mut self, topic: &str, offered_qos_profiles: String) {
+        self.qos.insert(topic.to_string(), offered_qos_profiles);
+    }
+
+    /// The `offered_qos_profiles` of topics without their own ([`McapSink::set_qos`]);
+    /// empty (rosbag2's "none recorded") until set.
+    pub fn set_default_qos(&mut self, offered_qos_profiles: String) {
+        self.default_qos = offered_qos_profiles;
+    }
+
     /// Writes one CDR message on `topic` of type `type_name` with `ros2msg` `schema`.
     /// `sequence` is the frame's; `log_ns` the receive time; `publish_ns` the stamp.
     #[allow(clippy::too_many_arguments)]
@@ -168,6 +185,7 @@ impl McapSink {
         data: &[u8],
     ) -> Result<(), SinkError> {
         self.rotate_if_due()?;
+        let qos = self.qos.get(topic).unwrap_or(&self.default_qos);
         let f = self.file.as_mut().expect("an open file");
         let channel = match f.channels.get(topic) {
             Some(&c) => c,
@@ -184,7 +202,7 @@ impl McapSink {
                     }
                 };
                 let mut meta = BTreeMap::new();
-                meta.insert("offered_qos_profiles".to_string(), String::new());
+                meta.insert("offered_qos_profiles".to_string(), qos.clone());
                 let c = f
                     .writer
                     .add_channel(sid, topic, "cdr", &meta)
@@ -213,8 +231,9 @@ impl McapSink {
         f.bytes += data.len() as u64 + 31;
         self.topics
             .entry(topic.to_string())
-            .or_insert(Topic {
+            .or_insert_with(|| Topic {
                 type_name,
+                qos: qos.clone(),
                 count: 0,
             })
             .count += 1;
@@ -320,6 +339,7 @@ impl McapSink {
             .map(|(name, t)| BagTopic {
                 name,
                 type_name: t.type_name,
+                offered_qos_profiles: &t.qos,
                 messages: t.count,
             })
             .collect();
@@ -347,6 +367,8 @@ pub(crate) struct BagFile<'a> {
 pub(crate) struct BagTopic<'a> {
     pub name: &'a str,
     pub type_name: &'a str,
+    /// The channel's `offered_qos_profiles` (YAML text, maybe empty).
+    pub offered_qos_profiles: &'a str,
     pub messages: u64,
 }
 
@@ -369,8 +391,11 @@ pub(crate) fn bag_metadata_yaml(files: &[BagFile], topics: &[BagTopic]) -> Strin
     y.push_str("  topics_with_message_count:\n");
     for t in topics {
         y.push_str(&format!(
-            "    - topic_metadata:\n        name: {}\n        type: {}\n        serialization_format: cdr\n        offered_qos_profiles: \"\"\n      message_count: {}\n",
-            t.name, t.type_name, t.messages
+            "    - topic_metadata:\n        name: {}\n        type: {}\n        serialization_format: cdr\n        offered_qos_profiles: {}\n      message_count: {}\n",
+            t.name,
+            t.type_name,
+            super::qos::quoted(t.offered_qos_profiles),
+            t.messages
         ));
     }
     if topics.is_empty() {
@@ -401,7 +426,12 @@ fn mcap_err(path: &Path, e: mcap::McapError) -> SinkError {
 }
 
 /// A CSV output for spreadsheets: one row per (frame, pair), header
-/// `sequence,stamp_sec,stamp_nanosec,a,b,motion,class,dx,dy,dz,px,py,pz,pitch,rate`.
+/// `sequence,stamp_sec,stamp_nanosec,a,b,motion,class,dx,dy,dz,px,py,pz,pitch,rate`
+/// ([`CsvSink::HEADER`]) then the frame's joints: `<freedom>.position` for every
+/// freedom, then `<freedom>.rate` for every freedom (the names of the model's freedoms,
+/// [`crate::ipc::ModelRecord::freedoms`]; `freedom<i>` when the model is not known), the
+/// same values on every row of a frame. A file holds the frames of one set of freedoms:
+/// when it changes (another model) the next file starts, with its own header.
 /// Rotates like the MCAP output (`<dir>/<name>_<i>.csv`); flushed on the same timer.
 pub struct CsvSink {
     dir: PathBuf,
@@ -414,17 +444,30 @@ pub struct CsvSink {
     opened: Instant,
     last_flush: Instant,
     files: Vec<PathBuf>,
+    columns: Vec<String>,
+    /// `columns` are `freedom<i>` (the model was not known).
+    generic: bool,
+    line: String,
+}
+
+/// `s` as one CSV field (quoted when it holds a comma, a quote or a line break).
+pub fn csv_field(s: &str) -> std::borrow::Cow<'_, str> {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\"")).into()
+    } else {
+        s.into()
+    }
 }
 
 impl CsvSink {
-    /// The header line.
+    /// The header line's first columns (then the joint columns).
     pub const HEADER: &'static str =
         "sequence,stamp_sec,stamp_nanosec,a,b,motion,class,dx,dy,dz,px,py,pz,pitch,rate";
 
     /// A new CSV output in `dir`.
     pub fn create(dir: &Path, name: &str, policy: Policy) -> Result<Self, SinkError> {
         std::fs::create_dir_all(dir).map_err(io(dir))?;
-        let (out, path) = Self::open(dir, name, 0)?;
+        let (out, path) = Self::open(dir, name, 0, &[])?;
         Ok(CsvSink {
             dir: dir.to_path_buf(),
             name: name.to_string(),
@@ -436,26 +479,90 @@ impl CsvSink {
             bytes: 0,
             opened: Instant::now(),
             last_flush: Instant::now(),
+            columns: Vec::new(),
+            generic: false,
+            line: String::new(),
         })
     }
 
-    fn open(dir: &Path, name: &str, i: u32) -> Result<(BufWriter<File>, PathBuf), SinkError> {
+    /// The header line of a file whose frames have the freedoms `columns`.
+    pub fn header(columns: &[String]) -> String {
+        let mut h = Self::HEADER.to_string();
+        for suffix in ["position", "rate"] {
+            for c in columns {
+                h.push(',');
+                h.push_str(&csv_field(&format!("{c}.{suffix}")));
+            }
+        }
+        h
+    }
+
+    fn open(
+        dir: &Path,
+        name: &str,
+        i: u32,
+        columns: &[String],
+    ) -> Result<(BufWriter<File>, PathBuf), SinkError> {
         let path = dir.join(format!("{name}_{i}.csv"));
         let f = File::create(&path).map_err(io(&path))?;
         let mut w = BufWriter::new(f);
-        writeln!(w, "{}", Self::HEADER).map_err(io(&path))?;
+        writeln!(w, "{}", Self::header(columns)).map_err(io(&path))?;
         Ok((w, path))
     }
 
-    /// Appends the rows of one frame.
-    pub fn write(&mut self, frame: &axode_msg::frame::AxisFrame) -> Result<(), SinkError> {
+    fn next_file(&mut self) -> Result<(), SinkError> {
+        self.out.flush().map_err(io(&self.path))?;
+        if self.bytes == 0 {
+            // Nothing but the header yet: the same file again, with the new header.
+            let (out, _) = Self::open(&self.dir, &self.name, self.index - 1, &self.columns)?;
+            self.out = out;
+            return Ok(());
+        }
+        let (out, path) = Self::open(&self.dir, &self.name, self.index, &self.columns)?;
+        self.index += 1;
+        self.out = out;
+        self.files.push(path.clone());
+        self.path = path;
+        self.bytes = 0;
+        self.opened = Instant::now();
+        Ok(())
+    }
+
+    /// Appends the rows of one frame, whose freedoms are named `freedoms` (in frame
+    /// order; `None`: not known, `freedom<i>`).
+    pub fn write(
+        &mut self,
+        frame: &axode_msg::frame::AxisFrame,
+        freedoms: Option<&[String]>,
+    ) -> Result<(), SinkError> {
+        use std::fmt::Write as _;
+        let f = frame.shape().freedoms;
+        let same = match freedoms {
+            Some(names) => names.len() == f && self.columns[..] == names[..],
+            None => self.generic && self.columns.len() == f,
+        };
+        if !same {
+            self.generic = freedoms.is_none();
+            self.columns = match freedoms {
+                Some(names) => (0..f)
+                    .map(|i| {
+                        names
+                            .get(i)
+                            .cloned()
+                            .unwrap_or_else(|| format!("freedom{i}"))
+                    })
+                    .collect(),
+                None => (0..f).map(|i| format!("freedom{i}")).collect(),
+            };
+            self.next_file()?;
+        }
         let p = self.policy;
         if self.bytes > 0
             && ((p.max_bytes > 0 && self.bytes >= p.max_bytes)
                 || (!p.max_duration.is_zero() && self.opened.elapsed() >= p.max_duration))
         {
+            let (out, path) = Self::open(&self.dir, &self.name, self.index, &self.columns)?;
             self.out.flush().map_err(io(&self.path))?;
-            let (out, path) = Self::open(&self.dir, &self.name, self.index)?;
             self.index += 1;
             self.out = out;
             self.files.push(path.clone());
@@ -463,14 +570,29 @@ impl CsvSink {
             self.bytes = 0;
             self.opened = Instant::now();
         }
+        // The joint columns, once per frame: an absent value (beyond the frame's
+        // counts) is an empty field.
+        let mut joints = String::new();
+        let (q, qd) = (frame.positions(), frame.rates());
+        for values in [q, qd] {
+            for i in 0..f {
+                joints.push(',');
+                if let Some(v) = values.get(i) {
+                    let _ = write!(joints, "{v:e}");
+                }
+            }
+        }
         for r in frame.pairs() {
-            let line = format!(
-                "{},{},{},{},{},{},{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e}\n",
+            let line = &mut self.line;
+            line.clear();
+            let _ = writeln!(
+                line,
+                "{},{},{},{},{},{},{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e}{joints}",
                 frame.sequence,
                 frame.stamp.sec,
                 frame.stamp.nanosec,
-                super::convert::link_name(frame, r.a),
-                super::convert::link_name(frame, r.b),
+                csv_field(&super::convert::link_name(frame, r.a)),
+                csv_field(&super::convert::link_name(frame, r.b)),
                 r.motion,
                 r.class,
                 r.direction[0],

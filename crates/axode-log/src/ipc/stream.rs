@@ -1,0 +1,277 @@
+//! The iceoryx2 services of the side streams ([`super::records`]): byte-slice
+//! publish-subscribe services named after the frame service, `<service_name>/model` and
+//! `<service_name>/inputs`, with the frame service's limits (`max_subscribers`,
+//! `max_publishers`, `max_nodes`). The inputs service has the frames' queue, history
+//! and overflow settings (an input is lost exactly when a frame would be); the model
+//! service keeps [`MODEL_HISTORY`] record for late subscribers and a short queue that
+//! drops its oldest record when full (only the newest model matters).
+//!
+//! A publisher loans a slice of the record's size: the data segment grows (power of
+//! two) for a record larger than any before, otherwise sending allocates nothing.
+
+use super::records::record_sequence;
+use super::{now_ns, GapTracker, IpcConfig, IpcError, SequenceCheck};
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::port::BackpressureAction;
+use iceoryx2::prelude::*;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
+
+/// Records the model service keeps for subscribers that connect later.
+pub const MODEL_HISTORY: usize = 1;
+/// The model service's subscriber queue.
+pub const MODEL_BUFFER: usize = 8;
+
+/// Which side stream.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Stream {
+    /// `<service_name>/model`.
+    Model,
+    /// `<service_name>/inputs`.
+    Inputs,
+}
+
+impl Stream {
+    /// The service name of this stream beside the frame service `frames`.
+    pub fn service_name(self, frames: &str) -> String {
+        match self {
+            Stream::Model => format!("{frames}/model"),
+            Stream::Inputs => format!("{frames}/inputs"),
+        }
+    }
+
+    /// The service settings: the frame service's with this stream's queue and history.
+    pub fn config(self, frames: &IpcConfig) -> IpcConfig {
+        let mut c = frames.clone();
+        c.service_name = self.service_name(&frames.service_name);
+        if self == Stream::Model {
+            c.subscriber_buffer = MODEL_BUFFER;
+            c.history = MODEL_HISTORY;
+            c.safe_overflow = true;
+        }
+        c
+    }
+
+    fn initial_bytes(self) -> usize {
+        match self {
+            Stream::Model => 64 * 1024,
+            Stream::Inputs => 4 * 1024,
+        }
+    }
+}
+
+type ByteService =
+    iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, [u8], ()>;
+
+fn open(config: &IpcConfig, node: &Node<ipc::Service>) -> Result<ByteService, IpcError> {
+    let name = ServiceName::new(&config.service_name).map_err(|e| IpcError::Config {
+        setting: "service_name",
+        reason: format!("`{}`: {e:?}", config.service_name),
+    })?;
+    node.service_builder(&name)
+        .publish_subscribe::<[u8]>()
+        .subscriber_max_buffer_size(config.subscriber_buffer)
+        .history_size(config.history)
+        .max_subscribers(config.max_subscribers)
+        .max_publishers(config.max_publishers)
+        .max_nodes(config.max_nodes)
+        .enable_safe_overflow(config.safe_overflow)
+        .subscriber_max_borrowed_samples(2)
+        .open_or_create()
+        .map_err(|e| IpcError::Mismatch {
+            service: config.service_name.clone(),
+            detail: format!("{e:?}"),
+        })
+}
+
+/// Publishes the records of one side stream; never blocks (a full subscriber queue
+/// drops the new record for that subscriber, who sees the gap in the sequence numbers).
+/// Not `Send`: create it on the thread that publishes.
+pub struct RecordPublisher {
+    // Field order is drop order: the port before the service before the node.
+    publisher: Publisher<ipc::Service, [u8], ()>,
+    _service: ByteService,
+    _node: Node<ipc::Service>,
+    sequence: u64,
+    failed: u64,
+    undelivered: Arc<AtomicU64>,
+}
+
+impl RecordPublisher {
+    /// Opens (or creates) the stream's service beside the frame service of `config`.
+    pub fn new(config: &IpcConfig, stream: Stream, node_name: &str) -> Result<Self, IpcError> {
+        let config = stream.config(config);
+        let node = config.node(node_name, false)?;
+        let service = open(&config, &node)?;
+        let undelivered = Arc::new(AtomicU64::new(0));
+        let counter = undelivered.clone();
+        let publisher = service
+            .publisher_builder()
+            .initial_max_slice_len(stream.initial_bytes())
+            .allocation_strategy(AllocationStrategy::PowerOfTwo)
+            .max_loaned_samples(2)
+            .backpressure_strategy(BackpressureStrategy::DiscardData)
+            .set_backpressure_handler(move |_info: &iceoryx2::port::BackpressureInfo| {
+                counter.fetch_add(1, Ordering::Relaxed);
+                BackpressureAction::DiscardData
+            })
+            .create()
+            .map_err(|e| IpcError::Iceoryx {
+                op: "publisher creation",
+                detail: format!("{e:?}"),
+            })?;
+        Ok(RecordPublisher {
+            publisher,
+            _service: service,
+            _node: node,
+            sequence: 0,
+            failed: 0,
+            undelivered,
+        })
+    }
+
+    /// Sends a record of `len` bytes that `fill` writes (all of it; it starts zeroed),
+    /// with the next sequence number written at bytes 8..16 after `fill`. Returns the
+    /// subscribers reached. A record shorter than 16 bytes is refused.
+    pub fn publish_with(
+        &mut self,
+        len: usize,
+        fill: impl FnOnce(&mut [u8]),
+    ) -> Result<usize, IpcError> {
+        if len < 16 {
+            return Err(IpcError::Config {
+                setting: "record",
+                reason: format!("{len} bytes, shorter than a record header"),
+            });
+        }
+        let seq = self.sequence;
+        self.sequence += 1;
+        let sample = match self.publisher.loan_slice(len) {
+            Ok(s) => s,
+            Err(e) => {
+                self.failed += 1;
+                return Err(IpcError::Iceoryx {
+                    op: "loan",
+                    detail: format!("{e:?}"),
+                });
+            }
+        };
+        let mut sample = sample;
+        let bytes = sample.payload_mut();
+        fill(bytes);
+        bytes[8..16].copy_from_slice(&seq.to_le_bytes());
+        sample.send().map_err(|e| {
+            self.failed += 1;
+            IpcError::Iceoryx {
+                op: "send",
+                detail: format!("{e:?}"),
+            }
+        })
+    }
+
+    /// Sends `record` as it is but for its sequence number.
+    pub fn publish(&mut self, record: &[u8]) -> Result<usize, IpcError> {
+        self.publish_with(record.len(), |b| b.copy_from_slice(record))
+    }
+
+    /// Records given a sequence number so far.
+    pub fn published(&self) -> u64 {
+        self.sequence
+    }
+
+    /// (record, subscriber) deliveries dropped because that subscriber's queue was full,
+    /// and records not sent at all.
+    pub fn losses(&self) -> (u64, u64) {
+        (self.undelivered.load(Ordering::Relaxed), self.failed)
+    }
+
+    /// Delivers pending history to newly connected subscribers.
+    pub fn update_connections(&self) -> Result<(), IpcError> {
+        use iceoryx2::port::update_connections::UpdateConnections;
+        self.publisher
+            .update_connections()
+            .map_err(|e| IpcError::Iceoryx {
+                op: "update connections",
+                detail: format!("{e:?}"),
+            })
+    }
+}
+
+/// A subscriber of one side stream with gap detection by the records' sequence numbers.
+/// Not `Send`: create it on the thread that receives.
+pub struct RecordSubscriber {
+    subscriber: Subscriber<ipc::Service, [u8], ()>,
+    _service: ByteService,
+    _node: Node<ipc::Service>,
+    tracker: GapTracker,
+    malformed: u64,
+}
+
+impl RecordSubscriber {
+    /// Opens (or creates) the stream's service and subscribes, asking for its history.
+    pub fn new(config: &IpcConfig, stream: Stream, node_name: &str) -> Result<Self, IpcError> {
+        let config = stream.config(config);
+        let node = config.node(node_name, false)?;
+        let service = open(&config, &node)?;
+        let subscriber = service
+            .subscriber_builder()
+            .buffer_size(config.subscriber_buffer)
+            .history_request(config.history)
+            .create()
+            .map_err(|e| IpcError::Iceoryx {
+                op: "subscriber creation",
+                detail: format!("{e:?}"),
+            })?;
+        Ok(RecordSubscriber {
+            subscriber,
+            _service: service,
+            _node: node,
+            tracker: GapTracker::default(),
+            malformed: 0,
+        })
+    }
+
+    /// Takes up to `max` queued records, calling `f` on each (in shared memory) with its
+    /// sequence check and the time it was taken. A record without a sequence number is
+    /// counted ([`RecordSubscriber::malformed`]) and not passed on.
+    pub fn receive(
+        &mut self,
+        max: usize,
+        mut f: impl FnMut(&[u8], SequenceCheck, u64),
+    ) -> Result<usize, IpcError> {
+        let mut n = 0;
+        while n < max {
+            let sample = self.subscriber.receive().map_err(|e| IpcError::Iceoryx {
+                op: "receive",
+                detail: format!("{e:?}"),
+            })?;
+            let Some(sample) = sample else { break };
+            n += 1;
+            let data = sample.payload();
+            let Some(seq) = record_sequence(data) else {
+                self.malformed += 1;
+                continue;
+            };
+            let check = self.tracker.check(sample.origin().value(), seq);
+            f(data, check, now_ns());
+        }
+        Ok(n)
+    }
+
+    /// Gap bookkeeping so far.
+    pub fn tracker(&self) -> &GapTracker {
+        &self.tracker
+    }
+
+    /// Records too short to carry a sequence number, or that the caller could not read
+    /// ([`RecordSubscriber::count_malformed`]).
+    pub fn malformed(&self) -> u64 {
+        self.malformed
+    }
+
+    /// Counts one record the caller could not read.
+    pub fn count_malformed(&mut self) {
+        self.malformed += 1;
+    }
+}
