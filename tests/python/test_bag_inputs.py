@@ -209,15 +209,23 @@ def _built():
         assert b.exists(), f"not built: {b} (cargo build first)"
 
 
-def record(tmp: Path, tag: str, domain: int, node_params, feed):
-    """Runs a node and a logger, `feed(peer, logs)`, stops both; returns the output dir."""
+def record(tmp: Path, tag: str, domain: int, node_params, feed, js_topic="/joint_states",
+           logger_late=False):
+    """Runs a node and a logger (started after the node has loaded its model with
+    `logger_late`), `feed(peer, logs)`, stops both; returns the output dir and the
+    number of frames the node published."""
     import signal
 
     ipc = Ipc(tmp / tag)
     out = tmp / tag / "out"
-    logger = start_logger(tmp, tag, ipc, out)
-    node = start_node(tmp, tag, domain, ipc, *node_params)
-    peer = axode_peer.Peer("/axode", domain=domain)
+    if logger_late:
+        node = start_node(tmp, tag, domain, ipc, *node_params)
+        wait_until(lambda: "loaded `" in node.log.read_text(), "the node loaded its model", node.log)
+        logger = start_logger(tmp, tag, ipc, out)
+    else:
+        logger = start_logger(tmp, tag, ipc, out)
+        node = start_node(tmp, tag, domain, ipc, *node_params)
+    peer = axode_peer.Peer("/axode", domain=domain, js_topic=js_topic)
     try:
         feed(peer, (node.log, logger.log))
     finally:
@@ -344,3 +352,26 @@ def test_bag_records_inputs_and_model_and_replays_bit_for_bit(tmp_path):
     # The replayed bag records the same inputs and the same model again.
     assert [m.data for _t, m in rep_msgs["/robot_description"]] == [text]
     assert [list(m.position) for _t, m in rep_msgs["/joint_states"]] == [[q] for q, _ in SENT]
+
+
+def test_remapped_input_and_a_late_logger(tmp_path):
+    """A node whose input is remapped: the inputs are recorded under the remapped name. A
+    logger started after the node loaded its model still records the model (the model
+    stream's history), once."""
+    sent = [{"stamp": [7, i], "name": ["crank_joint"], "position": [0.1 * i], "velocity": [2.0]}
+            for i in range(4)]
+
+    def feed(peer, logs):
+        wait_until(lambda: (peer.pump(0.02), connected(peer))[1], "the peer and the node matched", *logs)
+        drive(peer, sent, *logs)
+
+    out, published = record(tmp_path, "remap", 202,
+                            ["-p", f"urdf_path:={URDF}", "-r", "joint_states:=/arm/joint_states"],
+                            feed, js_topic="/arm/joint_states", logger_late=True)
+    assert published == len(sent)
+    topics, msgs, qos = read_bag(the_bag(out))
+    assert topics["/arm/joint_states"] == "sensor_msgs/msg/JointState"
+    assert "/joint_states" not in topics, topics
+    assert [(m.header.stamp.sec, m.header.stamp.nanosec, float(m.position[0]))
+            for _t, m in msgs["/arm/joint_states"]] == [(7, i, 0.1 * i) for i in range(4)]
+    assert [m.data for _t, m in msgs["/robot_description"]] == [URDF.read_text()]

@@ -323,6 +323,8 @@ mod imp {
         /// model was named), tagged with the sequence number of the next frame. Never
         /// blocks; no allocation once the buffers have grown to the message's size.
         pub fn note_input(&mut self, js: &JointState) {
+            // A logger that connected since gets the model (the stream's history) first.
+            self.model_connections();
             let (Some(ipub), Some(fpub)) = (self.input_pub.as_mut(), self.publisher.as_ref())
             else {
                 return;
@@ -356,6 +358,16 @@ mod imp {
             }
         }
 
+        /// Delivers the model stream's history to subscribers connected since its last
+        /// record (iceoryx2 does it on a send or on this call only).
+        fn model_connections(&self) {
+            if let Some(p) = &self.model_pub {
+                if let Err(err) = p.update_connections() {
+                    node_warn!("model stream: {err}");
+                }
+            }
+        }
+
         /// Publishes the engine's last computed instant, stamped `stamp`. Never blocks.
         pub fn publish(&mut self, e: &Analyzer, stamp: Time) {
             let (Some(publ), Some(model)) = (self.publisher.as_mut(), self.model.as_ref()) else {
@@ -384,8 +396,10 @@ mod imp {
         }
 
         /// Housekeeping, once per loop: a built-in logger that ended by itself is
-        /// reported (and dropped); dead subscribers are cleaned up every 2 s.
+        /// reported (and dropped); dead subscribers are cleaned up every 2 s; a logger
+        /// connected since gets the current model.
         pub fn poll(&mut self) {
+            self.model_connections();
             if self.logger.as_ref().is_some_and(|l| l.is_finished()) {
                 let t = self.logger.take().expect("checked");
                 match t.stop() {

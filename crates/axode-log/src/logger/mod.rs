@@ -702,6 +702,7 @@ pub fn run(
     let per_poll = config.logger.max_frames_per_poll.max(1);
     let report = opts.report_gaps;
     let mut err: Option<LoggerError> = None;
+    let mut asked: Option<u64> = None;
     let reason = loop {
         if stop.load(Ordering::Relaxed) {
             break StopReason::Requested;
@@ -741,7 +742,9 @@ pub fn run(
                     _ => {}
                 }
             }
-            if rec.model(frame.mechanism_hash).is_none() {
+            // Once per unknown model (a node without the model stream sends none).
+            if asked != Some(frame.mechanism_hash) && rec.model(frame.mechanism_hash).is_none() {
+                asked = Some(frame.mechanism_hash);
                 if let Err(e) = streams.take_models(&mut rec, report) {
                     err = Some(e);
                     return;
@@ -918,9 +921,12 @@ mod tests {
     }
 
     /// (topic, channel metadata, payloads) of every channel, by mcap's indexed reader.
-    fn channels(path: &Path) -> BTreeMap<String, (BTreeMap<String, String>, Vec<Vec<u8>>)> {
+    /// A channel's metadata and payloads.
+    type Channel = (BTreeMap<String, String>, Vec<Vec<u8>>);
+
+    fn channels(path: &Path) -> BTreeMap<String, Channel> {
         let data = std::fs::read(path).unwrap();
-        let mut out: BTreeMap<String, (BTreeMap<String, String>, Vec<Vec<u8>>)> = BTreeMap::new();
+        let mut out: BTreeMap<String, Channel> = BTreeMap::new();
         for m in mcap::MessageStream::new(&data).unwrap() {
             let m = m.unwrap();
             out.entry(m.channel.topic.clone())
