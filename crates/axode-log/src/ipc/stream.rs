@@ -275,3 +275,86 @@ impl RecordSubscriber {
         self.malformed += 1;
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ipc::records::ModelRecord;
+
+    fn private(tag: &str) -> (IpcConfig, std::path::PathBuf) {
+        let pid = std::process::id();
+        let dir = std::env::temp_dir().join(format!("axode_stream_{tag}_{pid}"));
+        let _ = std::fs::remove_dir_all(&dir);
+        let cfg = IpcConfig {
+            service_name: format!("axode/test/stream/{tag}/{pid}"),
+            root_path: Some(dir.join("iox").display().to_string()),
+            prefix: format!("s{tag}{pid}_"),
+            subscriber_buffer: 4,
+            ..IpcConfig::default()
+        };
+        (cfg, dir)
+    }
+
+    fn record(seq_hint: u8) -> Vec<u8> {
+        let mut r = vec![seq_hint; 24];
+        r[..8].copy_from_slice(b"AXINPUT1");
+        r
+    }
+
+    #[test]
+    fn lost_inputs_are_counted_by_sequence() {
+        let (cfg, dir) = private("gaps");
+        let mut publ = RecordPublisher::new(&cfg, Stream::Inputs, "p").unwrap();
+        let mut sub = RecordSubscriber::new(&cfg, Stream::Inputs, "s").unwrap();
+        publ.update_connections().unwrap();
+        // 10 records into a queue of 4: the last 6 are not delivered (safe_overflow off).
+        for i in 0..10 {
+            publ.publish(&record(i)).unwrap();
+        }
+        let mut seen = Vec::new();
+        sub.receive(100, |d, check, _| {
+            seen.push((record_sequence(d).unwrap(), check, d[16]))
+        })
+        .unwrap();
+        assert_eq!(seen.iter().map(|s| s.0).collect::<Vec<_>>(), [0, 1, 2, 3]);
+        // The payload is the record's but for the sequence number.
+        assert_eq!(seen[2].2, 2);
+        assert_eq!(publ.losses().0, 6);
+        publ.publish(&record(10)).unwrap();
+        let mut checks = Vec::new();
+        sub.receive(100, |_, check, _| checks.push(check)).unwrap();
+        assert_eq!(checks, [SequenceCheck::Gap { first: 4, last: 9 }]);
+        assert_eq!((sub.tracker().received, sub.tracker().missing), (5, 6));
+        // Too short to carry a sequence number: refused by the publisher.
+        assert!(publ.publish(&[0; 8]).is_err());
+        drop((sub, publ));
+        let _ = std::fs::remove_dir_all(dir);
+    }
+
+    #[test]
+    fn a_late_subscriber_gets_the_newest_model() {
+        let (cfg, dir) = private("late");
+        let mut publ = RecordPublisher::new(&cfg, Stream::Model, "p").unwrap();
+        for h in [1u64, 2] {
+            let m = ModelRecord {
+                mechanism_hash: h,
+                description: format!("<robot name=\"r{h}\"/>"),
+                ..ModelRecord::default()
+            };
+            publ.publish(&m.to_bytes()).unwrap();
+        }
+        let mut sub = RecordSubscriber::new(&cfg, Stream::Model, "s").unwrap();
+        publ.update_connections().unwrap();
+        let mut got = Vec::new();
+        sub.receive(100, |d, check, _| {
+            got.push((ModelRecord::parse(d).unwrap(), check))
+        })
+        .unwrap();
+        assert_eq!(got.len(), 1, "{got:?}");
+        assert_eq!(got[0].0.mechanism_hash, 2);
+        assert_eq!(got[0].0.sequence, 1);
+        assert_eq!(got[0].1, SequenceCheck::First { sequence: 1 });
+        drop((sub, publ));
+        let _ = std::fs::remove_dir_all(dir);
+    }
+}
