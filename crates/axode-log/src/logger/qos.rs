@@ -7,7 +7,7 @@
 //! `RMW_DURATION_INFINITE` (9223372036 s 854775807 ns), as the rmw layers report them.
 //!
 //! `ros2 bag play` offers each topic with the recorded profile: `/robot_description` is
-//! recorded transient local and reliable ([`Profile::latched`], robot_state_publisher's),
+//! recorded transient local and reliable ([`Profile::LATCHED`], robot_state_publisher's),
 //! so the player latches it, and a node started after the player still gets the model.
 
 /// rmw's `RMW_QOS_POLICY_*` numbers (metadata version <= 8).
