@@ -511,6 +511,31 @@ fn built_in_logger_records_in_process() {
         err.contains(&format!("built-in logger: {published} frames, 0 missing")),
         "{err}"
     );
+    // Every JointState the node ingested reached the logger (issue 17): the node's count
+    // of inputs sent is the logger's of inputs written, at least the peer's n + 1.
+    let sent: u64 = err
+        .lines()
+        .find_map(|l| {
+            l.split_once("inputs to the logger: ")?
+                .1
+                .split_once(' ')?
+                .0
+                .parse()
+                .ok()
+        })
+        .unwrap_or_else(|| panic!("no input count:\n{err}"));
+    assert!(
+        err.contains("inputs to the logger: ") && err.contains(" sent, 0 undelivered, 0 failed"),
+        "{err}"
+    );
+    assert!(
+        sent > n as u64,
+        "{sent} inputs for {n} + discovery JointStates"
+    );
+    assert!(
+        err.contains(&format!("; {sent} inputs, 0 missing; 1 model(s)")),
+        "{err}"
+    );
     let dump = bag_dump(&the_bag(&out));
     // Expressed in base_frame (`crank`, not the URDF root) like ~/axes.
     assert_eq!(dump["axes"][0]["header"]["frame_id"], "crank");

@@ -452,10 +452,13 @@ mod imp {
             if let Some(t) = self.logger.take() {
                 match t.stop() {
                     Ok(s) => node_info!(
-                        "built-in logger: {} frames, {} missing, files {:?}",
+                        "built-in logger: {} frames, {} missing, files {:?}; {} inputs, {} missing; {} model(s)",
                         s.frames,
                         s.missing,
-                        s.files
+                        s.files,
+                        s.inputs,
+                        s.inputs_missing,
+                        s.descriptions
                     ),
                     Err(e) => node_warn!("built-in logger: {e}"),
                 }
@@ -470,6 +473,15 @@ mod imp {
                     s.failed,
                     self.service
                 );
+            }
+            for (tag, p) in [("inputs", &self.input_pub), ("models", &self.model_pub)] {
+                if let Some(p) = p {
+                    let (undelivered, failed) = p.losses();
+                    node_info!(
+                        "{tag} to the logger: {} sent, {undelivered} undelivered, {failed} failed",
+                        p.published()
+                    );
+                }
             }
         }
     }
