@@ -238,22 +238,19 @@ mod imp {
                             n => format!("; cleaned up {n} dead iceoryx2 node(s)"),
                         }
                     );
-                    out.publisher = Some(publ);
+                    // On the frame publisher's iceoryx2 node: one node per process.
                     for (stream, slot, tag) in [
                         (Stream::Model, &mut out.model_pub, "model"),
                         (Stream::Inputs, &mut out.input_pub, "inputs"),
                     ] {
-                        match RecordPublisher::new(
-                            &config.ipc,
-                            stream,
-                            &format!("{node_name}_{tag}_{pid}"),
-                        ) {
+                        match RecordPublisher::on_node(publ.iceoryx_node(), &config.ipc, stream) {
                             Ok(p) => *slot = Some(p),
                             Err(e) => node_warn!(
                                 "no {tag} stream beside the frames (bags will lack it): {e}"
                             ),
                         }
                     }
+                    out.publisher = Some(publ);
                 }
                 Err(e) => {
                     node_warn!("no frame fan-out (the node keeps running on DDS): {e}");

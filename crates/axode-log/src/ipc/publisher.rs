@@ -229,6 +229,11 @@ impl FramePublisher {
         self.service.dynamic_config().number_of_subscribers()
     }
 
+    /// The iceoryx2 node (for the side streams' publishers, [`super::RecordPublisher::on_node`]).
+    pub fn iceoryx_node(&self) -> &Node<ipc::Service> {
+        &self.node
+    }
+
     /// Dead processes whose resources were cleaned up when this publisher was created.
     pub fn cleaned_dead_nodes(&self) -> u64 {
         self.cleaned

@@ -92,18 +92,31 @@ pub struct RecordPublisher {
     // Field order is drop order: the port before the service before the node.
     publisher: Publisher<ipc::Service, [u8], ()>,
     _service: ByteService,
-    _node: Node<ipc::Service>,
+    _node: Option<Node<ipc::Service>>,
     sequence: u64,
     failed: u64,
     undelivered: Arc<AtomicU64>,
 }
 
 impl RecordPublisher {
-    /// Opens (or creates) the stream's service beside the frame service of `config`.
+    /// Opens (or creates) the stream's service beside the frame service of `config`, on
+    /// an iceoryx2 node of its own.
     pub fn new(config: &IpcConfig, stream: Stream, node_name: &str) -> Result<Self, IpcError> {
-        let config = stream.config(config);
         let node = config.node(node_name, false)?;
-        let service = open(&config, &node)?;
+        let mut p = Self::on_node(&node, config, stream)?;
+        p._node = Some(node);
+        Ok(p)
+    }
+
+    /// The same on an existing iceoryx2 node (the frame publisher's: one node per
+    /// process, so a dead process leaves one node to clean up).
+    pub fn on_node(
+        node: &Node<ipc::Service>,
+        config: &IpcConfig,
+        stream: Stream,
+    ) -> Result<Self, IpcError> {
+        let config = stream.config(config);
+        let service = open(&config, node)?;
         let undelivered = Arc::new(AtomicU64::new(0));
         let counter = undelivered.clone();
         let publisher = service
@@ -124,7 +137,7 @@ impl RecordPublisher {
         Ok(RecordPublisher {
             publisher,
             _service: service,
-            _node: node,
+            _node: None,
             sequence: 0,
             failed: 0,
             undelivered,
@@ -203,17 +216,29 @@ impl RecordPublisher {
 pub struct RecordSubscriber {
     subscriber: Subscriber<ipc::Service, [u8], ()>,
     _service: ByteService,
-    _node: Node<ipc::Service>,
+    _node: Option<Node<ipc::Service>>,
     tracker: GapTracker,
     malformed: u64,
 }
 
 impl RecordSubscriber {
-    /// Opens (or creates) the stream's service and subscribes, asking for its history.
+    /// Opens (or creates) the stream's service and subscribes, asking for its history,
+    /// on an iceoryx2 node of its own.
     pub fn new(config: &IpcConfig, stream: Stream, node_name: &str) -> Result<Self, IpcError> {
-        let config = stream.config(config);
         let node = config.node(node_name, false)?;
-        let service = open(&config, &node)?;
+        let mut s = Self::on_node(&node, config, stream)?;
+        s._node = Some(node);
+        Ok(s)
+    }
+
+    /// The same on an existing iceoryx2 node (the frame subscriber's).
+    pub fn on_node(
+        node: &Node<ipc::Service>,
+        config: &IpcConfig,
+        stream: Stream,
+    ) -> Result<Self, IpcError> {
+        let config = stream.config(config);
+        let service = open(&config, node)?;
         let subscriber = service
             .subscriber_builder()
             .buffer_size(config.subscriber_buffer)
@@ -226,7 +251,7 @@ impl RecordSubscriber {
         Ok(RecordSubscriber {
             subscriber,
             _service: service,
-            _node: node,
+            _node: None,
             tracker: GapTracker::default(),
             malformed: 0,
         })

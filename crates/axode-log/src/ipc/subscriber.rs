@@ -215,6 +215,11 @@ impl FrameSubscriber {
         self.service.dynamic_config().number_of_publishers()
     }
 
+    /// The iceoryx2 node (for the side streams' subscribers, [`super::RecordSubscriber::on_node`]).
+    pub fn iceoryx_node(&self) -> &Node<ipc::Service> {
+        &self.node
+    }
+
     /// Dead processes whose resources were cleaned up when this subscriber was created.
     pub fn cleaned_dead_nodes(&self) -> u64 {
         self.cleaned

@@ -580,11 +580,13 @@ struct Streams {
 }
 
 impl Streams {
-    fn open(config: &IpcConfig, node_name: &str, report: bool) -> Streams {
-        let open = |stream: Stream, tag: &str| match RecordSubscriber::new(
+    /// On the frame subscriber's iceoryx2 node (one node per logger: a logger killed
+    /// with -9 leaves one node to clean up).
+    fn open(config: &IpcConfig, frames: &FrameSubscriber, report: bool) -> Streams {
+        let open = |stream: Stream, tag: &str| match RecordSubscriber::on_node(
+            frames.iceoryx_node(),
             config,
             stream,
-            &format!("{node_name}_{tag}"),
         ) {
             Ok(s) => Some(s),
             Err(e) => {
@@ -695,7 +697,7 @@ pub fn run(
     on_ready: impl FnOnce(&Recorder),
 ) -> Result<(LoggerSummary, StopReason), LoggerError> {
     let mut sub = FrameSubscriber::new(&config.ipc, &opts.node_name, opts.handle_signals)?;
-    let mut streams = Streams::open(&config.ipc, &opts.node_name, opts.report_gaps);
+    let mut streams = Streams::open(&config.ipc, &sub, opts.report_gaps);
     let mut rec = Recorder::create(&config.logger)?;
     rec.summary.cleaned_dead_nodes = sub.cleaned_dead_nodes();
     on_ready(&rec);
