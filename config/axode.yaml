@@ -61,6 +61,10 @@
       instant_centres: true
       # Most pairs drawn, those with the base frame first (0 = all); the axis array has every pair.
       max_pairs: 200
+    axodes:
+      # ~/axodes: each drawn pair's fixed axode over the last `window` seconds (0 = off).
+      window: 0.0
+      samples: 200
     demo:
       # --demo: rate (Hz) and speed (rad/s or m/s) of the driven joint; empty joint = the first actuated one.
       rate: 50.0

@@ -13,6 +13,7 @@
 mod ros_common;
 use axode::axis_table::compute_axis_table;
 use axode::isa::line_distance;
+use axode::math::Vec3;
 use axode::position::PositionSolver;
 use axode::velocity::{self, Input};
 use axode::{Isa, Workspace};
@@ -1036,4 +1037,74 @@ fn a_fifty_link_model_sends_its_big_arrays_whole_to_a_foreign_peer() {
         node.stderr()
     );
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `~/axodes` (issue 17 item 4): with `axodes.window` on, the four-bar's coupler trail
+/// relative to the ground lies on the normals through its instant centres of the
+/// instants in the window, as the axis arrays gave them.
+#[test]
+fn live_axodes_trace_the_instant_centres_of_the_window() {
+    let domain = 216;
+    let mut node = Node::start(
+        domain,
+        &[
+            "--ros-args",
+            "-p",
+            "urdf_path:=urdf/fourbar.urdf",
+            "-p",
+            "pairs:=ground",
+            "-p",
+            "axodes.window:=2.5",
+        ],
+    );
+    // Stamps 1 s apart: the window of 2.5 s keeps the last three instants. The first two
+    // (one line: no surface yet, an empty array) by a peer that does not wait for
+    // ~/axodes, the others by one that does.
+    let steps = |ks: std::ops::Range<u32>| -> Vec<Value> {
+        ks.flat_map(|k| {
+            [
+                json!({"publish": js([40 + k, 0], &["crank_joint"], &[0.2 * k as f64], &[]), "until_reply": true}),
+                json!({"expect": [40 + k, 0]}),
+            ]
+        })
+        .collect()
+    };
+    let first = peer(domain, &json!({"steps": steps(0..2)}), T);
+    assert_ok(&first, &node);
+    let r = peer(domain, &json!({"axodes": true, "steps": steps(2..5)}), T);
+    assert_ok(&r, &node);
+    let centre = |e: &Value| -> Vec3 {
+        let ax = e["axes"]["axes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|m| m["b"] == "coupler")
+            .unwrap()
+            .clone();
+        v3(&ax["point"])
+    };
+    let kept: Vec<Vec3> = (0..3).map(|k| centre(&r["expect"][k])).collect();
+    let last = &r["expect"][2]["axodes"]["markers"];
+    let m = last
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|m| m["ns"] == "axodes/ground/coupler")
+        .unwrap_or_else(|| panic!("no coupler axode: {last}"));
+    assert_eq!(m["type"], 11, "TRIANGLE_LIST");
+    let pts = m["points"].as_array().unwrap();
+    assert_eq!(pts.len(), 2 * 6, "two quads between three lines");
+    for (q, quad) in pts.chunks(6).enumerate() {
+        for (v, p) in quad.iter().enumerate() {
+            let c = if [0, 1, 3].contains(&v) {
+                kept[q]
+            } else {
+                kept[q + 1]
+            };
+            let p = v3(p);
+            let off = ((p.x - c.x).powi(2) + (p.y - c.y).powi(2)).sqrt();
+            assert!(off < 1e-9, "quad {q} vertex {v}: {off}");
+        }
+    }
+    assert!(node.stop("INT"), "SIGINT: clean exit\n{}", node.stderr());
 }

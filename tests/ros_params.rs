@@ -24,7 +24,9 @@ use std::sync::mpsc::{channel, Receiver};
 use std::time::Duration;
 
 /// Every parameter of the node.
-const ALL: [&str; 33] = [
+const ALL: [&str; 35] = [
+    "axodes.samples",
+    "axodes.window",
     "base_frame",
     "cpu_affinity",
     "demo.joint",
@@ -292,7 +294,7 @@ fn parameters_are_listed_typed_gettable_and_described() {
     assert_eq!(names, ALL, "{list}");
     assert_eq!(
         names_of(&list["result"]["prefixes"]),
-        ["demo", "ipc", "logger", "marker", "tolerance"]
+        ["axodes", "demo", "ipc", "logger", "marker", "tolerance"]
     );
     // A burst of requests (within the service QoS depth of 10) is answered in full,
     // over several turns of the node's loop (it takes 4 per turn).
@@ -656,7 +658,7 @@ fn enhanced_mapping_answers_a_client_without_related_sample_identity() {
     assert_eq!(names_of(&list["result"]["names"]), ALL, "{list}");
     assert_eq!(
         names_of(&list["result"]["prefixes"]),
-        ["demo", "ipc", "logger", "marker", "tolerance"]
+        ["axodes", "demo", "ipc", "logger", "marker", "tolerance"]
     );
 
     let v = c.get(&["max_rate", "pairs", "marker.labels", "urdf_path"]);

@@ -85,7 +85,7 @@ def stamp_of(st):
 
 class Peer:
     def __init__(self, node="/axode", twists=(), js_topic="/joint_states", axes=True, raw_markers=False,
-                 domain=None, dp=None):
+                 domain=None, dp=None, axodes=False):
         if dp is None:
             if domain is None:
                 domain = int(os.environ.get("ROS_DOMAIN_ID", "0"))
@@ -102,6 +102,8 @@ class Peer:
         self._add("markers", f"rt{node}/markers", R.MarkerArray)
         if axes:
             self._add("axes", f"rt{node}/axes", R.ScrewAxisArray)
+        if axodes:
+            self._add("axodes", f"rt{node}/axodes", R.MarkerArray)
         # raw_markers: take the serialized MarkerArray and read only the first marker's
         # stamp from its CDR bytes (the latency benchmark measures the node, not Python's
         # deserializer, which at 1 kHz would be the bottleneck).
@@ -123,7 +125,7 @@ class Peer:
 
     @staticmethod
     def msg_stamp(key, msg):
-        if key == "markers":
+        if key in ("markers", "axodes"):
             return stamp_of(msg.markers[0].header.stamp) if msg.markers else None
         return stamp_of(msg.header.stamp)
 
@@ -190,7 +192,8 @@ class Peer:
 
 
 def run_script(spec):
-    peer = Peer(spec.get("node", "/axode"), spec.get("twists", []), spec.get("js_topic", "/joint_states"))
+    peer = Peer(spec.get("node", "/axode"), spec.get("twists", []), spec.get("js_topic", "/joint_states"),
+                axodes=spec.get("axodes", False))
     report = {"expect": [], "ok": True, "errors": []}
     peer.keep_all = set(spec.get("record_all", []))
     t0 = time.monotonic()

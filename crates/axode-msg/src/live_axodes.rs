@@ -66,9 +66,16 @@ impl Ring {
         (self.len > 0).then(|| &self.lines[self.at(self.len - 1)])
     }
 
+    /// Appends a line; one at the time of the newest replaces it (a repeated stamp is
+    /// the same instant).
     fn push(&mut self, line: (f64, Vec3, Vec3), gap: bool) {
         let cap = self.lines.len();
         if cap == 0 {
+            return;
+        }
+        if self.newest().is_some_and(|n| n.0 == line.0) {
+            let i = self.at(self.len - 1);
+            self.lines[i] = (line.0, line.1, line.2);
             return;
         }
         if self.len < cap {
@@ -198,7 +205,13 @@ impl LiveAxodes {
             };
             match line {
                 Some((pt, mut d)) => {
-                    if let Some(prev) = ring.newest() {
+                    // Oriented as the line before (not the one a repeated stamp replaces).
+                    let before = if ring.newest().is_some_and(|n| n.0 == t) {
+                        ring.len.checked_sub(2).map(|k| &ring.lines[ring.at(k)])
+                    } else {
+                        ring.newest()
+                    };
+                    if let Some(prev) = before {
                         if prev.2.dot(&d) < 0.0 {
                             d = -d;
                         }

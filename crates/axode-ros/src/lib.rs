@@ -45,8 +45,12 @@ use axode_core::kinematics::KinematicModel;
 use axode_core::urdf::UrdfError;
 pub mod warm;
 
+use axode_msg::cdr::Encoded;
+use axode_msg::live_axodes::{LiveAxodes, LiveAxodesSettings};
 use axode_msg::sensor::JointState;
 use axode_msg::std::{Header, Time};
+use axode_msg::visualization::MarkerArray;
+use axode_msg::Shared;
 use engine::{Analyzer, ComputeError, IngestJointState, UnknownNames};
 use error::{LoadError, NodeError};
 use latency::LatencyHistogram;
@@ -309,6 +313,18 @@ struct Outputs {
     /// A computation is due (new input, or a selection or style change).
     dirty: bool,
     min_period: Duration,
+    /// `~/axodes` (`axodes.window`), and its encoded array, reused.
+    live: LiveAxodes,
+    live_cdr: Shared<Encoded<MarkerArray>>,
+}
+
+/// The live axodes' settings of the parameters.
+fn live_settings(p: &NodeParams) -> LiveAxodesSettings {
+    LiveAxodesSettings {
+        window: p.axodes_window,
+        samples: p.axodes_samples,
+        max_pairs: p.marker.max_pairs,
+    }
 }
 
 impl Outputs {
@@ -373,6 +389,7 @@ impl Outputs {
                 Err(err) => node_warn!("demo: {err}"),
             }
         }
+        self.live = LiveAxodes::new(live_settings(p));
         self.engine = Some(e);
         self.dirty = false;
         self.warm.disarm();
@@ -466,6 +483,9 @@ impl param_services::Apply for Live<'_> {
         if clock_changed {
             self.out.dds.set_clock_source(clock_sub);
             node_info!("{}", clock_line(new.use_sim_time));
+        }
+        if live_settings(old) != live_settings(new) {
+            self.out.live = LiveAxodes::new(live_settings(new));
         }
         let style_changed = old.marker != new.marker;
         if style_changed {
@@ -626,6 +646,8 @@ impl Node {
             warm: warm::KeepWarm::new(p.keep_warm_rate, p.marker.clone()),
             dirty: false,
             min_period: min_period(p.max_rate),
+            live: LiveAxodes::new(live_settings(&p)),
+            live_cdr: Shared::default(),
         };
         let description_topic = match p.robot_description_topic.as_str() {
             "" => "/robot_description".to_string(),
@@ -824,6 +846,15 @@ impl Node {
                     self.stats.record_phase(Phase::MarkersPublished, t.sent);
                 }
                 out.frames.publish(e, self.stamp);
+                if out.live.enabled() {
+                    let t = self.stamp.sec as f64 + 1e-9 * self.stamp.nanosec as f64;
+                    out.live.push(e, t);
+                    if out.dds.axodes_wanted() {
+                        let arr = out.live.build(e, header);
+                        out.live_cdr.reuse().encode(arr);
+                        out.dds.publish_encoded_axodes(&out.live_cdr);
+                    }
+                }
                 self.stats.record(self.received_at.elapsed());
                 out.warm.arm(Instant::now());
             }

@@ -840,7 +840,7 @@ mod tests {
         assert_eq!(all.names.len(), SPECS.len());
         assert_eq!(
             all.prefixes,
-            strings(&["demo", "ipc", "logger", "marker", "tolerance"])
+            strings(&["axodes", "demo", "ipc", "logger", "marker", "tolerance"])
         );
         let top = store.list(&[], 1);
         assert!(top.names.contains(&"max_rate".to_string()));

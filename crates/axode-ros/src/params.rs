@@ -333,6 +333,10 @@ pub struct NodeParams {
     /// Most `~/twist/<a>/<b>` topics (one DDS writer each), the pairs with the base frame
     /// first ([`axode_core::analyzer::shown_pairs`]); 0 = one per selected pair.
     pub max_twist_topics: usize,
+    /// The live axodes on `~/axodes`: window (s; 0 = off) and most lines per pair.
+    pub axodes_window: f64,
+    /// Most lines kept per pair on `~/axodes`.
+    pub axodes_samples: usize,
     /// ROS time from `/clock` instead of the system clock (for what the node stamps
     /// itself; see [`super::clock`]).
     pub use_sim_time: bool,
@@ -524,6 +528,8 @@ impl NodeParams {
             cpu_affinity,
             keep_warm_rate: r.double("keep_warm_rate")?,
             max_twist_topics: usize::try_from(r.integer("max_twist_topics")?).unwrap_or(0),
+            axodes_window: r.double("axodes.window")?,
+            axodes_samples: usize::try_from(r.integer("axodes.samples")?).unwrap_or(2),
             use_sim_time: r.bool("use_sim_time")?,
             marker: MarkerStyle {
                 axis_length: r.double("marker.axis_length")?,
@@ -748,6 +754,8 @@ mod tests {
             cpu_affinity,
             keep_warm_rate,
             max_twist_topics,
+            axodes_window,
+            axodes_samples,
             use_sim_time,
             marker,
             demo_rate,
@@ -797,6 +805,8 @@ mod tests {
             "cpu_affinity": cpu_affinity,
             "keep_warm_rate": keep_warm_rate,
             "max_twist_topics": max_twist_topics,
+            "axodes.window": axodes_window,
+            "axodes.samples": axodes_samples,
             "use_sim_time": use_sim_time,
             "marker.axis_length": axis_length,
             "marker.line_width": line_width,

@@ -148,6 +148,8 @@ pub struct Dds {
     /// MarkerArrays, encoded by the node ([`Encoded`]): the hot path of every update.
     markers: Publisher<Shared<Encoded<MarkerArray>>>,
     axes: Publisher<Shared<Encoded<ScrewAxisArray>>>,
+    /// `~/axodes`: the live axodes (MarkerArray), when `axodes.window` is on.
+    axodes: Publisher<Shared<Encoded<MarkerArray>>>,
     /// Per selected pair, its twist publisher.
     /// Per selected pair: its writer, or none beyond `max_twist_topics`.
     twists: Vec<Option<TwistPublisher>>,
@@ -269,6 +271,10 @@ impl Dds {
         let markers = node
             .create_publisher(&mt, Some(out.clone()))
             .map_err(err("cannot publish markers"))?;
+        let (xt, _) = topic(&mut node, "~/axodes", type_name::<MarkerArray>(), &out)?;
+        let axodes = node
+            .create_publisher(&xt, Some(out.clone()))
+            .map_err(err("cannot publish axodes"))?;
         let (at, _) = topic(&mut node, "~/axes", type_name::<ScrewAxisArray>(), &out)?;
         let axes = node
             .create_publisher(&at, Some(out.clone()))
@@ -298,6 +304,7 @@ impl Dds {
             desc_sub,
             markers,
             axes,
+            axodes,
             twists: Vec::new(),
             demo_pub,
             demo_gid,
@@ -426,6 +433,17 @@ impl Dds {
     /// into the same buffer.
     pub fn publish_encoded_markers(&self, arr: &Shared<Encoded<MarkerArray>>) {
         let _ = self.markers.publish(arr.clone());
+    }
+
+    /// Does anyone subscribe to `~/axodes`?
+    pub fn axodes_wanted(&self) -> bool {
+        self.axodes.get_subscription_count(self.node()) > 0
+    }
+
+    /// Publishes the encoded live axodes the caller keeps (as
+    /// [`Dds::publish_encoded_markers`]).
+    pub fn publish_encoded_axodes(&self, arr: &Shared<Encoded<MarkerArray>>) {
+        let _ = self.axodes.publish(arr.clone());
     }
 
     /// Does anyone subscribe to `~/markers`? Outputs nobody subscribes to are neither
