@@ -1,8 +1,11 @@
-//! The `axode` command line: one file per subcommand, sharing [`load_instant`].
+//! The `axode` command line: one file per subcommand, sharing [`load_instant`]; `bag`
+//! is the streaming bag reader of `axode analyse`.
 #![warn(missing_docs)]
 
+pub mod analyse;
 pub mod axes;
 pub mod axodes;
+pub mod bag;
 pub mod check;
 pub mod draw;
 pub mod instant;
@@ -50,6 +53,10 @@ pub enum Command {
     /// CSV of the ruled-surface descriptors, and the centrodes (planar) or the axode
     /// cones (spherical) as SVG.
     Axodes(axodes::AxodesArgs),
+    /// Analyse every JointState of a recorded bag (rosbag2 directory, MCAP or sqlite3
+    /// file) with the node's pipeline: the ISA of every selected pair per instant, as
+    /// CSV, JSON lines or an MCAP with the axis array.
+    Analyse(analyse::AnalyseArgs),
 }
 
 /// Output formats of the reports.
@@ -135,6 +142,12 @@ pub enum CliError {
     /// The mechanism cannot be drawn.
     #[error(transparent)]
     Draw(#[from] axode_core::draw::DrawError),
+    /// A bag cannot be read.
+    #[error("{source}")]
+    Bag {
+        /// The cause.
+        source: Box<bag::BagError>,
+    },
     /// Writing the output failed.
     #[error("cannot write `{file}`: {source}")]
     Write {
@@ -267,5 +280,6 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Draw(args) => draw::run(args),
         Command::Check(args) => check::run(args),
         Command::Axodes(args) => axodes::run(args),
+        Command::Analyse(args) => analyse::run(args),
     }
 }
