@@ -5,8 +5,12 @@
 //! - `full`: what the node does per JointState: `Analyzer::ingest` of the driver one
 //!   0.01 rad step further, then `Analyzer::compute` (warm position solve, joint screws,
 //!   velocity analysis, rates, the axis table of every pair, the snapshot);
+//! - `ground`: the same with the node's `pairs: ground` selection (n - 1 pairs);
 //! - `table`: the velocity analysis and axis table alone (`analyse`, `solve_rates`,
-//!   `compute_axis_table`) at a fixed instant;
+//!   `compute_axis_table`) at a fixed instant, `VelocityMethod::Auto`;
+//! - `velocity`: `analyse` and `solve_rates` alone (Auto: structured from
+//!   `STRUCTURED_MIN_FREEDOMS` freedoms on);
+//! - `dense`: the same with `VelocityMethod::Dense` (the reference it replaces);
 //! - `position`: the warm position solve alone after the same step.
 //!
 //! After criterion's runs it prints a summary: the median time per case (its own short
@@ -18,7 +22,7 @@ use axode::analyzer::{Analyzer, PairSelection};
 use axode::axis_table::compute_axis_table;
 use axode::generate::{Family, Generated};
 use axode::position::PositionSolver;
-use axode::velocity::{analyse, solve_rates};
+use axode::velocity::{analyse, solve_rates, VelocityMethod};
 use axode::{Input, Workspace};
 use criterion::{BenchmarkId, Criterion};
 use std::hint::black_box;
@@ -60,6 +64,8 @@ impl Osc {
 struct Case {
     g: Generated,
     analyzer: Analyzer,
+    ground: Analyzer,
+    dense: Workspace,
     solver: PositionSolver,
     model: axode::kinematics::KinematicModel,
     ws: Workspace,
@@ -76,15 +82,22 @@ impl Case {
         // The first compute also runs the geometric engine (once per model).
         analyzer.ingest(&[g.driver.as_str()], &[0.0], &[]).unwrap();
         analyzer.compute().unwrap();
+        let mut ground = Analyzer::new(model.clone(), "", &PairSelection::Ground).unwrap();
+        ground.ingest(&[g.driver.as_str()], &[0.0], &[]).unwrap();
+        ground.compute().unwrap();
         let j = model.joint_id(&g.driver).unwrap();
         let coord = model.joints()[j].first_coord;
         let input = [Input::unit(model.joints()[j].mech_joint.unwrap())];
         let solver = PositionSolver::new(&model);
         let mut ws = Workspace::new(model.mechanism());
         solver.write_screws(&model, &mut ws).unwrap();
+        let mut dense = ws.clone();
+        dense.set_velocity_method(VelocityMethod::Dense);
         Case {
             g,
             analyzer,
+            ground,
+            dense,
             solver,
             model,
             ws,
@@ -100,6 +113,22 @@ impl Case {
             .ingest(&[self.g.driver.as_str()], &[q], &[])
             .unwrap();
         self.analyzer.compute().unwrap().residual
+    }
+
+    fn ground(&mut self) -> f64 {
+        let q = self.osc.next();
+        self.ground
+            .ingest(&[self.g.driver.as_str()], &[q], &[])
+            .unwrap();
+        self.ground.compute().unwrap().residual
+    }
+
+    fn velocity(&mut self, dense: bool) -> f64 {
+        let mech = self.model.mechanism();
+        let ws = if dense { &mut self.dense } else { &mut self.ws };
+        analyse(mech, ws, Some(1)).unwrap();
+        solve_rates(mech, ws, &self.input).unwrap();
+        ws.rates()[0]
     }
 
     fn table(&mut self) -> f64 {
@@ -120,16 +149,19 @@ impl Case {
     fn run(&mut self, what: &str) -> f64 {
         match what {
             "full" => self.full(),
+            "ground" => self.ground(),
             "table" => self.table(),
+            "velocity" => self.velocity(false),
+            "dense" => self.velocity(true),
             _ => self.position(),
         }
     }
 }
 
-const CASES: [&str; 3] = ["full", "table", "position"];
+const CASES: [&str; 6] = ["full", "ground", "table", "velocity", "dense", "position"];
 
 /// A family's (links, seconds) points of each case.
-type Fit = (Family, [Vec<(f64, f64)>; 3]);
+type Fit = (Family, [Vec<(f64, f64)>; 6]);
 
 /// Median seconds per call over batches of about 20 ms (at least 5 batches, 0.3 s).
 fn median_time(case: &mut Case, what: &str) -> f64 {
@@ -183,24 +215,30 @@ fn main() {
     c.final_summary();
     // The summary with the fitted exponents.
     println!("\nscale summary (median per call; k: t ~ n^k fitted on log-log)");
-    println!(
-        "{:<14} {:>6} {:>7} {:>7} {:>12} {:>12} {:>12}",
-        "family", "links", "joints", "pairs", "full", "table", "position"
+    print!(
+        "{:<14} {:>6} {:>7} {:>7} {:>7}",
+        "family", "links", "joints", "freedom", "pairs"
     );
+    for w in CASES {
+        print!(" {w:>11}");
+    }
+    println!();
     let mut fits: Vec<Fit> = Vec::new();
     for case in cases.iter_mut() {
         let t: Vec<f64> = CASES.iter().map(|w| median_time(case, w)).collect();
         let n = case.g.links;
-        println!(
-            "{:<14} {:>6} {:>7} {:>7} {:>10.1}us {:>10.1}us {:>10.1}us",
+        print!(
+            "{:<14} {:>6} {:>7} {:>7} {:>7}",
             case.g.family.name(),
             n,
             case.g.joints,
+            case.model.mechanism().freedoms(),
             n * (n - 1) / 2,
-            t[0] * 1e6,
-            t[1] * 1e6,
-            t[2] * 1e6
         );
+        for tk in &t {
+            print!(" {:>9.1}us", tk * 1e6);
+        }
+        println!(" ({:?})", case.ws.velocity_path());
         let fam = case.g.family;
         if !fits.iter().any(|(f, _)| *f == fam) {
             fits.push((fam, Default::default()));
@@ -212,13 +250,11 @@ fn main() {
     }
     for (fam, pts) in &fits {
         if pts[0].len() >= 2 {
-            println!(
-                "{:<14} growth exponent k: full {:.2}, table {:.2}, position {:.2}",
-                fam.name(),
-                slope(&pts[0]),
-                slope(&pts[1]),
-                slope(&pts[2])
-            );
+            print!("{:<14} growth exponent k:", fam.name());
+            for (w, p) in CASES.iter().zip(pts) {
+                print!(" {w} {:.2}", slope(p));
+            }
+            println!();
         }
     }
 }

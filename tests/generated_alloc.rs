@@ -1,10 +1,12 @@
 //! A warm-started update (position solve, screws, AxisTable) of the generated scalable
 //! mechanisms (axode::generate) does not allocate: the position solver lays its sparse
-//! normal equations out once per model. One test per file: the counter is global.
+//! normal equations out once per model, the structured velocity analysis (from
+//! `STRUCTURED_MIN_FREEDOMS` on, here at 200 links) its banded QR. One test per file: the
+//! counter is global.
 
 use axode::axis_table::compute_axis_table;
 use axode::position::PositionSolver;
-use axode::velocity::{analyse, solve_rates};
+use axode::velocity::{analyse, solve_rates, VelocityPath};
 use axode::{Input, Workspace};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -32,8 +34,8 @@ static GLOBAL: Counting = Counting;
 #[test]
 fn an_update_of_a_generated_mechanism_does_not_allocate() {
     use axode::generate::{Family, Generated};
-    for family in Family::ALL {
-        let g = Generated::with_links(family, 26, 3);
+    for (family, links) in Family::ALL.into_iter().flat_map(|f| [(f, 26), (f, 200)]) {
+        let g = Generated::with_links(family, links, 3);
         let model = axode::urdf::load_str(&g.urdf, "generated.urdf", None).unwrap();
         let mech = model.mechanism();
         let crank = g.driver.as_str();
@@ -56,10 +58,13 @@ fn an_update_of_a_generated_mechanism_does_not_allocate() {
         }
         let after = ALLOCS.load(Ordering::Relaxed);
         assert!(n > 0);
+        if links == 200 {
+            assert_eq!(ws.velocity_path(), VelocityPath::Structured);
+        }
         assert_eq!(
             after - before,
             0,
-            "{family:?}: {} allocations",
+            "{family:?} {links}: {} allocations",
             after - before
         );
     }

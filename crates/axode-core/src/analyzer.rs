@@ -725,6 +725,13 @@ impl Analyzer {
         }
     }
 
+    /// Chooses the factorisation of the velocity analysis ([`velocity::VelocityMethod`];
+    /// `Auto` by default: the structured one for large models when its rank decision is
+    /// clear, else the dense reference). The next [`Analyzer::compute`] uses it.
+    pub fn set_velocity_method(&mut self, method: velocity::VelocityMethod) {
+        self.ws.set_velocity_method(method);
+    }
+
     /// The tolerances in use.
     pub fn tolerances(&self) -> Tolerances {
         self.tol

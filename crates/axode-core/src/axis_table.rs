@@ -1,5 +1,7 @@
 //! The ISA of every unordered link pair at one instant: `n(n-1)/2` entries, computed
-//! from the link twists of one velocity solve (not one solve per pair).
+//! from the link twists of one velocity solve (not one solve per pair): the link twists
+//! relative to the ground once, then O(1) per pair, so [`compute_axis_pairs`] fills
+//! only the pairs asked for.
 
 use crate::isa::{Isa, MotionKind};
 use crate::mechanism::{pair_index, LinkId, Mechanism};
@@ -98,6 +100,25 @@ impl<'a> AxisTable<'a> {
 /// # Panics
 /// In debug builds, if no motion was solved for the current screws.
 pub fn compute_axis_table<'w>(mech: &Mechanism, ws: &'w mut Workspace) -> AxisTable<'w> {
+    let count = ws.pairs.len();
+    fill_pairs(mech, ws, 0..count);
+    AxisTable {
+        n: mech.links().len(),
+        pairs: &ws.pairs,
+    }
+}
+
+/// Fills only the entries `pairs` (indices of [`crate::mechanism::pair_index`]; others
+/// are skipped) of the axis table of `ws`: each the same value [`compute_axis_table`]
+/// gives it, at O(1) per pair from the link twists relative to the ground. The other
+/// entries keep what they held: a caller that reads them must fill them. No allocation.
+pub fn compute_axis_pairs(mech: &Mechanism, ws: &mut Workspace, pairs: &[usize]) {
+    let count = ws.pairs.len();
+    fill_pairs(mech, ws, pairs.iter().copied().filter(|&i| i < count));
+}
+
+/// The entries `which` of the table from the last solved motion (see [`compute_axis_table`]).
+fn fill_pairs(mech: &Mechanism, ws: &mut Workspace, which: impl Iterator<Item = usize>) {
     debug_assert!(ws.solved, "solve the velocities first");
     let scale = ws.scale;
     let unit = crate::isa::MotionScale {
@@ -112,22 +133,28 @@ pub fn compute_axis_table<'w>(mech: &Mechanism, ws: &'w mut Workspace) -> AxisTa
             .map(|t| scale.size_of(t))
             .fold(0.0, f64::max);
     }
-    for p in ws.pairs.iter_mut() {
-        p.determined = (0..ws.free_dirs).all(|d| {
-            let (ta, tb) = (ws.free_twists[d * n + p.a.0], ws.free_twists[d * n + p.b.0]);
-            scale.size_of(&(tb - ta)) <= 1e-7 * ws.free_coef[d]
+    let Workspace {
+        pairs,
+        free_dirs,
+        free_twists,
+        free_coef,
+        link_twists,
+        screws,
+        ..
+    } = ws;
+    for i in which {
+        let p = &mut pairs[i];
+        p.determined = (0..*free_dirs).all(|d| {
+            let (ta, tb) = (free_twists[d * n + p.a.0], free_twists[d * n + p.b.0]);
+            scale.size_of(&(tb - ta)) <= 1e-7 * free_coef[d]
         });
-        p.twist = ws.link_twists[p.b.0] - ws.link_twists[p.a.0];
+        p.twist = link_twists[p.b.0] - link_twists[p.a.0];
         p.isa = Isa::of(&p.twist, &scale);
         p.primary = mech.joint_between(p.a, p.b).map(|j| {
             let joint = mech.joint(j);
-            let s = ws.screws[joint.first_freedom];
+            let s = screws[joint.first_freedom];
             Isa::of(&s, &unit)
         });
-    }
-    AxisTable {
-        n: mech.links().len(),
-        pairs: &ws.pairs,
     }
 }
 

@@ -22,6 +22,21 @@
 //! and other subalgebra chains and overconstrained linkages have them. A mobility above
 //! the model's nominal one is an instantaneous singularity ([`Analysis::singular`]).
 //!
+//! **Structured analysis.** Each loop's rows touch only the freedoms of its cycle's
+//! joints, so `A` is sparse; for a chain of loops, banded once its columns are ordered
+//! by reverse Cuthill–McKee. From [`STRUCTURED_MIN_FREEDOMS`] freedoms on
+//! ([`VelocityMethod::Auto`]) the same dimensionless matrix is factorised by a banded
+//! Householder QR without pivoting that drops the columns whose remaining norm is at
+//! most `RANK_TOL * (largest column norm)` ([`crate::linalg`]'s `BandedQr`): the same
+//! relative threshold on the same scale as the dense pivoted QR. Without pivoting such a
+//! decision is only trusted when it is clear: every kept pivot and the estimated
+//! smallest singular value of the kept triangle above `STRUCTURED_GAP` times the
+//! threshold, every dropped remainder below it divided by `STRUCTURED_GAP`. Otherwise
+//! (a near-singular instant) the dense pivoted QR decides ([`VelocityPath::DenseFallback`]).
+//! The null basis then differs from the dense one (other free columns) but spans the
+//! same space; rates fixed by inputs, the least-norm motion and the span of the free
+//! directions do not depend on the basis.
+//!
 //! **Inputs.** Rates measured at chosen joint freedoms pick one motion out of the null
 //! space (`N c = rates` at those freedoms, least squares when over-given). For mobility
 //! 1 a unit input rate is enough for the axes: they do not depend on the rate.
@@ -195,10 +210,76 @@ impl Analysis {
     }
 }
 
+/// Which factorisation [`analyse`] uses (see the module docs, "Structured analysis").
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum VelocityMethod {
+    /// The structured factorisation from [`STRUCTURED_MIN_FREEDOMS`] freedoms on, when
+    /// its rank decision is clear; else the dense one.
+    #[default]
+    Auto,
+    /// Always the dense pivoted QR (the reference).
+    Dense,
+    /// The structured factorisation at every size, when its rank decision is clear; else
+    /// the dense one (the fallback is never skipped).
+    Structured,
+}
+
+/// The factorisation the last [`analyse`] used ([`Workspace::velocity_path`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum VelocityPath {
+    /// The dense pivoted QR, chosen (method or size).
+    #[default]
+    Dense,
+    /// The structured (banded) QR.
+    Structured,
+    /// The dense pivoted QR after the structured one could not decide the rank clearly
+    /// (a near-singular instant).
+    DenseFallback,
+}
+
+/// From this many joint freedoms on, [`VelocityMethod::Auto`] tries the structured
+/// factorisation (below it the dense one is as fast; docs/BENCHMARKS.md).
+pub const STRUCTURED_MIN_FREEDOMS: usize = 40;
+
+/// Margin of a clear rank decision of the structured path: every kept pivot and the
+/// estimated smallest singular value of the kept triangle above `GAP * tol * first`,
+/// every dropped column's remaining norm below `tol * first / GAP`.
+pub const STRUCTURED_GAP: Real = 100.0;
+
+/// The fixed layout of the structured factorisation of `mech`'s constraint matrix: row
+/// `6 l + i` of loop `l` touches the freedoms of the loop's joints, coupling rows their
+/// two freedoms.
+pub(crate) fn constraint_layout(mech: &Mechanism) -> linalg::BandedQr {
+    let m = mech.constraint_rows();
+    let mut rows: Vec<Vec<usize>> = Vec::with_capacity(m);
+    for lp in mech.loops() {
+        let cols: Vec<usize> = lp
+            .joints
+            .iter()
+            .flat_map(|&(j, _)| mech.joint(j).freedoms())
+            .collect();
+        for _ in 0..6 {
+            rows.push(cols.clone());
+        }
+    }
+    for cp in mech.couplings() {
+        rows.push(vec![
+            mech.joint(cp.slave).first_freedom,
+            mech.joint(cp.master).first_freedom,
+        ]);
+    }
+    linalg::BandedQr::new(m, mech.freedoms(), &rows)
+}
+
 /// Assembles the loop-closure constraints from the joint screws in `ws` (plus one row per
 /// rate [`crate::mechanism::Coupling`]), finds the
 /// numerical rank and the null space. `nominal_mobility`, when known, flags singular
 /// instants. No allocation.
+///
+/// The factorisation follows [`Workspace::set_velocity_method`]; the one used is
+/// [`Workspace::velocity_path`]. Both give the same mobility and rank and null spaces
+/// that agree to rounding (the bases differ: any basis of the null space serves every
+/// consumer, which only uses its span); `rank_gap` is that of the factorisation used.
 pub fn analyse(
     mech: &Mechanism,
     ws: &mut Workspace,
@@ -210,45 +291,111 @@ pub fn analyse(
         });
     }
     let f = mech.freedoms();
-    let loop_rows = 6 * mech.loops().len();
-    let m = mech.constraint_rows();
-
     // Centre and size of the mechanism (centroid of the joint axes and its radius).
     let (centre, length) = crate::isa::extent_of_screws(ws.screws.iter());
-
     // Column scales: each scaled column has a largest part of 1.
     for (c, s) in ws.screws.iter().enumerate() {
         let vc = s.velocity_at(centre) / length;
         ws.col_scale[c] = 1.0 / s.w.norm().max(vc.norm());
     }
+    let try_structured = match ws.method {
+        VelocityMethod::Dense => false,
+        VelocityMethod::Auto => f >= STRUCTURED_MIN_FREEDOMS,
+        VelocityMethod::Structured => true,
+    };
+    let found = if try_structured {
+        match analyse_structured(mech, ws, centre, length) {
+            Some(r) => {
+                ws.path = VelocityPath::Structured;
+                Some(r)
+            }
+            None => {
+                ws.path = VelocityPath::DenseFallback;
+                None
+            }
+        }
+    } else {
+        ws.path = VelocityPath::Dense;
+        None
+    };
+    let (rank, rank_gap) = match found {
+        Some(r) => r,
+        None => analyse_dense(mech, ws, centre, length),
+    };
+    let mobility = f - rank;
+    let analysis = Analysis {
+        mobility,
+        rank,
+        equations: mech.constraint_rows(),
+        freedoms: f,
+        rank_gap,
+        singular: nominal_mobility.is_some_and(|n| mobility > n),
+        centre,
+        length,
+    };
+    ws.analysis = analysis;
+    ws.analysed = true;
+    Ok(analysis)
+}
 
+/// The scaled constraint entries of freedom `c` in a loop with `sign`: the screw in
+/// dimensionless form, `(w, v_centre / L)`, times `sign * col_scale`.
+#[inline]
+fn scaled_column(ws: &Workspace, c: usize, sign: Real, centre: Vec3, length: Real) -> [Real; 6] {
+    let s = ws.screws[c];
+    let vc = s.velocity_at(centre) / length;
+    let k = sign * ws.col_scale[c];
+    [
+        k * s.w[0],
+        k * s.w[1],
+        k * s.w[2],
+        k * vc[0],
+        k * vc[1],
+        k * vc[2],
+    ]
+}
+
+/// Coupling row `qdot_s - k qdot_m = 0`, i.e. `c_s y_s - k c_m y_m = 0` in the scaled
+/// rates, divided by its largest coefficient: `(column s, coefficient, column m, coefficient)`.
+fn coupling_row(mech: &Mechanism, ws: &Workspace, r: usize) -> (usize, Real, usize, Real) {
+    let cp = &mech.couplings()[r];
+    let (cs, cm) = (
+        mech.joint(cp.slave).first_freedom,
+        mech.joint(cp.master).first_freedom,
+    );
+    let (es, em) = (ws.col_scale[cs], -cp.multiplier * ws.col_scale[cm]);
+    let big = es.abs().max(em.abs());
+    (cs, es / big, cm, em / big)
+}
+
+/// The dense reference: pivoted QR of the whole matrix. Returns (rank, rank_gap) and
+/// leaves the null basis in `ws.null`.
+fn analyse_dense(
+    mech: &Mechanism,
+    ws: &mut Workspace,
+    centre: Vec3,
+    length: Real,
+) -> (usize, Real) {
+    let f = mech.freedoms();
+    let loop_rows = 6 * mech.loops().len();
+    let m = mech.constraint_rows();
     // Dimensionless constraint matrix, column-major 6L x F.
     ws.a.iter_mut().for_each(|x| *x = 0.0);
     for (l, lp) in mech.loops().iter().enumerate() {
         for &(j, sign) in &lp.joints {
             for c in mech.joint(j).freedoms() {
-                let s = ws.screws[c];
-                let vc = s.velocity_at(centre) / length;
-                let k = sign * ws.col_scale[c];
+                let e = scaled_column(ws, c, sign, centre, length);
                 let col = &mut ws.a[c * m + 6 * l..c * m + 6 * l + 6];
-                for i in 0..3 {
-                    col[i] += k * s.w[i];
-                    col[3 + i] += k * vc[i];
+                for i in 0..6 {
+                    col[i] += e[i];
                 }
             }
         }
     }
-    // Couplings: qdot_s - k qdot_m = 0, i.e. c_s y_s - k c_m y_m = 0 in the scaled
-    // rates, divided by its largest coefficient.
-    for (r, cp) in mech.couplings().iter().enumerate() {
-        let (cs, cm) = (
-            mech.joint(cp.slave).first_freedom,
-            mech.joint(cp.master).first_freedom,
-        );
-        let (es, em) = (ws.col_scale[cs], -cp.multiplier * ws.col_scale[cm]);
-        let big = es.abs().max(em.abs());
-        ws.a[cs * m + loop_rows + r] += es / big;
-        ws.a[cm * m + loop_rows + r] += em / big;
+    for r in 0..mech.couplings().len() {
+        let (cs, es, cm, em) = coupling_row(mech, ws, r);
+        ws.a[cs * m + loop_rows + r] += es;
+        ws.a[cm * m + loop_rows + r] += em;
     }
     let rank = linalg::qr_pivoted(&mut ws.a, m, f, &mut ws.perm, &mut ws.tau, ws.rank_tol);
     let pivot = |k: usize| ws.a[k + k * m].abs();
@@ -271,23 +418,128 @@ pub fn analyse(
             pivot(rank - 1) / dropped
         }
     };
-    let mobility = f - rank;
     // The basis stays in the dimensionless rates y (each vector of max-norm 1);
     // physical rates are q = col_scale * y.
     linalg::null_basis(&ws.a, m, f, rank, &ws.perm, &mut ws.null, &mut ws.tmp);
-    let analysis = Analysis {
-        mobility,
-        rank,
-        equations: m,
-        freedoms: f,
-        rank_gap,
-        singular: nominal_mobility.is_some_and(|n| mobility > n),
-        centre,
-        length,
+    (rank, rank_gap)
+}
+
+/// What one structured factorisation found.
+enum Pass {
+    /// A clear decision: the rank and the smallest kept measure (pivot or singular value
+    /// estimate).
+    Clear { rank: usize, kept: Real },
+    /// Dropped columns clearly dependent, kept triangle badly conditioned.
+    IllConditioned { rank: usize },
+    /// Not clear-cut.
+    Unclear,
+}
+
+/// Assembles the dimensionless matrix into the banded QR and factorises it with the
+/// free columns set before; leaves the largest dropped remainder in
+/// `ws.sqr_max_dropped`.
+fn structured_pass(mech: &Mechanism, ws: &mut Workspace, centre: Vec3, length: Real) -> Pass {
+    let loop_rows = 6 * mech.loops().len();
+    ws.sqr.clear();
+    for (l, lp) in mech.loops().iter().enumerate() {
+        for &(j, sign) in &lp.joints {
+            for c in mech.joint(j).freedoms() {
+                let e = scaled_column(ws, c, sign, centre, length);
+                for (i, v) in e.iter().enumerate() {
+                    ws.sqr.add(6 * l + i, c, *v);
+                }
+            }
+        }
+    }
+    for r in 0..mech.couplings().len() {
+        let (cs, es, cm, em) = coupling_row(mech, ws, r);
+        ws.sqr.add(loop_rows + r, cs, es);
+        ws.sqr.add(loop_rows + r, cm, em);
+    }
+    let fac = ws.sqr.factor(ws.rank_tol);
+    ws.sqr_max_dropped = fac.max_dropped;
+    let threshold = ws.rank_tol * fac.first;
+    if !(fac.first.is_finite() && fac.first > 0.0) || fac.max_dropped * STRUCTURED_GAP > threshold {
+        return Pass::Unclear;
+    }
+    if fac.rank == 0 {
+        return Pass::Clear {
+            rank: 0,
+            kept: Real::INFINITY,
+        };
+    }
+    if fac.min_kept <= STRUCTURED_GAP * threshold {
+        return Pass::Unclear;
+    }
+    let sigma = ws.sqr.sigma_min_estimate(&mut ws.tmp, &mut ws.tmp2);
+    if sigma > STRUCTURED_GAP * threshold {
+        Pass::Clear {
+            rank: fac.rank,
+            kept: fac.min_kept.min(sigma),
+        }
+    } else {
+        Pass::IllConditioned { rank: fac.rank }
+    }
+}
+
+/// The structured path: the banded QR of the same dimensionless matrix
+/// ([`linalg::BandedQr`]). Returns (rank, rank_gap) and the null basis in `ws.null` when
+/// the rank decision is clear by [`STRUCTURED_GAP`] on both sides of the threshold;
+/// None (nothing decided) otherwise. `rank_gap` is the smaller of the smallest kept pivot
+/// and the estimated smallest singular value of the kept triangle, over the largest
+/// dropped remainder. When the kept triangle is badly conditioned although the dropped
+/// columns are clearly dependent, a second factorisation frees the columns along which
+/// the first null space is largest ([`linalg::BandedQr::free_choice`]) and must find the
+/// same rank, clearly.
+fn analyse_structured(
+    mech: &Mechanism,
+    ws: &mut Workspace,
+    centre: Vec3,
+    length: Real,
+) -> Option<(usize, Real)> {
+    let f = mech.freedoms();
+    let m = mech.constraint_rows();
+    // The free columns of the last instant first (a warm start: the null space moves
+    // little between updates); when they no longer serve, the plain rule, and once more
+    // with the columns along which that null space is large.
+    let mut free_set = ws.sqr_free > 0;
+    let mut found = None;
+    for _ in 0..3 {
+        match structured_pass(mech, ws, centre, length) {
+            Pass::Clear { rank, kept } => {
+                found = Some((rank, kept));
+                break;
+            }
+            Pass::Unclear if free_set => {
+                ws.sqr.set_free(&[]);
+                ws.sqr_free = 0;
+                free_set = false;
+            }
+            Pass::Unclear => break,
+            Pass::IllConditioned { rank } => {
+                // The dropped columns are clearly dependent, but the kept triangle is
+                // badly conditioned: the null space is small along the dropped columns
+                // (a long chain whose far end barely moves). Free instead the columns
+                // along which it is large.
+                let d = f - rank;
+                ws.sqr.null_basis(&mut ws.null, &mut ws.tmp);
+                ws.sqr
+                    .free_choice(&ws.null, d, &mut ws.m, &mut ws.perm_m[..d]);
+                ws.sqr.set_free(&ws.perm_m[..d]);
+                ws.sqr_free = d;
+                free_set = true;
+            }
+        }
+    }
+    let (rank, kept) = found?;
+    let dropped = ws.sqr_max_dropped;
+    let rank_gap = if rank == 0 || rank == m.min(f) || dropped == 0.0 {
+        Real::INFINITY
+    } else {
+        kept / dropped
     };
-    ws.analysis = analysis;
-    ws.analysed = true;
-    Ok(analysis)
+    ws.sqr.null_basis(&mut ws.null, &mut ws.tmp);
+    Some((rank, rank_gap))
 }
 
 /// Picks the motion fixed by `inputs` out of the null space found by [`analyse`],
@@ -515,8 +767,19 @@ fn free_rates_of(ws: &mut Workspace, f: usize, mobility: usize, d: usize) {
 
 /// Uses the null-space motion itself, scaled so its largest dimensionless rate is 1: for
 /// instants where no chosen input can drive (mobility 1 only; the axes are the same).
+///
+/// The sign of that motion depends on the basis; the dense path's is the reference, so
+/// after a structured analysis the dense one is run first (such instants are rare).
 pub fn solve_rates_normalized(mech: &Mechanism, ws: &mut Workspace) -> Result<(), VelocityError> {
     let f = mech.freedoms();
+    if ws.path == VelocityPath::Structured && ws.analysis.mobility == 1 {
+        let (centre, length) = (ws.analysis.centre, ws.analysis.length);
+        let (rank, rank_gap) = analyse_dense(mech, ws, centre, length);
+        ws.path = VelocityPath::DenseFallback;
+        ws.analysis.rank = rank;
+        ws.analysis.mobility = f - rank;
+        ws.analysis.rank_gap = rank_gap;
+    }
     match ws.analysis.mobility {
         0 => Err(VelocityError::Rigid {
             rank: ws.analysis.rank,

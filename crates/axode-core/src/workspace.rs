@@ -3,9 +3,10 @@
 
 use crate::axis_table::PairAxis;
 use crate::isa::MotionScale;
+use crate::linalg::BandedQr;
 use crate::mechanism::{JointId, LinkId, Mechanism};
 use crate::screw::Twist;
-use crate::velocity::{Analysis, VelocityError};
+use crate::velocity::{Analysis, VelocityError, VelocityMethod, VelocityPath};
 
 /// Per-instant data of a mechanism: joint screws in the base frame, the constraint
 /// factorisation, joint rates, link twists and the axis table.
@@ -47,6 +48,17 @@ pub struct Workspace {
     pub(crate) solved: bool,
     /// Relative pivot threshold of the rank decision ([`crate::velocity::RANK_TOL`] by default).
     pub(crate) rank_tol: f64,
+    /// The structured factorisation of the constraint matrix (layout fixed for `mech`).
+    pub(crate) sqr: BandedQr,
+    /// Scratch of length F for the structured path.
+    pub(crate) tmp2: Vec<f64>,
+    /// Largest dropped remainder of the last structured factorisation.
+    pub(crate) sqr_max_dropped: f64,
+    /// Number of columns set free in the structured factorisation (kept between updates).
+    pub(crate) sqr_free: usize,
+    /// Which factorisation [`crate::velocity::analyse`] may use, and which it used.
+    pub(crate) method: VelocityMethod,
+    pub(crate) path: VelocityPath,
 }
 
 impl Workspace {
@@ -83,7 +95,30 @@ impl Workspace {
             analysed: false,
             solved: false,
             rank_tol: crate::velocity::RANK_TOL,
+            sqr: crate::velocity::constraint_layout(mech),
+            tmp2: vec![0.0; f],
+            sqr_max_dropped: 0.0,
+            sqr_free: 0,
+            method: VelocityMethod::Auto,
+            path: VelocityPath::Dense,
         }
+    }
+
+    /// Chooses the factorisation of the velocity analysis ([`VelocityMethod::Auto`] by
+    /// default); the next [`crate::velocity::analyse`] uses it.
+    pub fn set_velocity_method(&mut self, method: VelocityMethod) {
+        self.method = method;
+        self.analysed = false;
+    }
+
+    /// The factorisation chosen with [`Workspace::set_velocity_method`].
+    pub fn velocity_method(&self) -> VelocityMethod {
+        self.method
+    }
+
+    /// The factorisation the last [`crate::velocity::analyse`] used.
+    pub fn velocity_path(&self) -> VelocityPath {
+        self.path
     }
 
     /// Sets the unit screws of `joint` at this instant (base frame, referred to the
