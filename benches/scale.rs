@@ -5,12 +5,15 @@
 //! - `full`: what the node does per JointState: `Analyzer::ingest` of the driver one
 //!   0.01 rad step further, then `Analyzer::compute` (warm position solve, joint screws,
 //!   velocity analysis, rates, the axis table of every pair, the snapshot);
-//! - `ground`: the same with the node's `pairs: ground` selection (n - 1 pairs);
+//! - `ground`: the same with the node's `pairs: ground` selection (n - 1 pairs), only
+//!   those computed (`Analyzer::set_selected_pairs_only`);
 //! - `table`: the velocity analysis and axis table alone (`analyse`, `solve_rates`,
 //!   `compute_axis_table`) at a fixed instant, `VelocityMethod::Auto`;
 //! - `velocity`: `analyse` and `solve_rates` alone (Auto: structured from
 //!   `STRUCTURED_MIN_FREEDOMS` freedoms on);
 //! - `dense`: the same with `VelocityMethod::Dense` (the reference it replaces);
+//! - `banded`: the same with `VelocityMethod::Structured` at every size (where `Auto`
+//!   switches: `STRUCTURED_MIN_FREEDOMS`);
 //! - `position`: the warm position solve alone after the same step.
 //!
 //! After criterion's runs it prints a summary: the median time per case (its own short
@@ -66,6 +69,7 @@ struct Case {
     analyzer: Analyzer,
     ground: Analyzer,
     dense: Workspace,
+    banded: Workspace,
     solver: PositionSolver,
     model: axode::kinematics::KinematicModel,
     ws: Workspace,
@@ -83,6 +87,7 @@ impl Case {
         analyzer.ingest(&[g.driver.as_str()], &[0.0], &[]).unwrap();
         analyzer.compute().unwrap();
         let mut ground = Analyzer::new(model.clone(), "", &PairSelection::Ground).unwrap();
+        ground.set_selected_pairs_only(true);
         ground.ingest(&[g.driver.as_str()], &[0.0], &[]).unwrap();
         ground.compute().unwrap();
         let j = model.joint_id(&g.driver).unwrap();
@@ -93,11 +98,14 @@ impl Case {
         solver.write_screws(&model, &mut ws).unwrap();
         let mut dense = ws.clone();
         dense.set_velocity_method(VelocityMethod::Dense);
+        let mut banded = ws.clone();
+        banded.set_velocity_method(VelocityMethod::Structured);
         Case {
             g,
             analyzer,
             ground,
             dense,
+            banded,
             solver,
             model,
             ws,
@@ -123,9 +131,13 @@ impl Case {
         self.ground.compute().unwrap().residual
     }
 
-    fn velocity(&mut self, dense: bool) -> f64 {
+    fn velocity(&mut self, method: VelocityMethod) -> f64 {
         let mech = self.model.mechanism();
-        let ws = if dense { &mut self.dense } else { &mut self.ws };
+        let ws = match method {
+            VelocityMethod::Auto => &mut self.ws,
+            VelocityMethod::Dense => &mut self.dense,
+            VelocityMethod::Structured => &mut self.banded,
+        };
         analyse(mech, ws, Some(1)).unwrap();
         solve_rates(mech, ws, &self.input).unwrap();
         ws.rates()[0]
@@ -151,17 +163,20 @@ impl Case {
             "full" => self.full(),
             "ground" => self.ground(),
             "table" => self.table(),
-            "velocity" => self.velocity(false),
-            "dense" => self.velocity(true),
+            "velocity" => self.velocity(VelocityMethod::Auto),
+            "dense" => self.velocity(VelocityMethod::Dense),
+            "banded" => self.velocity(VelocityMethod::Structured),
             _ => self.position(),
         }
     }
 }
 
-const CASES: [&str; 6] = ["full", "ground", "table", "velocity", "dense", "position"];
+const CASES: [&str; 7] = [
+    "full", "ground", "table", "velocity", "dense", "banded", "position",
+];
 
 /// A family's (links, seconds) points of each case.
-type Fit = (Family, [Vec<(f64, f64)>; 6]);
+type Fit = (Family, [Vec<(f64, f64)>; 7]);
 
 /// Median seconds per call over batches of about 20 ms (at least 5 batches, 0.3 s).
 fn median_time(case: &mut Case, what: &str) -> f64 {

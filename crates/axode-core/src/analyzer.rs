@@ -38,7 +38,7 @@
 //! position solver, the [`Workspace`] and the snapshot are allocated once per model (and
 //! per selection), so the steady state does not allocate.
 
-use crate::axis_table::{axis_table, compute_axis_table, AxisTable, PairAxis};
+use crate::axis_table::{axis_table, compute_axis_pairs, compute_axis_table, AxisTable, PairAxis};
 use crate::isa::{Isa, MotionScale};
 use crate::kennedy::AxisClass;
 use crate::kinematics::{rotation_vector, JointType, KinematicModel};
@@ -323,6 +323,13 @@ pub struct Analyzer {
     base_link: usize,
     base_frame: String,
     pairs: Vec<SelectedPair>,
+    /// Pair indices of the selected pairs (distinct links), and whether they are all.
+    pair_indices: Vec<usize>,
+    all_pairs: bool,
+    /// Compute only the selected pairs ([`Analyzer::set_selected_pairs_only`]), and
+    /// whether the table of the last instant is so partial.
+    selected_only: bool,
+    table_partial: bool,
     /// Measured joints, in first-seen order (see [`Analyzer::ingest`] for the rule).
     measured: Vec<Measured>,
     /// Model joint -> its entry in `measured`.
@@ -533,6 +540,10 @@ impl Analyzer {
             base_link: 0,
             base_frame: String::new(),
             pairs: Vec::new(),
+            pair_indices: Vec::new(),
+            all_pairs: true,
+            selected_only: false,
+            table_partial: false,
             measured: Vec::with_capacity(coords),
             slot: vec![None; model.joints().len()],
             seen: vec![0; model.joints().len()],
@@ -575,6 +586,9 @@ impl Analyzer {
         let s = select(&self.model, base_frame, pairs)?;
         self.apply_selection(s);
         if self.computed.is_some() {
+            if self.table_partial {
+                self.fill_table();
+            }
             self.build_snapshot();
         }
         Ok(())
@@ -586,6 +600,16 @@ impl Analyzer {
         self.pairs = s.pairs;
         self.body_link = s.body_link;
         let mech = self.model.mechanism();
+        let n = mech.links().len();
+        self.pair_indices = self
+            .pairs
+            .iter()
+            .filter(|p| p.a != p.b)
+            .map(|p| pair_index(n, p.a, p.b))
+            .collect();
+        self.pair_indices.sort_unstable();
+        self.pair_indices.dedup();
+        self.all_pairs = self.pair_indices.len() == mech.pair_count();
         let snap = &mut self.snapshot;
         snap.mechanism = self.model.name().to_string();
         snap.base_frame.clone_from(&self.base_frame);
@@ -730,6 +754,31 @@ impl Analyzer {
     /// clear, else the dense reference). The next [`Analyzer::compute`] uses it.
     pub fn set_velocity_method(&mut self, method: velocity::VelocityMethod) {
         self.ws.set_velocity_method(method);
+    }
+
+    /// When on and the selection is not every pair (the node's `pairs: ground` or a
+    /// list), [`Analyzer::compute`] fills only the selected pairs of the axis table:
+    /// O(1) per pair from the link twists (the `ground` selection needs n - 1 entries,
+    /// not n(n-1)/2). The snapshot is the same (its `planar` is still decided on every
+    /// pair, computed without being stored); [`Analyzer::table`] is then `None`, and with
+    /// it [`Analyzer::pairs_in_base`] is empty and [`Analyzer::pair_class`] unresolved,
+    /// so that no consumer reads an entry that was not computed (frames, which carry
+    /// every pair, need it off). Off by default.
+    pub fn set_selected_pairs_only(&mut self, on: bool) {
+        self.selected_only = on;
+    }
+
+    /// Fills the axis table for the solved motion: every pair, or only the selected
+    /// ones ([`Analyzer::set_selected_pairs_only`]).
+    fn fill_table(&mut self) {
+        let mech = self.model.mechanism();
+        if self.selected_only && !self.all_pairs {
+            compute_axis_pairs(mech, &mut self.ws, &self.pair_indices);
+            self.table_partial = true;
+        } else {
+            compute_axis_table(mech, &mut self.ws);
+            self.table_partial = false;
+        }
     }
 
     /// The tolerances in use.
@@ -1186,8 +1235,7 @@ impl Analyzer {
             velocity::solve_rates_normalized(self.model.mechanism(), &mut self.ws)?;
             solution = velocity::RateSolution::default();
         }
-        let mech = self.model.mechanism();
-        compute_axis_table(mech, &mut self.ws);
+        self.fill_table();
         self.update_classes();
         self.rate_residual = if unit_rate { 0.0 } else { solution.residual };
         self.computed = Some(Computed {
@@ -1413,7 +1461,11 @@ impl Analyzer {
         }
         snap.joint_rates.clear();
         snap.joint_rates.extend_from_slice(self.ws.rates());
-        snap.planar = planar(&table, snap.length);
+        snap.planar = if self.table_partial {
+            planar_of_every_pair(mech, &self.ws, snap.length)
+        } else {
+            planar(&table, snap.length)
+        };
         snap.drivers.resize_with(self.drivers.len(), String::new);
         for (out, &i) in snap.drivers.iter_mut().zip(&self.drivers) {
             out.clone_from(&self.model.joints()[self.measured[i].joint].name);
@@ -1440,8 +1492,11 @@ impl Analyzer {
     }
 
     /// The axis table of the last computed instant (URDF root frame).
+    /// `None` before the first computation and while only the selected pairs are
+    /// computed ([`Analyzer::set_selected_pairs_only`]).
     pub fn table(&self) -> Option<AxisTable<'_>> {
         self.computed
+            .filter(|_| !self.table_partial)
             .map(|_| axis_table(self.model.mechanism(), &self.ws))
     }
 
@@ -1661,23 +1716,50 @@ fn idle_links(model: &KinematicModel, ws: &Workspace) -> Vec<LinkId> {
         .collect()
 }
 
+/// [`planar`] of the full table, each entry computed without storing it (for a table
+/// filled only at the selected pairs).
+fn planar_of_every_pair(mech: &Mechanism, ws: &Workspace, length: Real) -> bool {
+    let n = mech.links().len();
+    let mut first: Option<Vec3> = None;
+    for a in 0..n {
+        for b in a + 1..n {
+            let p = crate::axis_table::pair_axis(mech, ws, LinkId(a), LinkId(b));
+            match planar_step(&p, length, &mut first) {
+                Some(false) => return false,
+                _ => continue,
+            }
+        }
+    }
+    first.is_some()
+}
+
+/// One entry of [`planar`]: `Some(false)` when it is a screw axis that is not planar
+/// with the first one (recorded in `first`).
+fn planar_step(p: &PairAxis, length: Real, first: &mut Option<Vec3>) -> Option<bool> {
+    if let Some(Isa::Screw {
+        direction, pitch, ..
+    }) = p.axis()
+    {
+        if pitch.abs() > 1e-9 * length.max(1e-12) {
+            return Some(false);
+        }
+        match *first {
+            None => *first = Some(direction),
+            Some(d) if d.cross(&direction).norm() > 1e-9 => return Some(false),
+            _ => {}
+        }
+        return Some(true);
+    }
+    None
+}
+
 /// Is every finite axis of the table parallel and pitch-free (a planar instant,
 /// `Snapshot::planar`)? `length` is the mechanism's size, the scale of a zero pitch.
 pub fn planar(table: &AxisTable<'_>, length: Real) -> bool {
     let mut first: Option<Vec3> = None;
     for p in table.pairs() {
-        if let Some(Isa::Screw {
-            direction, pitch, ..
-        }) = p.axis()
-        {
-            if pitch.abs() > 1e-9 * length.max(1e-12) {
-                return false;
-            }
-            match first {
-                None => first = Some(direction),
-                Some(d) if d.cross(&direction).norm() > 1e-9 => return false,
-                _ => {}
-            }
+        if planar_step(p, length, &mut first) == Some(false) {
+            return false;
         }
     }
     first.is_some()

@@ -142,20 +142,75 @@ fn fill_pairs(mech: &Mechanism, ws: &mut Workspace, which: impl Iterator<Item = 
         screws,
         ..
     } = ws;
+    let parts = Parts {
+        free_dirs: *free_dirs,
+        free_twists,
+        free_coef,
+        link_twists,
+        screws,
+        scale,
+        unit,
+        n,
+    };
     for i in which {
-        let p = &mut pairs[i];
-        p.determined = (0..*free_dirs).all(|d| {
-            let (ta, tb) = (free_twists[d * n + p.a.0], free_twists[d * n + p.b.0]);
-            scale.size_of(&(tb - ta)) <= 1e-7 * free_coef[d]
-        });
-        p.twist = link_twists[p.b.0] - link_twists[p.a.0];
-        p.isa = Isa::of(&p.twist, &scale);
-        p.primary = mech.joint_between(p.a, p.b).map(|j| {
-            let joint = mech.joint(j);
-            let s = screws[joint.first_freedom];
-            Isa::of(&s, &unit)
-        });
+        let (a, b) = (pairs[i].a, pairs[i].b);
+        pairs[i] = parts.pair(mech, a, b);
     }
+}
+
+/// What one entry is computed from.
+struct Parts<'w> {
+    free_dirs: usize,
+    free_twists: &'w [Twist],
+    free_coef: &'w [f64],
+    link_twists: &'w [Twist],
+    screws: &'w [Twist],
+    scale: crate::isa::MotionScale,
+    unit: crate::isa::MotionScale,
+    n: usize,
+}
+
+impl Parts<'_> {
+    fn pair(&self, mech: &Mechanism, a: LinkId, b: LinkId) -> PairAxis {
+        let n = self.n;
+        let determined = (0..self.free_dirs).all(|d| {
+            let (ta, tb) = (self.free_twists[d * n + a.0], self.free_twists[d * n + b.0]);
+            self.scale.size_of(&(tb - ta)) <= 1e-7 * self.free_coef[d]
+        });
+        let twist = self.link_twists[b.0] - self.link_twists[a.0];
+        PairAxis {
+            a,
+            b,
+            twist,
+            isa: Isa::of(&twist, &self.scale),
+            primary: mech.joint_between(a, b).map(|j| {
+                let joint = mech.joint(j);
+                Isa::of(&self.screws[joint.first_freedom], &self.unit)
+            }),
+            determined,
+        }
+    }
+}
+
+/// The entry of pair {a, b} (a < b) as [`compute_axis_table`] fills it, computed without
+/// storing it, after a [`compute_axis_table`] or [`compute_axis_pairs`] of the current
+/// motion (which set the free directions' scales).
+pub(crate) fn pair_axis(mech: &Mechanism, ws: &Workspace, a: LinkId, b: LinkId) -> PairAxis {
+    let scale = ws.scale;
+    Parts {
+        free_dirs: ws.free_dirs,
+        free_twists: &ws.free_twists,
+        free_coef: &ws.free_coef,
+        link_twists: &ws.link_twists,
+        screws: &ws.screws,
+        scale,
+        unit: crate::isa::MotionScale {
+            speed: 1.0,
+            ..scale
+        },
+        n: mech.links().len(),
+    }
+    .pair(mech, a, b)
 }
 
 /// The table last computed in `ws` (see [`compute_axis_table`]).

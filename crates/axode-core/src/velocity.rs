@@ -29,10 +29,16 @@
 //! Householder QR without pivoting that drops the columns whose remaining norm is at
 //! most `RANK_TOL * (largest column norm)` ([`crate::linalg`]'s `BandedQr`): the same
 //! relative threshold on the same scale as the dense pivoted QR. Without pivoting such a
-//! decision is only trusted when it is clear: every kept pivot and the estimated
-//! smallest singular value of the kept triangle above `STRUCTURED_GAP` times the
-//! threshold, every dropped remainder below it divided by `STRUCTURED_GAP`. Otherwise
-//! (a near-singular instant) the dense pivoted QR decides ([`VelocityPath::DenseFallback`]).
+//! decision is only trusted when it is clear on both sides: the estimated smallest
+//! singular value of the kept triangle, a lower bound of `sigma_r(A)`, above
+//! `STRUCTURED_KEPT_GAP * sqrt(F - r + 1)` times the threshold (every pivot of the dense
+//! pivoted QR up to `r` is at least `sigma_r(A) / sqrt(F - r + 1)`, so it keeps those
+//! columns too), and the dropped remainders, scaled by `first / sigma`, below the
+//! threshold divided by `STRUCTURED_GAP`. When only the conditioning fails (a long chain
+//! whose far end barely moves: the dropped columns are those along which the null
+//! space is small) the columns along which it is large are freed and the matrix is
+//! factorised again. Otherwise (a near-singular instant) the dense pivoted QR decides
+//! ([`VelocityPath::DenseFallback`]).
 //! The null basis then differs from the dense one (other free columns) but spans the
 //! same space; rates fixed by inputs, the least-norm motion and the span of the free
 //! directions do not depend on the basis.
@@ -241,10 +247,20 @@ pub enum VelocityPath {
 /// factorisation (below it the dense one is as fast; docs/BENCHMARKS.md).
 pub const STRUCTURED_MIN_FREEDOMS: usize = 40;
 
-/// Margin of a clear rank decision of the structured path: every kept pivot and the
-/// estimated smallest singular value of the kept triangle above `GAP * tol * first`,
-/// every dropped column's remaining norm below `tol * first / GAP`.
+/// Margin of a clear rank decision of the structured path on the dropped side: every
+/// dropped column's remaining norm below `tol * first / STRUCTURED_GAP`.
 pub const STRUCTURED_GAP: Real = 100.0;
+
+/// Margin on the kept side: every kept (unpivoted) pivot and the estimated smallest
+/// singular value of the kept triangle above `STRUCTURED_KEPT_GAP * sqrt(F - r + 1) *
+/// tol * first` (the dense pivoted QR's pivots are at least `sigma_r / sqrt(F - r + 1)`;
+/// the factor covers the estimate, an inverse iteration of three steps).
+pub const STRUCTURED_KEPT_GAP: Real = 2.0;
+
+/// Conditioning guard: the estimated smallest singular value of the kept triangle above
+/// `STRUCTURED_COND * first`, so that the null basis from it is accurate to about
+/// `1e-16 / STRUCTURED_COND` relative.
+pub const STRUCTURED_COND: Real = 1e-6;
 
 /// The fixed layout of the structured factorisation of `mech`'s constraint matrix: row
 /// `6 l + i` of loop `l` touches the freedoms of the loop's joints, coupling rows their
@@ -462,23 +478,33 @@ fn structured_pass(mech: &Mechanism, ws: &mut Workspace, centre: Vec3, length: R
     if !(fac.first.is_finite() && fac.first > 0.0) || fac.max_dropped * STRUCTURED_GAP > threshold {
         return Pass::Unclear;
     }
+    let f = mech.freedoms();
     if fac.rank == 0 {
         return Pass::Clear {
             rank: 0,
             kept: Real::INFINITY,
         };
     }
-    if fac.min_kept <= STRUCTURED_GAP * threshold {
-        return Pass::Unclear;
-    }
+    // sigma_min(R11) <= sigma_r(A) (interlacing), and every pivot of the dense pivoted
+    // QR up to r is at least sigma_r(A) / sqrt(F - r + 1): kept by it too.
     let sigma = ws.sqr.sigma_min_estimate(&mut ws.tmp, &mut ws.tmp2);
-    if sigma > STRUCTURED_GAP * threshold {
+    let spread = ((f - fac.rank + 1) as Real).sqrt();
+    let kept_clear = fac.min_kept > STRUCTURED_KEPT_GAP * spread * threshold
+        && sigma > STRUCTURED_KEPT_GAP * spread * threshold
+        && sigma > STRUCTURED_COND * fac.first;
+    // The dropped columns are within max_dropped of the kept ones' span: after the dense
+    // path's r columns their remainders are about max_dropped * first / sigma.
+    let dropped_clear = fac.max_dropped * ((f - fac.rank) as Real).sqrt() * fac.first
+        <= threshold * sigma / STRUCTURED_GAP;
+    if kept_clear && dropped_clear {
         Pass::Clear {
             rank: fac.rank,
             kept: fac.min_kept.min(sigma),
         }
-    } else {
+    } else if dropped_clear || sigma <= STRUCTURED_COND * fac.first {
         Pass::IllConditioned { rank: fac.rank }
+    } else {
+        Pass::Unclear
     }
 }
 
