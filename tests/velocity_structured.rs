@@ -55,7 +55,7 @@ fn projector(m: &DMatrix<Real>) -> DMatrix<Real> {
     for (k, &s) in svd.singular_values.iter().enumerate() {
         if s > 1e-9 * big {
             let c = u.column(k);
-            p += &c * c.transpose();
+            p += c * c.transpose();
         }
     }
     p
@@ -130,9 +130,9 @@ fn compare(mech: &Mechanism, ws: &Workspace, inputs: &[Input], normalized: bool)
     let big = max_abs((0..n).flat_map(|k| tw(&d, k)));
     for k in 0..n {
         let (a, b) = (tw(&d, k), tw(&s, k));
-        for i in 0..6 {
+        for (x, y) in a.iter().zip(&b) {
             assert!(
-                (a[i] - b[i]).abs() <= REL * big.max(1e-300),
+                (x - y).abs() <= REL * big.max(1e-300),
                 "{} link {k}: {a:?} vs {b:?}",
                 mech.name()
             );
@@ -156,8 +156,8 @@ fn compare(mech: &Mechanism, ws: &Workspace, inputs: &[Input], normalized: bool)
         assert_eq!(a.motion(), b.motion(), "{:?}/{:?}", a.a, a.b);
         assert_eq!(a.primary, b.primary);
         let (x, y) = (parts(&a.twist, c, l), parts(&b.twist, c, l));
-        for i in 0..6 {
-            assert!((x[i] - y[i]).abs() <= REL * big.max(1e-300));
+        for (u, v) in x.iter().zip(&y) {
+            assert!((u - v).abs() <= REL * big.max(1e-300));
         }
     }
     seen(free)

@@ -33,8 +33,8 @@
 //! singular value of the kept triangle, a lower bound of `sigma_r(A)`, above
 //! `STRUCTURED_KEPT_GAP * sqrt(F - r + 1)` times the threshold (every pivot of the dense
 //! pivoted QR up to `r` is at least `sigma_r(A) / sqrt(F - r + 1)`, so it keeps those
-//! columns too), and the dropped remainders, scaled by `first / sigma`, below the
-//! threshold divided by `STRUCTURED_GAP`. When only the conditioning fails (a long chain
+//! columns too), and the dropped remainders (times `sqrt(F - r)`) below the threshold
+//! divided by `STRUCTURED_GAP`. When only the conditioning fails (a long chain
 //! whose far end barely moves: the dropped columns are those along which the null
 //! space is small) the columns along which it is large are freed and the matrix is
 //! factorised again. Otherwise (a near-singular instant) the dense pivoted QR decides
@@ -247,8 +247,9 @@ pub enum VelocityPath {
 /// factorisation (below it the dense one is as fast; docs/BENCHMARKS.md).
 pub const STRUCTURED_MIN_FREEDOMS: usize = 40;
 
-/// Margin of a clear rank decision of the structured path on the dropped side: every
-/// dropped column's remaining norm below `tol * first / STRUCTURED_GAP`.
+/// Margin of a clear rank decision of the structured path on the dropped side: the
+/// dropped columns' remaining norms, times `sqrt(F - r)`, below
+/// `tol * first / STRUCTURED_GAP`.
 pub const STRUCTURED_GAP: Real = 100.0;
 
 /// Margin on the kept side: every kept (unpivoted) pivot and the estimated smallest
@@ -492,10 +493,10 @@ fn structured_pass(mech: &Mechanism, ws: &mut Workspace, centre: Vec3, length: R
     let kept_clear = fac.min_kept > STRUCTURED_KEPT_GAP * spread * threshold
         && sigma > STRUCTURED_KEPT_GAP * spread * threshold
         && sigma > STRUCTURED_COND * fac.first;
-    // The dropped columns are within max_dropped of the kept ones' span: after the dense
-    // path's r columns their remainders are about max_dropped * first / sigma.
-    let dropped_clear = fac.max_dropped * ((f - fac.rank) as Real).sqrt() * fac.first
-        <= threshold * sigma / STRUCTURED_GAP;
+    // The dropped columns are within max_dropped of the kept ones' span: A is within
+    // sqrt(F - r) max_dropped of a rank-r matrix.
+    let dropped_clear =
+        fac.max_dropped * ((f - fac.rank) as Real).sqrt() * STRUCTURED_GAP <= threshold;
     if kept_clear && dropped_clear {
         Pass::Clear {
             rank: fac.rank,
