@@ -1,27 +1,42 @@
 //! A warm-started update (position solve, screws, AxisTable) of the generated scalable
 //! mechanisms (axode::generate) does not allocate: the position solver lays its sparse
-//! normal equations out once per model. One test per file: the counter is global.
+//! normal equations out once per model, the structured velocity analysis (from
+//! `STRUCTURED_MIN_FREEDOMS` on, here at 200 links) its banded QR. One test per file: the
+//! counter is global.
 
 use axode::axis_table::compute_axis_table;
 use axode::position::PositionSolver;
-use axode::velocity::{analyse, solve_rates};
+use axode::velocity::{analyse, solve_rates, VelocityPath};
 use axode::{Input, Workspace};
 use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 struct Counting;
 static ALLOCS: AtomicUsize = AtomicUsize::new(0);
 
+thread_local! {
+    /// Only the test's own thread counts: the harness's thread allocates when it prints
+    /// that a test runs for over 60 s (the 200-link case in a debug build may).
+    static COUNTED: Cell<bool> = const { Cell::new(false) };
+}
+
+fn count() {
+    if COUNTED.with(Cell::get) {
+        ALLOCS.fetch_add(1, Ordering::Relaxed);
+    }
+}
+
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
+        count();
         unsafe { System.alloc(l) }
     }
     unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
         unsafe { System.dealloc(p, l) }
     }
     unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
+        count();
         unsafe { System.realloc(p, l, n) }
     }
 }
@@ -31,9 +46,10 @@ static GLOBAL: Counting = Counting;
 
 #[test]
 fn an_update_of_a_generated_mechanism_does_not_allocate() {
+    COUNTED.with(|c| c.set(true));
     use axode::generate::{Family, Generated};
-    for family in Family::ALL {
-        let g = Generated::with_links(family, 26, 3);
+    for (family, links) in Family::ALL.into_iter().flat_map(|f| [(f, 26), (f, 200)]) {
+        let g = Generated::with_links(family, links, 3);
         let model = axode::urdf::load_str(&g.urdf, "generated.urdf", None).unwrap();
         let mech = model.mechanism();
         let crank = g.driver.as_str();
@@ -56,10 +72,13 @@ fn an_update_of_a_generated_mechanism_does_not_allocate() {
         }
         let after = ALLOCS.load(Ordering::Relaxed);
         assert!(n > 0);
+        if links == 200 {
+            assert_eq!(ws.velocity_path(), VelocityPath::Structured);
+        }
         assert_eq!(
             after - before,
             0,
-            "{family:?}: {} allocations",
+            "{family:?} {links}: {} allocations",
             after - before
         );
     }

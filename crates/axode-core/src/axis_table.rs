@@ -1,5 +1,7 @@
 //! The ISA of every unordered link pair at one instant: `n(n-1)/2` entries, computed
-//! from the link twists of one velocity solve (not one solve per pair).
+//! from the link twists of one velocity solve (not one solve per pair): the link twists
+//! relative to the ground once, then O(1) per pair, so [`compute_axis_pairs`] fills
+//! only the pairs asked for.
 
 use crate::isa::{Isa, MotionKind};
 use crate::mechanism::{pair_index, LinkId, Mechanism};
@@ -98,6 +100,25 @@ impl<'a> AxisTable<'a> {
 /// # Panics
 /// In debug builds, if no motion was solved for the current screws.
 pub fn compute_axis_table<'w>(mech: &Mechanism, ws: &'w mut Workspace) -> AxisTable<'w> {
+    let count = ws.pairs.len();
+    fill_pairs(mech, ws, 0..count);
+    AxisTable {
+        n: mech.links().len(),
+        pairs: &ws.pairs,
+    }
+}
+
+/// Fills only the entries `pairs` (indices of [`crate::mechanism::pair_index`]; others
+/// are skipped) of the axis table of `ws`: each the same value [`compute_axis_table`]
+/// gives it, at O(1) per pair from the link twists relative to the ground. The other
+/// entries keep what they held: a caller that reads them must fill them. No allocation.
+pub fn compute_axis_pairs(mech: &Mechanism, ws: &mut Workspace, pairs: &[usize]) {
+    let count = ws.pairs.len();
+    fill_pairs(mech, ws, pairs.iter().copied().filter(|&i| i < count));
+}
+
+/// The entries `which` of the table from the last solved motion (see [`compute_axis_table`]).
+fn fill_pairs(mech: &Mechanism, ws: &mut Workspace, which: impl Iterator<Item = usize>) {
     debug_assert!(ws.solved, "solve the velocities first");
     let scale = ws.scale;
     let unit = crate::isa::MotionScale {
@@ -112,23 +133,84 @@ pub fn compute_axis_table<'w>(mech: &Mechanism, ws: &'w mut Workspace) -> AxisTa
             .map(|t| scale.size_of(t))
             .fold(0.0, f64::max);
     }
-    for p in ws.pairs.iter_mut() {
-        p.determined = (0..ws.free_dirs).all(|d| {
-            let (ta, tb) = (ws.free_twists[d * n + p.a.0], ws.free_twists[d * n + p.b.0]);
-            scale.size_of(&(tb - ta)) <= 1e-7 * ws.free_coef[d]
-        });
-        p.twist = ws.link_twists[p.b.0] - ws.link_twists[p.a.0];
-        p.isa = Isa::of(&p.twist, &scale);
-        p.primary = mech.joint_between(p.a, p.b).map(|j| {
-            let joint = mech.joint(j);
-            let s = ws.screws[joint.first_freedom];
-            Isa::of(&s, &unit)
-        });
+    let Workspace {
+        pairs,
+        free_dirs,
+        free_twists,
+        free_coef,
+        link_twists,
+        screws,
+        ..
+    } = ws;
+    let parts = Parts {
+        free_dirs: *free_dirs,
+        free_twists,
+        free_coef,
+        link_twists,
+        screws,
+        scale,
+        unit,
+        n,
+    };
+    for i in which {
+        let (a, b) = (pairs[i].a, pairs[i].b);
+        pairs[i] = parts.pair(mech, a, b);
     }
-    AxisTable {
+}
+
+/// What one entry is computed from.
+struct Parts<'w> {
+    free_dirs: usize,
+    free_twists: &'w [Twist],
+    free_coef: &'w [f64],
+    link_twists: &'w [Twist],
+    screws: &'w [Twist],
+    scale: crate::isa::MotionScale,
+    unit: crate::isa::MotionScale,
+    n: usize,
+}
+
+impl Parts<'_> {
+    fn pair(&self, mech: &Mechanism, a: LinkId, b: LinkId) -> PairAxis {
+        let n = self.n;
+        let determined = (0..self.free_dirs).all(|d| {
+            let (ta, tb) = (self.free_twists[d * n + a.0], self.free_twists[d * n + b.0]);
+            self.scale.size_of(&(tb - ta)) <= 1e-7 * self.free_coef[d]
+        });
+        let twist = self.link_twists[b.0] - self.link_twists[a.0];
+        PairAxis {
+            a,
+            b,
+            twist,
+            isa: Isa::of(&twist, &self.scale),
+            primary: mech.joint_between(a, b).map(|j| {
+                let joint = mech.joint(j);
+                Isa::of(&self.screws[joint.first_freedom], &self.unit)
+            }),
+            determined,
+        }
+    }
+}
+
+/// The entry of pair {a, b} (a < b) as [`compute_axis_table`] fills it, computed without
+/// storing it, after a [`compute_axis_table`] or [`compute_axis_pairs`] of the current
+/// motion (which set the free directions' scales).
+pub(crate) fn pair_axis(mech: &Mechanism, ws: &Workspace, a: LinkId, b: LinkId) -> PairAxis {
+    let scale = ws.scale;
+    Parts {
+        free_dirs: ws.free_dirs,
+        free_twists: &ws.free_twists,
+        free_coef: &ws.free_coef,
+        link_twists: &ws.link_twists,
+        screws: &ws.screws,
+        scale,
+        unit: crate::isa::MotionScale {
+            speed: 1.0,
+            ..scale
+        },
         n: mech.links().len(),
-        pairs: &ws.pairs,
     }
+    .pair(mech, a, b)
 }
 
 /// The table last computed in `ws` (see [`compute_axis_table`]).
