@@ -38,7 +38,19 @@ fn sizes() -> Vec<usize> {
     std::env::var("AXODE_SCALE_LINKS")
         .ok()
         .map(|s| s.split(',').filter_map(|x| x.trim().parse().ok()).collect())
-        .unwrap_or_else(|| vec![10, 25, 50, 100, 200])
+        .unwrap_or_else(|| {
+            if benchmarking() {
+                vec![10, 25, 50, 100, 200]
+            } else {
+                // `cargo test --all-targets` runs every benchmark once, in debug: small sizes.
+                vec![10, 25]
+            }
+        })
+}
+
+/// Run by `cargo bench` (criterion's `--bench`), not as a test.
+fn benchmarking() -> bool {
+    std::env::args().any(|a| a == "--bench")
 }
 
 /// The driver oscillating within +-0.05 rad by 0.01 rad steps.
@@ -228,6 +240,9 @@ fn main() {
         group.finish();
     }
     c.final_summary();
+    if !benchmarking() {
+        return;
+    }
     // The summary with the fitted exponents.
     println!("\nscale summary (median per call; k: t ~ n^k fitted on log-log)");
     print!(

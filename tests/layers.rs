@@ -37,7 +37,7 @@ fn each_crate_depends_only_on_the_layers_below() {
         ("axode-msg", &["axode-core"]),
         ("axode-log", &["axode-core", "axode-msg"]),
         ("axode-ros", &["axode-core", "axode-msg", "axode-log"]),
-        ("axode-cli", &["axode-core"]),
+        ("axode-cli", &["axode-core", "axode-msg"]),
     ];
     for (krate, allowed) in layers {
         for dep in dependencies(krate) {

@@ -286,6 +286,9 @@ fn analyzer_for(
     // two answers to one stamp never differ. A small model's engine takes milliseconds
     // and runs in its first update.
     a.set_background_classes(a.mechanism().links().len() > BACKGROUND_CLASSES_LINKS);
+    // Without frames (which carry every pair) only the selected pairs are computed: the
+    // `ground` selection of a 200-link model needs 199 table entries, not 19,900.
+    a.set_selected_pairs_only(!p.ipc.enabled);
     Ok(a)
 }
 
