@@ -346,22 +346,34 @@ fn ply_counts(path: &std::path::Path) -> (usize, usize) {
     (nv, nf)
 }
 
-#[test]
-fn cli_writes_the_axode_files() {
-    let dir = common::TempDir::new("axodes_cli");
-    let out = dir.join("fourbar");
+/// `axode axodes FILE --pair PAIR --joint JOINT --from A --to B --steps N --out OUT`,
+/// which must succeed.
+fn run_axodes(file: &str, pair: &str, joint: &str, range: [&str; 3], out: &std::path::Path) {
     let run = Command::new(env!("CARGO_BIN_EXE_axode"))
-        .args(["axodes", urdf("fourbar.urdf").to_str().unwrap()])
-        .args(["--pair", "ground/coupler", "--joint", "crank_joint"])
-        .args(["--from", "-0.6", "--to", "0.2", "--steps", "20"])
+        .args(["axodes", urdf(file).to_str().unwrap()])
+        .args(["--pair", pair, "--joint", joint])
+        .args(["--from", range[0], "--to", range[1], "--steps", range[2]])
         .arg("--out")
-        .arg(&out)
+        .arg(out)
         .output()
         .unwrap();
     assert!(
         run.status.success(),
         "{}",
         String::from_utf8_lossy(&run.stderr)
+    );
+}
+
+#[test]
+fn cli_writes_the_axode_files() {
+    let dir = common::TempDir::new("axodes_cli");
+    let out = dir.join("fourbar");
+    run_axodes(
+        "fourbar.urdf",
+        "ground/coupler",
+        "crank_joint",
+        ["-0.6", "0.2", "20"],
+        &out,
     );
     let k = RULING_VERTICES;
     for f in ["fixed.ply", "moving.ply"] {
@@ -383,18 +395,12 @@ fn cli_writes_the_axode_files() {
 
     // Spherical: cones.svg instead.
     let out = dir.join("spherical");
-    let run = Command::new(env!("CARGO_BIN_EXE_axode"))
-        .args(["axodes", urdf("spherical_fourbar.urdf").to_str().unwrap()])
-        .args(["--pair", "ground/coupler", "--joint", "crank_joint"])
-        .args(["--from", "0", "--to", "6.283185307179586", "--steps", "60"])
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
+    run_axodes(
+        "spherical_fourbar.urdf",
+        "ground/coupler",
+        "crank_joint",
+        ["0", "6.283185307179586", "60"],
+        &out,
     );
     assert!(out.join("cones.svg").exists() && !out.join("centrodes.svg").exists());
     assert_eq!(ply_counts(&out.join("fixed.ply")).0, 61 * k);
@@ -403,18 +409,12 @@ fn cli_writes_the_axode_files() {
     // axode placed at the first instant touches the fixed one along the first ruling, so
     // the first blue and orange segments coincide.
     let out = dir.join("bennett");
-    let run = Command::new(env!("CARGO_BIN_EXE_axode"))
-        .args(["axodes", urdf("bennett.urdf").to_str().unwrap()])
-        .args(["--pair", "ground/link2", "--joint", "J1"])
-        .args(["--from", "-0.6", "--to", "0.6", "--steps", "120"])
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
+    run_axodes(
+        "bennett.urdf",
+        "ground/link2",
+        "J1",
+        ["-0.6", "0.6", "120"],
+        &out,
     );
     let svg = std::fs::read_to_string(out.join("axodes.svg")).unwrap();
     assert!(!out.join("cones.svg").exists() && !out.join("centrodes.svg").exists());

@@ -2,6 +2,8 @@
 //! checked against finite differences of closed-form positions; plus overconstrained
 //! (Bennett), toggle and singular instants.
 
+mod common;
+
 use axode::axis_table::compute_axis_table;
 use axode::math::{vec3, Iso3, Real, Rot3, Vec3};
 use axode::velocity::{analyse, solve_rates};
@@ -48,15 +50,7 @@ fn planar_r(p: Vec3) -> Twist {
 }
 
 fn four_bar() -> Mechanism {
-    let mut b = MechanismBuilder::new("four_bar");
-    for l in ["ground", "crank", "coupler", "rocker"] {
-        b.link(l);
-    }
-    b.joint("J12", JointKind::Revolute, "ground", "crank")
-        .joint("J23", JointKind::Revolute, "crank", "coupler")
-        .joint("J34", JointKind::Revolute, "coupler", "rocker")
-        .joint("J41", JointKind::Revolute, "rocker", "ground");
-    b.build().unwrap()
+    common::four_bar()
 }
 
 /// Crank-rocker: ground pivots (0,0) and (d,0), crank a, coupler b, rocker c (metres).
@@ -683,12 +677,7 @@ fn the_default_tolerances_still_find_the_toggle_and_the_flattened_four_bar() {
     let t_star = toggle_b.y.atan2(toggle_b.x);
     for delta in [0.0, 1e-3, -1e-3, 1e-2] {
         let (pa, pb) = crank_rocker_at(t_star + delta, toggle_b);
-        let mut ws = Workspace::new(&mech);
-        ws.set_rank_tolerance(tol);
-        for (j, p) in [Vec3::zeros(), pa, pb, o4].iter().enumerate() {
-            ws.set_joint_screws(&mech, JointId(j), &[planar_r(*p)])
-                .unwrap();
-        }
+        let mut ws = common::planar_four_bar_at(&mech, [Vec3::zeros(), pa, pb, o4], tol);
         let an = analyse(&mech, &mut ws, Some(1)).unwrap();
         assert_eq!(an.mobility, 1, "delta {delta}");
         assert!(!an.singular, "delta {delta}");
@@ -728,12 +717,7 @@ fn the_default_tolerances_still_find_the_toggle_and_the_flattened_four_bar() {
             circle_intersection(pa, b, q, c, false).unwrap()
         };
         assert!(((pb - pa).norm() - b).abs() < 1e-12 && ((pb - q).norm() - c).abs() < 1e-12);
-        let mut ws = Workspace::new(&mech);
-        ws.set_rank_tolerance(tol);
-        for (j, p) in [Vec3::zeros(), pa, pb, q].iter().enumerate() {
-            ws.set_joint_screws(&mech, JointId(j), &[planar_r(*p)])
-                .unwrap();
-        }
+        let mut ws = common::planar_four_bar_at(&mech, [Vec3::zeros(), pa, pb, q], tol);
         let an = analyse(&mech, &mut ws, Some(1)).unwrap();
         let want = if eps == 0.0 { 2 } else { 1 };
         assert_eq!(an.mobility, want, "flattened, eps {eps}");

@@ -8,45 +8,14 @@ use axode::axis_table::compute_axis_table;
 use axode::position::PositionSolver;
 use axode::velocity::{analyse, solve_rates, VelocityPath};
 use axode::{Input, Workspace};
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-use std::sync::atomic::{AtomicUsize, Ordering};
 
-struct Counting;
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
-
-thread_local! {
-    /// Only the test's own thread counts: the harness's thread allocates when it prints
-    /// that a test runs for over 60 s (the 200-link case in a debug build may).
-    static COUNTED: Cell<bool> = const { Cell::new(false) };
-}
-
-fn count() {
-    if COUNTED.with(Cell::get) {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
-    }
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        count();
-        unsafe { System.alloc(l) }
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        unsafe { System.dealloc(p, l) }
-    }
-    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        count();
-        unsafe { System.realloc(p, l, n) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
+#[path = "common/counting_alloc.rs"]
+mod counting_alloc;
+use counting_alloc::{allocations, count_this_thread};
 
 #[test]
 fn an_update_of_a_generated_mechanism_does_not_allocate() {
-    COUNTED.with(|c| c.set(true));
+    count_this_thread();
     use axode::generate::{Family, Generated};
     for (family, links) in Family::ALL.into_iter().flat_map(|f| [(f, 26), (f, 200)]) {
         let g = Generated::with_links(family, links, 3);
@@ -65,12 +34,12 @@ fn an_update_of_a_generated_mechanism_does_not_allocate() {
             compute_axis_table(mech, ws).pairs().len()
         };
         update(&mut solver, &mut ws, 0.01);
-        let before = ALLOCS.load(Ordering::Relaxed);
+        let before = allocations();
         let mut n = 0;
         for k in 2..20 {
             n += update(&mut solver, &mut ws, 0.002 * k as f64);
         }
-        let after = ALLOCS.load(Ordering::Relaxed);
+        let after = allocations();
         assert!(n > 0);
         if links == 200 {
             assert_eq!(ws.velocity_path(), VelocityPath::Structured);

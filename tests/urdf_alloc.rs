@@ -4,44 +4,14 @@ use axode::axis_table::compute_axis_table;
 use axode::position::PositionSolver;
 use axode::velocity::{analyse, solve_rates};
 use axode::{Input, Workspace};
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
 
-struct Counting;
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
-
-thread_local! {
-    /// Allocations are counted on the thread that sets this only (the test harness's
-    /// other threads allocate when they like).
-    static COUNTED: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
-}
-
-fn count() {
-    if COUNTED.with(|c| c.get()) {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
-    }
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        count();
-        unsafe { System.alloc(l) }
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        unsafe { System.dealloc(p, l) }
-    }
-    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        count();
-        unsafe { System.realloc(p, l, n) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
+#[path = "common/counting_alloc.rs"]
+mod counting_alloc;
+use counting_alloc::{allocations, count_this_thread};
 
 #[test]
 fn an_update_does_not_allocate() {
-    COUNTED.with(|c| c.set(true));
+    count_this_thread();
     for (file, crank) in [
         ("jansen_leg.urdf", "crank_joint"),
         ("planar_single_flyer.urdf", "J12"),
@@ -64,12 +34,12 @@ fn an_update_does_not_allocate() {
             compute_axis_table(mech, ws).pairs().len()
         };
         update(&mut solver, &mut ws, 0.01);
-        let before = ALLOCS.load(Ordering::Relaxed);
+        let before = allocations();
         let mut n = 0;
         for k in 2..50 {
             n += update(&mut solver, &mut ws, 0.002 * k as f64);
         }
-        let after = ALLOCS.load(Ordering::Relaxed);
+        let after = allocations();
         assert!(n > 0);
         assert_eq!(after - before, 0, "{file}: {} allocations", after - before);
     }

@@ -452,21 +452,8 @@ fn idle_spins_of_the_rssr_and_the_delta_robot_agree_with_the_dense_path() {
 /// A planar four-bar whose pivots are at `pts` (ground-crank, crank-coupler,
 /// coupler-rocker, rocker-ground).
 fn four_bar(pts: [Vec3; 4]) -> (Mechanism, Workspace) {
-    let mut b = MechanismBuilder::new("four_bar");
-    for l in ["ground", "crank", "coupler", "rocker"] {
-        b.link(l);
-    }
-    b.joint("J12", JointKind::Revolute, "ground", "crank")
-        .joint("J23", JointKind::Revolute, "crank", "coupler")
-        .joint("J34", JointKind::Revolute, "coupler", "rocker")
-        .joint("J41", JointKind::Revolute, "rocker", "ground");
-    let mech = b.build().unwrap();
-    let mut ws = Workspace::new(&mech);
-    ws.set_rank_tolerance(Tolerances::default().rank);
-    for (j, p) in pts.iter().enumerate() {
-        ws.set_joint_screws(&mech, JointId(j), &[Twist::rotation_about(Vec3::z(), *p)])
-            .unwrap();
-    }
+    let mech = common::four_bar();
+    let ws = common::planar_four_bar_at(&mech, pts, Tolerances::default().rank);
     (mech, ws)
 }
 

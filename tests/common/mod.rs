@@ -74,3 +74,36 @@ impl Drop for TempDir {
         }
     }
 }
+
+/// The four-bar ground-crank-coupler-rocker with revolute joints J12, J23, J34, J41.
+pub fn four_bar() -> axode::Mechanism {
+    let mut b = axode::MechanismBuilder::new("four_bar");
+    for l in ["ground", "crank", "coupler", "rocker"] {
+        b.link(l);
+    }
+    b.joint("J12", axode::JointKind::Revolute, "ground", "crank")
+        .joint("J23", axode::JointKind::Revolute, "crank", "coupler")
+        .joint("J34", axode::JointKind::Revolute, "coupler", "rocker")
+        .joint("J41", axode::JointKind::Revolute, "rocker", "ground");
+    b.build().unwrap()
+}
+
+/// A workspace of `mech` (a [`four_bar`]) with its joints planar revolutes (z axes)
+/// through `pts` (J12, J23, J34, J41) and the rank tolerance `rank_tol`.
+pub fn planar_four_bar_at(
+    mech: &axode::Mechanism,
+    pts: [axode::math::Vec3; 4],
+    rank_tol: f64,
+) -> axode::Workspace {
+    let mut ws = axode::Workspace::new(mech);
+    ws.set_rank_tolerance(rank_tol);
+    for (j, p) in pts.iter().enumerate() {
+        ws.set_joint_screws(
+            mech,
+            axode::JointId(j),
+            &[axode::Twist::rotation_about(axode::math::Vec3::z(), *p)],
+        )
+        .unwrap();
+    }
+    ws
+}

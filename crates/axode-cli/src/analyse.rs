@@ -27,7 +27,7 @@
 
 use super::bag::{self, Bag, BagError, BagMessage, TopicSpec};
 use super::instant::{self, parse_set};
-use super::sweep::Progress;
+use super::sweep::{pair_csv, Progress};
 use super::CliError;
 use axode_core::analyzer::{Analyzer, PairSelection};
 use axode_core::report::{axes_report_from_snapshot, PairReport};
@@ -418,23 +418,13 @@ impl Run {
             }
             Out::Text(w, AnalyseFormat::Csv) => {
                 for p in &report.pairs {
-                    let f = |o: Option<[f64; 3]>| match o {
-                        Some(v) => format!("{},{},{}", v[0], v[1], v[2]),
-                        None => ",,".into(),
-                    };
                     writeln!(
                         w,
-                        "{}.{:09},{log_time},{:e},{},{},{},{},{},{},{}",
+                        "{}.{:09},{log_time},{:e},{}",
                         stamp.sec,
                         stamp.nanosec,
                         snap.residual,
-                        p.a,
-                        p.b,
-                        format!("{:?}", p.motion).to_lowercase(),
-                        f(Some(p.direction)),
-                        f(p.point),
-                        p.pitch.map_or(String::new(), |h| h.to_string()),
-                        p.twist.map(|x| x.to_string()).join(",")
+                        pair_csv(p)
                     )
                     .map_err(stdout_err)?;
                 }

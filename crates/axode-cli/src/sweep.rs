@@ -203,23 +203,7 @@ pub fn run(args: SweepArgs) -> Result<(), CliError> {
             }
             (Ok((residual, report)), SweepFormat::Csv) => {
                 for p in &report.pairs {
-                    let f = |o: Option<[f64; 3]>| match o {
-                        Some(v) => format!("{},{},{}", v[0], v[1], v[2]),
-                        None => ",,".into(),
-                    };
-                    writeln!(
-                        out,
-                        "{step},{value},{:e},{},{},{},{},{},{},{}",
-                        residual,
-                        p.a,
-                        p.b,
-                        format!("{:?}", p.motion).to_lowercase(),
-                        f(Some(p.direction)),
-                        f(p.point),
-                        p.pitch.map_or(String::new(), |h| h.to_string()),
-                        p.twist.map(|x| x.to_string()).join(",")
-                    )
-                    .map_err(werr)?;
+                    writeln!(out, "{step},{value},{residual:e},{}", pair_csv(p)).map_err(werr)?;
                 }
             }
             (Ok(_), SweepFormat::Json) => {}
@@ -260,4 +244,24 @@ pub fn run(args: SweepArgs) -> Result<(), CliError> {
         eprintln!("axode: warning: {failures} of {samples} samples could not be analysed");
     }
     Ok(())
+}
+
+/// The CSV columns of one pair after the instant's own (`sweep`, `analyse`):
+/// `a,b,motion,dx,dy,dz,px,py,pz,pitch,wx,wy,wz,vx,vy,vz`, empty where the axis has no
+/// point or pitch.
+pub(crate) fn pair_csv(p: &axode_core::report::PairReport) -> String {
+    let f = |o: Option<[f64; 3]>| match o {
+        Some(v) => format!("{},{},{}", v[0], v[1], v[2]),
+        None => ",,".into(),
+    };
+    format!(
+        "{},{},{},{},{},{},{}",
+        p.a,
+        p.b,
+        format!("{:?}", p.motion).to_lowercase(),
+        f(Some(p.direction)),
+        f(p.point),
+        p.pitch.map_or(String::new(), |h| h.to_string()),
+        p.twist.map(|x| x.to_string()).join(",")
+    )
 }
