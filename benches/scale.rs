@@ -17,7 +17,8 @@
 //! - `position`: the warm position solve alone after the same step.
 //!
 //! After criterion's runs it prints a summary: the median time per case (its own short
-//! measurement) and the growth exponent `k` of `t ~ n^k` fitted by least squares on
+//! measurement, in the thread's CPU time, so that other processes on a shared machine
+//! do not count) and the growth exponent `k` of `t ~ n^k` fitted by least squares on
 //! log t against log n. Run: `cargo bench --no-default-features --bench scale`
 //! (`AXODE_SCALE_LINKS=10,50` to choose the sizes). Results are in docs/BENCHMARKS.md.
 
@@ -192,21 +193,34 @@ type Fit = (Family, [Vec<(f64, f64)>; 7]);
 
 /// Median seconds per call over batches of about 20 ms (at least 5 batches, 0.3 s).
 fn median_time(case: &mut Case, what: &str) -> f64 {
-    let t0 = Instant::now();
+    let t0 = thread_cpu_seconds();
     black_box(case.run(what));
-    let once = t0.elapsed().as_secs_f64().max(1e-7);
+    let once = (thread_cpu_seconds() - t0).max(1e-7);
     let per_batch = ((0.02 / once) as usize).max(1);
     let mut samples = Vec::new();
     let start = Instant::now();
     while samples.len() < 5 || start.elapsed() < Duration::from_millis(300) {
-        let t = Instant::now();
+        let t = thread_cpu_seconds();
         for _ in 0..per_batch {
             black_box(case.run(what));
         }
-        samples.push(t.elapsed().as_secs_f64() / per_batch as f64);
+        samples.push((thread_cpu_seconds() - t) / per_batch as f64);
     }
     samples.sort_by(f64::total_cmp);
     samples[samples.len() / 2]
+}
+
+/// CPU time of the calling thread (`CLOCK_THREAD_CPUTIME_ID`): on a shared machine the
+/// time the work took, without the time other processes held the core (their cache
+/// traffic is still in it, so a loaded machine still reads somewhat slower).
+fn thread_cpu_seconds() -> f64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: `ts` is a valid, writable timespec; the clock id is a constant.
+    unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
 }
 
 /// Least-squares slope of log y against log x.

@@ -107,6 +107,9 @@ fn an_analyzer_computing_only_its_selection_publishes_the_same_snapshot() {
                 let b = part.compute().unwrap().clone();
                 assert_eq!(a.pairs, b.pairs, "{} {selection:?} at {q}", family.name());
                 assert_eq!(a.planar, b.planar);
+                // Decided from the link twists as the table decides it.
+                let table_planar = axode::analyzer::planar(&full.table().unwrap(), a.length);
+                assert_eq!(a.planar, table_planar, "{} at {q}", family.name());
                 assert_eq!(a.joint_rates, b.joint_rates);
                 assert!(full.table().is_some());
                 assert!(part.table().is_none(), "a partial table is not shown");

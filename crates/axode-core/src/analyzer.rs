@@ -382,6 +382,9 @@ pub struct Analyzer {
     computed: Option<Computed>,
     nominal_mobility: Option<usize>,
     body_link: Vec<usize>,
+    /// The twist of every link relative to the ground in the base frame at the last
+    /// computed instant: a pair's twist in the base frame is the difference of two.
+    base_twists: Vec<Twist>,
     snapshot: Snapshot,
     /// The class of every pair (pair index order) from the geometric engine, found once
     /// per model at the first computed instant: at once, or on a worker thread
@@ -592,6 +595,7 @@ impl Analyzer {
             computed: None,
             nominal_mobility: None,
             body_link: Vec::new(),
+            base_twists: vec![Twist::ZERO; model.mechanism().links().len()],
             snapshot: Snapshot::default(),
             classes: Classes::NotYet,
             background: false,
@@ -1464,6 +1468,11 @@ impl Analyzer {
         let mech = self.model.mechanism();
         let table = axis_table(mech, &self.ws);
         let scale = self.base_scale(&t);
+        // n frame changes, not one per pair.
+        for (out, tw) in self.base_twists.iter_mut().zip(&self.ws.link_twists) {
+            *out = tw.transformed(&t);
+        }
+        let frame = BaseFrame::new(t, scale);
         let snap = &mut self.snapshot;
         snap.mobility = c.mobility;
         snap.unit_rate = c.unit_rate;
@@ -1471,7 +1480,7 @@ impl Analyzer {
         for (i, p) in self.pairs.iter().enumerate() {
             let class = pair_class(self.classes.ready(), mech, &table, p.a, p.b);
             let s = &mut snap.pairs[i];
-            s.axis = pair_in_frame(&table, p.a, p.b, &t, &scale);
+            write_pair_in_frame(&mut s.axis, &table, &self.base_twists, p.a, p.b, &frame);
             s.class = class;
         }
         for (l, o) in snap.link_origins.iter_mut().enumerate() {
@@ -1495,11 +1504,7 @@ impl Analyzer {
         }
         snap.joint_rates.clear();
         snap.joint_rates.extend_from_slice(self.ws.rates());
-        snap.planar = if self.table_partial {
-            planar_of_every_pair(mech, &self.ws, snap.length)
-        } else {
-            planar(&table, snap.length)
-        };
+        snap.planar = planar_of_every_pair(mech, &self.ws, snap.length);
         snap.drivers.resize_with(self.drivers.len(), String::new);
         for (out, &i) in snap.drivers.iter_mut().zip(&self.drivers) {
             out.clone_from(&self.model.joints()[self.measured[i].joint].name);
@@ -1562,10 +1567,12 @@ impl Analyzer {
         self.table().into_iter().flat_map(move |table| {
             let t = self.t_base_root();
             let scale = self.base_scale(&t);
-            table
-                .pairs()
-                .iter()
-                .map(move |p| pair_in_frame(&table, p.a, p.b, &t, &scale))
+            table.pairs().iter().map(move |p| {
+                let frame = BaseFrame::new(t, scale);
+                let mut out = PairAxis::empty(p.a, p.b);
+                write_pair_in_frame(&mut out, &table, &self.base_twists, p.a, p.b, &frame);
+                out
+            })
         })
     }
 
@@ -1610,31 +1617,56 @@ fn pair_class(
     }
 }
 
-/// The motion of `b` relative to `a` (ordered as asked), carried from the table's frame
-/// into the frame `t` maps to, its ISA judged on `scale` (the table's, moved alike).
-fn pair_in_frame(
+/// The base frame of a snapshot: the map from the table's frame, whether it is the
+/// identity, and the scale of zero moved alike.
+struct BaseFrame {
+    t: Iso3,
+    identity: bool,
+    scale: MotionScale,
+}
+
+impl BaseFrame {
+    fn new(t: Iso3, scale: MotionScale) -> Self {
+        BaseFrame {
+            identity: t == Iso3::identity(),
+            t,
+            scale,
+        }
+    }
+}
+
+/// Writes into `out` the motion of `b` relative to `a` (ordered as asked), carried from
+/// the table's frame into the base frame, its ISA judged on the frame's scale.
+/// `base_twists` are the link twists of the table carried into the base frame.
+#[inline]
+fn write_pair_in_frame(
+    out: &mut PairAxis,
     table: &AxisTable<'_>,
+    base_twists: &[Twist],
     a: LinkId,
     b: LinkId,
-    t: &Iso3,
-    scale: &MotionScale,
-) -> PairAxis {
-    let e = *table.axis_between(a, b);
+    frame: &BaseFrame,
+) {
+    let e = table.axis_between(a, b);
+    if frame.identity && a == e.a && e.determined {
+        // The table's frame and order: its entry, as computed below but for the primary
+        // axis's foot point, here not recomputed (the same to rounding).
+        *out = *e;
+        return;
+    }
     // An undetermined pair carries no motion of its own: its twist is only the
     // least-norm completion of the idle freedoms, which no output shows.
     let twist = if e.determined {
-        table.twist_between(a, b).transformed(t)
+        base_twists[b.0] - base_twists[a.0]
     } else {
         Twist::ZERO
     };
-    PairAxis {
-        a,
-        b,
-        twist,
-        isa: Isa::of(&twist, scale),
-        primary: e.primary.map(|i| transform_isa(&i, t)),
-        determined: e.determined,
-    }
+    out.a = a;
+    out.b = b;
+    out.isa = Isa::of(&twist, &frame.scale);
+    out.twist = twist;
+    out.primary = e.primary.map(|i| transform_isa(&i, &frame.t));
+    out.determined = e.determined;
 }
 
 /// Lists an ignored name (at most 32 are listed, so a hostile input cannot grow it).
@@ -1778,27 +1810,66 @@ fn spin_name(mech: &Mechanism, group: &[LinkId]) -> String {
 
 /// [`planar`] of the full table, each entry computed without storing it (for a table
 /// filled only at the selected pairs).
+/// [`planar`] of the whole table of the solved motion in `ws`, without the table: each
+/// pair's axis as [`PairAxis::axis`] gives it, from the link twists, the tests of
+/// [`planar_step`] on squared norms (no entry built, no square root or division per
+/// pair; a joint looked up only for pairs at rest). Stops at the first pair that is not
+/// planar.
 fn planar_of_every_pair(mech: &Mechanism, ws: &Workspace, length: Real) -> bool {
     let n = mech.links().len();
+    let scale = *ws.motion_scale();
+    let unit = MotionScale {
+        speed: 1.0,
+        ..scale
+    };
+    let twists = &ws.link_twists;
+    let zero = scale.rel * scale.speed;
+    let (zero2, length2) = (zero * zero, scale.length * scale.length);
+    let pitch_tol = 1e-9 * length.max(1e-12);
     let mut first: Option<Vec3> = None;
     for a in 0..n {
         for b in a + 1..n {
-            let p = crate::axis_table::pair_axis(mech, ws, LinkId(a), LinkId(b));
-            match planar_step(&p, length, &mut first) {
-                Some(false) => return false,
-                _ => continue,
+            let axis = if ws.free_directions() > 0 {
+                crate::axis_table::pair_axis(mech, ws, LinkId(a), LinkId(b)).axis()
+            } else {
+                let t = twists[b] - twists[a];
+                let w2 = t.w.norm_squared();
+                if w2 * length2 > zero2 && w2 > 0.0 {
+                    // A screw axis (as Isa::of finds it): pitch w.v/|w|^2, direction w/|w|.
+                    if t.w.dot(&t.v).abs() > pitch_tol * w2 {
+                        return false;
+                    }
+                    match first {
+                        None => first = Some(t.w / w2.sqrt()),
+                        Some(d) if d.cross(&t.w).norm_squared() > 1e-18 * w2 => return false,
+                        _ => {}
+                    }
+                    continue;
+                }
+                if t.velocity_at(scale.centre).norm_squared() > zero2 {
+                    continue; // a translation (as Isa::of finds it): no axis to compare
+                }
+                match Isa::of(&t, &scale) {
+                    Isa::Rest => mech
+                        .joint_between(LinkId(a), LinkId(b))
+                        .map(|j| Isa::of(&ws.screws[mech.joint(j).first_freedom], &unit)),
+                    isa => Some(isa),
+                }
+            };
+            if planar_step(axis, length, &mut first) == Some(false) {
+                return false;
             }
         }
     }
     first.is_some()
 }
 
-/// One entry of [`planar`]: `Some(false)` when it is a screw axis that is not planar
+/// One entry of [`planar`]: `Some(false)` when `axis` is a screw axis that is not planar
 /// with the first one (recorded in `first`).
-fn planar_step(p: &PairAxis, length: Real, first: &mut Option<Vec3>) -> Option<bool> {
+fn planar_step(axis: Option<Isa>, length: Real, first: &mut Option<Vec3>) -> Option<bool> {
     if let Some(Isa::Screw {
         direction, pitch, ..
-    }) = p.axis()
+    }) = axis
     {
         if pitch.abs() > 1e-9 * length.max(1e-12) {
             return Some(false);
@@ -1818,7 +1889,7 @@ fn planar_step(p: &PairAxis, length: Real, first: &mut Option<Vec3>) -> Option<b
 pub fn planar(table: &AxisTable<'_>, length: Real) -> bool {
     let mut first: Option<Vec3> = None;
     for p in table.pairs() {
-        if planar_step(p, length, &mut first) == Some(false) {
+        if planar_step(p.axis(), length, &mut first) == Some(false) {
             return false;
         }
     }

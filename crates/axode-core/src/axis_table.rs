@@ -100,10 +100,29 @@ impl<'a> AxisTable<'a> {
 /// # Panics
 /// In debug builds, if no motion was solved for the current screws.
 pub fn compute_axis_table<'w>(mech: &Mechanism, ws: &'w mut Workspace) -> AxisTable<'w> {
-    let count = ws.pairs.len();
-    fill_pairs(mech, ws, 0..count);
+    prepare(mech, ws);
+    let n = mech.links().len();
+    let (parts, pairs) = Parts::split(ws, n);
+    // In table order, the pairs joined by a one-freedom joint met in the same order
+    // (`Mechanism::pair_joints` is sorted by pair index): no search per pair.
+    let pair_joints = mech.pair_joints();
+    let mut next = 0;
+    let mut k = 0;
+    for a in 0..n {
+        for b in a + 1..n {
+            let primary = match pair_joints.get(next) {
+                Some(&(p, j)) if p == k => {
+                    next += 1;
+                    Some(parts.primary(mech, j))
+                }
+                _ => None,
+            };
+            parts.write(&mut pairs[k], LinkId(a), LinkId(b), primary);
+            k += 1;
+        }
+    }
     AxisTable {
-        n: mech.links().len(),
+        n,
         pairs: &ws.pairs,
     }
 }
@@ -113,48 +132,26 @@ pub fn compute_axis_table<'w>(mech: &Mechanism, ws: &'w mut Workspace) -> AxisTa
 /// gives it, at O(1) per pair from the link twists relative to the ground. The other
 /// entries keep what they held: a caller that reads them must fill them. No allocation.
 pub fn compute_axis_pairs(mech: &Mechanism, ws: &mut Workspace, pairs: &[usize]) {
-    let count = ws.pairs.len();
-    fill_pairs(mech, ws, pairs.iter().copied().filter(|&i| i < count));
+    prepare(mech, ws);
+    let n = mech.links().len();
+    let (parts, table) = Parts::split(ws, n);
+    let count = table.len();
+    for &i in pairs.iter().filter(|&&i| i < count) {
+        let (a, b) = (table[i].a, table[i].b);
+        table[i] = parts.pair(mech, a, b);
+    }
 }
 
-/// The entries `which` of the table from the last solved motion (see [`compute_axis_table`]).
-fn fill_pairs(mech: &Mechanism, ws: &mut Workspace, which: impl Iterator<Item = usize>) {
+/// The scale of "no change" of each free direction: its largest link motion.
+fn prepare(mech: &Mechanism, ws: &mut Workspace) {
     debug_assert!(ws.solved, "solve the velocities first");
     let scale = ws.scale;
-    let unit = crate::isa::MotionScale {
-        speed: 1.0,
-        ..scale
-    };
-    // The largest link motion of each free direction (the scale of "no change").
     let n = mech.links().len();
     for d in 0..ws.free_dirs {
         ws.free_coef[d] = ws.free_twists[d * n..(d + 1) * n]
             .iter()
             .map(|t| scale.size_of(t))
             .fold(0.0, f64::max);
-    }
-    let Workspace {
-        pairs,
-        free_dirs,
-        free_twists,
-        free_coef,
-        link_twists,
-        screws,
-        ..
-    } = ws;
-    let parts = Parts {
-        free_dirs: *free_dirs,
-        free_twists,
-        free_coef,
-        link_twists,
-        screws,
-        scale,
-        unit,
-        n,
-    };
-    for i in which {
-        let (a, b) = (pairs[i].a, pairs[i].b);
-        pairs[i] = parts.pair(mech, a, b);
     }
 }
 
@@ -170,25 +167,71 @@ struct Parts<'w> {
     n: usize,
 }
 
-impl Parts<'_> {
+impl<'w> Parts<'w> {
+    /// The parts of `ws` (after [`prepare`]) and its table, borrowed apart.
+    fn split(ws: &'w mut Workspace, n: usize) -> (Parts<'w>, &'w mut [PairAxis]) {
+        let scale = ws.scale;
+        let Workspace {
+            pairs,
+            free_dirs,
+            free_twists,
+            free_coef,
+            link_twists,
+            screws,
+            ..
+        } = ws;
+        (
+            Parts {
+                free_dirs: *free_dirs,
+                free_twists,
+                free_coef,
+                link_twists,
+                screws,
+                scale,
+                unit: crate::isa::MotionScale {
+                    speed: 1.0,
+                    ..scale
+                },
+                n,
+            },
+            pairs,
+        )
+    }
+
+    /// The axis of one-freedom joint `j` (unit rate): a pair's primary axis.
+    #[inline]
+    fn primary(&self, mech: &Mechanism, j: crate::mechanism::JointId) -> Isa {
+        Isa::of(&self.screws[mech.joint(j).first_freedom], &self.unit)
+    }
+
     fn pair(&self, mech: &Mechanism, a: LinkId, b: LinkId) -> PairAxis {
+        let primary = mech.joint_between(a, b).map(|j| self.primary(mech, j));
+        self.pair_with(a, b, primary)
+    }
+
+    #[inline]
+    fn pair_with(&self, a: LinkId, b: LinkId, primary: Option<Isa>) -> PairAxis {
+        let mut out = PairAxis::empty(a, b);
+        self.write(&mut out, a, b, primary);
+        out
+    }
+
+    /// Writes the entry of (a, b) into `out` field by field (the twist kept in
+    /// registers: building the entry and copying it stalled on the copy).
+    #[inline(always)]
+    fn write(&self, out: &mut PairAxis, a: LinkId, b: LinkId, primary: Option<Isa>) {
         let n = self.n;
         let determined = (0..self.free_dirs).all(|d| {
             let (ta, tb) = (self.free_twists[d * n + a.0], self.free_twists[d * n + b.0]);
             self.scale.size_of(&(tb - ta)) <= 1e-7 * self.free_coef[d]
         });
         let twist = self.link_twists[b.0] - self.link_twists[a.0];
-        PairAxis {
-            a,
-            b,
-            twist,
-            isa: Isa::of(&twist, &self.scale),
-            primary: mech.joint_between(a, b).map(|j| {
-                let joint = mech.joint(j);
-                Isa::of(&self.screws[joint.first_freedom], &self.unit)
-            }),
-            determined,
-        }
+        out.a = a;
+        out.b = b;
+        out.isa = Isa::of(&twist, &self.scale);
+        out.twist = twist;
+        out.primary = primary;
+        out.determined = determined;
     }
 }
 

@@ -575,6 +575,33 @@ mod tests {
         }
     }
 
+    /// The loops are closed walks and short: on the scissor lift the cells, of bounded
+    /// length at any height (the fundamental cycles of the BFS tree grow with it).
+    #[test]
+    fn loops_are_closed_and_of_bounded_length() {
+        for (family, bound) in [(Family::ScissorLift, 4), (Family::SpatialChain, 5)] {
+            let g = Generated::with_links(family, 200, 3);
+            let model = crate::urdf::load_str(&g.urdf, "gen.urdf", None).unwrap();
+            let mech = model.mechanism();
+            let mut longest = 0;
+            for lp in mech.loops() {
+                let mut balance = vec![0.0; mech.links().len()];
+                for &(j, sign) in &lp.joints {
+                    let [a, b] = mech.joint(j).links;
+                    balance[b.0] += sign;
+                    balance[a.0] -= sign;
+                }
+                assert!(balance.iter().all(|&x| x == 0.0), "{family:?}: not closed");
+                longest = longest.max(lp.joints.len());
+            }
+            eprintln!(
+                "{family:?}: {} loops, longest {longest}",
+                mech.loops().len()
+            );
+            assert!(longest <= bound, "{family:?}: a loop of {longest} joints");
+        }
+    }
+
     #[test]
     fn the_same_seed_gives_the_same_text_and_another_seed_another() {
         let a = Generated::new(Family::SpatialChain, 3, 5);

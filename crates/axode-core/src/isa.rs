@@ -149,15 +149,18 @@ impl Isa {
     ///     other => panic!("{other:?}"),
     /// }
     /// ```
+    #[inline]
     pub fn of(t: &Twist, scale: &MotionScale) -> Isa {
         let zero = scale.threshold();
         let nw = t.w.norm();
         if nw * scale.length > zero && nw > 0.0 {
-            let w2 = nw * nw;
+            // One division: the axis table takes an ISA per link pair.
+            let inv = 1.0 / nw;
+            let inv2 = inv * inv;
             return Isa::Screw {
-                direction: t.w / nw,
-                point: t.w.cross(&t.v) / w2,
-                pitch: t.w.dot(&t.v) / w2,
+                direction: t.w * inv,
+                point: t.w.cross(&t.v) * inv2,
+                pitch: t.w.dot(&t.v) * inv2,
                 rate: nw,
             };
         }

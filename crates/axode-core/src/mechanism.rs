@@ -3,11 +3,12 @@
 //! [`crate::Workspace`]).
 //!
 //! The topology is a graph with links as vertices and joints as edges. A breadth-first
-//! spanning tree from the ground orders the links so that `parent(i)` comes before `i`;
-//! each joint outside the tree (a *chord*) closes exactly one independent loop, so a
-//! connected mechanism with `n` links and `j` joints has `j - n + 1` loops (multi-loop
-//! mechanisms included). Parallel joints between the same two links are allowed: each
-//! extra one is a chord of a two-link loop.
+//! spanning tree from the ground orders the links so that `parent(i)` comes before `i`.
+//! A connected mechanism with `n` links and `j` joints has `j - n + 1` independent loops
+//! (multi-loop mechanisms included): the loops kept are a basis of short cycles (see
+//! [`Mechanism::loops`]), not the fundamental cycles of the tree, whose length grows with
+//! the tree's depth. Parallel joints between the same two links are allowed: each extra
+//! one closes a two-link loop.
 
 use crate::joint::JointKind;
 use std::collections::{HashMap, VecDeque};
@@ -60,13 +61,12 @@ pub struct TreeEdge {
     pub sign: f64,
 }
 
-/// An independent loop: the chord that closes it and the signed joints around it.
-/// Going around the loop, `sum(sign * twist of joint) = 0`.
+/// An independent loop: the signed joints of one cycle of the mechanism's graph.
+/// Going around the loop, `sum(sign * twist of joint) = 0`, the sign being +1 where the
+/// cycle goes through the joint from its `links[0]` to its `links[1]`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Loop {
-    /// The joint outside the spanning tree that closes this loop.
-    pub chord: JointId,
-    /// Every joint of the loop with its sign (the chord included, with -1).
+    /// Every joint of the cycle with its sign, sorted by joint.
     pub joints: Vec<(JointId, f64)>,
 }
 
@@ -309,37 +309,7 @@ impl MechanismBuilder {
             });
         }
 
-        // Signed tree path from the ground to each link: twist_of(l) = sum sign * joint.
-        // Walked up the parent edges per chord (not stored per link: that is quadratic
-        // in memory for a long chain).
-        let path_to_ground = |l: LinkId| {
-            std::iter::successors(parent_edge[l.0].as_ref(), |e| {
-                parent_edge[e.parent.0].as_ref()
-            })
-            .map(|e| (e.joint, e.sign))
-        };
-        // Each chord a->b closes a loop: path(b) - path(a) - chord = 0.
-        let mut loops = Vec::new();
-        for (j, joint) in joints.iter().enumerate() {
-            if in_tree[j] {
-                continue;
-            }
-            let [a, b] = joint.links;
-            let mut coef: HashMap<JointId, f64> = HashMap::new();
-            for (jj, s) in path_to_ground(b) {
-                *coef.entry(jj).or_default() += s;
-            }
-            for (jj, s) in path_to_ground(a) {
-                *coef.entry(jj).or_default() -= s;
-            }
-            let mut lj: Vec<(JointId, f64)> = coef.into_iter().filter(|&(_, s)| s != 0.0).collect();
-            lj.sort_by_key(|&(jj, _)| jj);
-            lj.push((JointId(j), -1.0));
-            loops.push(Loop {
-                chord: JointId(j),
-                joints: lj,
-            });
-        }
+        let loops = short_cycle_basis(&adjacency, &joints, &in_tree, &parent_edge);
 
         // The one-freedom joint (if any) of each pair, for primary axes.
         // Sorted by pair index, the first joint of each pair kept: as many entries as
@@ -398,6 +368,129 @@ impl MechanismBuilder {
             pair_joint,
         })
     }
+}
+
+/// A basis of short cycles (see [`Mechanism::loops`]). `adjacency[l]` lists
+/// `(joint, other link, sign)`, sign +1 when the joint goes from `l` to `other`.
+fn short_cycle_basis(
+    adjacency: &[Vec<(JointId, LinkId, f64)>],
+    joints: &[Joint],
+    in_tree: &[bool],
+    parent_edge: &[Option<TreeEdge>],
+) -> Vec<Loop> {
+    let n = adjacency.len();
+    let m = joints.len();
+    let wanted = (m + 1).saturating_sub(n);
+    if wanted == 0 {
+        return Vec::new();
+    }
+    // Candidate cycles as signed joint lists (unsorted). First the fundamental cycles:
+    // chord a -> b, then the tree path b -> ground -> a. A joint on none of them is a
+    // bridge (on no cycle at all).
+    let mut candidates: Vec<Vec<(JointId, f64)>> = Vec::with_capacity(m + wanted);
+    let path_to_ground = |l: LinkId| {
+        std::iter::successors(parent_edge[l.0].as_ref(), |e| {
+            parent_edge[e.parent.0].as_ref()
+        })
+        .map(|e| (e.joint, e.sign))
+    };
+    let mut on_cycle = vec![false; m];
+    for (j, joint) in joints.iter().enumerate() {
+        if in_tree[j] {
+            continue;
+        }
+        let [a, b] = joint.links;
+        let mut coef: HashMap<JointId, f64> = HashMap::new();
+        *coef.entry(JointId(j)).or_default() += 1.0;
+        for (jj, s) in path_to_ground(b) {
+            *coef.entry(jj).or_default() -= s;
+        }
+        for (jj, s) in path_to_ground(a) {
+            *coef.entry(jj).or_default() += s;
+        }
+        let cycle: Vec<(JointId, f64)> = coef.into_iter().filter(|&(_, s)| s != 0.0).collect();
+        cycle.iter().for_each(|&(jj, _)| on_cycle[jj.0] = true);
+        candidates.push(cycle);
+    }
+    // The shortest cycle through each joint on a cycle: the joint from a to b, then a
+    // breadth-first path b -> a avoiding it (it stops at a: a ball of the cycle's radius).
+    let mut from: Vec<Option<(JointId, LinkId, f64)>> = vec![None; n];
+    let mut seen = vec![false; n];
+    let mut touched: Vec<LinkId> = Vec::with_capacity(n);
+    let mut queue = VecDeque::with_capacity(n);
+    for (j, joint) in joints.iter().enumerate() {
+        if !on_cycle[j] {
+            continue;
+        }
+        let [a, b] = joint.links;
+        for l in touched.drain(..) {
+            seen[l.0] = false;
+            from[l.0] = None;
+        }
+        queue.clear();
+        seen[b.0] = true;
+        touched.push(b);
+        queue.push_back(b);
+        while let Some(l) = queue.pop_front() {
+            if l == a {
+                break;
+            }
+            for &(jj, other, sign) in &adjacency[l.0] {
+                if jj.0 != j && !seen[other.0] {
+                    seen[other.0] = true;
+                    touched.push(other);
+                    from[other.0] = Some((jj, l, sign));
+                    queue.push_back(other);
+                }
+            }
+        }
+        if !seen[a.0] {
+            continue;
+        }
+        let mut cycle = vec![(JointId(j), 1.0)];
+        let mut l = a;
+        while let Some((jj, prev, sign)) = from[l.0] {
+            cycle.push((jj, sign)); // prev -> l
+            l = prev;
+        }
+        candidates.push(cycle);
+    }
+    // Stable: shortest first, fundamental cycles first among equals.
+    let mut order: Vec<usize> = (0..candidates.len()).collect();
+    order.sort_by_key(|&c| candidates[c].len());
+    // Greedy GF(2) elimination; each kept reduced vector has a distinct pivot bit.
+    let words = m.div_ceil(64);
+    let mut reduced: Vec<(usize, Vec<u64>)> = Vec::with_capacity(wanted);
+    let mut loops = Vec::with_capacity(wanted);
+    let mut bits = vec![0u64; words];
+    for c in order {
+        if loops.len() == wanted {
+            break;
+        }
+        bits.iter_mut().for_each(|w| *w = 0);
+        for &(jj, _) in &candidates[c] {
+            bits[jj.0 / 64] ^= 1 << (jj.0 % 64);
+        }
+        for (pivot, basis) in &reduced {
+            if bits[pivot / 64] >> (pivot % 64) & 1 == 1 {
+                bits.iter_mut().zip(basis).for_each(|(w, b)| *w ^= b);
+            }
+        }
+        let Some(pivot) = bits
+            .iter()
+            .enumerate()
+            .find(|(_, w)| **w != 0)
+            .map(|(i, w)| 64 * i + w.trailing_zeros() as usize)
+        else {
+            continue; // dependent on those kept
+        };
+        reduced.push((pivot, bits.clone()));
+        let mut joints_of: Vec<(JointId, f64)> = std::mem::take(&mut candidates[c]);
+        joints_of.sort_by_key(|&(jj, _)| jj);
+        loops.push(Loop { joints: joints_of });
+    }
+    debug_assert_eq!(loops.len(), wanted, "the fundamental cycles are a basis");
+    loops
 }
 
 /// Index of the unordered pair {a, b} (a != b) in the list
@@ -460,7 +553,19 @@ impl Mechanism {
     pub fn parent_edge(&self, link: LinkId) -> Option<&TreeEdge> {
         self.parent_edge[link.0].as_ref()
     }
-    /// The independent loops (one per chord).
+    /// The independent loops: `joints - links + 1` cycles whose signed joint sets are a
+    /// basis of the graph's cycle space, each as short as the greedy choice below gives.
+    ///
+    /// Candidates are, for each joint, the shortest cycle through it (a breadth-first
+    /// path between its two links avoiding it), then the fundamental cycles of the
+    /// spanning tree (which alone are a basis); they are taken shortest first when
+    /// independent of those taken, over GF(2). Independence over GF(2) implies it over
+    /// the rationals (reduce an integer relation with coprime coefficients mod 2), so the
+    /// `6 L` closure rows span the same constraints as any other basis and the velocity
+    /// null space is the same; only the rows' sparsity differs. On a ladder of cells (a
+    /// scissor lift) the loops are the cells, each of bounded length, where the
+    /// fundamental cycles run back to the ground and grow with the height (issue 20).
+    /// Setup cost `O(j (n + j) + j^2 L / 64)`.
     pub fn loops(&self) -> &[Loop] {
         &self.loops
     }
@@ -491,6 +596,11 @@ impl Mechanism {
             .binary_search_by_key(&k, |&(p, _)| p)
             .ok()
             .map(|i| self.pair_joint[i].1)
+    }
+    /// `(pair_index, joint)` of every pair joined by a one-freedom joint (the first such
+    /// joint of the pair), sorted by pair index.
+    pub(crate) fn pair_joints(&self) -> &[(usize, JointId)] {
+        &self.pair_joint
     }
     /// Looks a link up by name.
     pub fn link_id(&self, name: &str) -> Option<LinkId> {
