@@ -127,6 +127,17 @@ fn fastdds_peer() -> Result<PathBuf, String> {
     }
     // Built in a directory of its own, then renamed into place (a parallel run either
     // wins the rename or uses the other's).
+    // Builds left by runs that were killed (their process gone) are removed first.
+    if let Ok(entries) = std::fs::read_dir(&cache) {
+        for e in entries.flatten() {
+            let name = e.file_name().to_string_lossy().to_string();
+            if let Some(pid) = name.strip_prefix("build-") {
+                if !Path::new("/proc").join(pid).exists() {
+                    let _ = std::fs::remove_dir_all(e.path());
+                }
+            }
+        }
+    }
     let work = cache.join(format!("build-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&work);
     std::fs::create_dir_all(work.join("gen")).unwrap();
