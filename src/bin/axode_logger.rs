@@ -8,7 +8,9 @@
 //! axode_logger recover INPUT.mcap [-o OUTPUT.mcap] [--json]   (default OUTPUT: <stem>.recovered.mcap)
 //! axode_logger recover BAGDIR [--json]                         (a rosbag2 directory, in place)
 //! ```
-//! SIGINT/SIGTERM finish the files (summary, footer, metadata.yaml) and exit 0.
+//! SIGINT/SIGTERM finish the files (summary, footer, metadata.yaml) and exit 0; a write
+//! error (`disk full (ENOSPC)`, ...) ends `record` with exit 1 and one line naming it, the
+//! file and the totals, the files left readable up to the cut for `recover`.
 //! `recover` repairs what a kill -9 leaves (no summary, no footer, a stale
 //! metadata.yaml): every record readable up to the cut is rewritten into a complete
 //! MCAP (`axode::logger::recover`); it exits 0, or 1 with a one-line error.
@@ -206,11 +208,12 @@ fn record(mut c: Config, a: RecordArgs) -> Result<(), String> {
     })
     .map_err(|e| e.to_string())?;
     println!(
-        "axode_logger: stopped ({reason:?}): {} frames, {} messages, {} missing in {} gaps, first {:?} last {:?}",
+        "axode_logger: stopped ({reason:?}): {} frames, {} messages, {} missing in {} gaps, {} publisher restarts, first {:?} last {:?}",
         summary.frames,
         summary.messages,
         summary.missing,
         summary.gaps.len(),
+        summary.restarts,
         summary.first_sequence,
         summary.last_sequence
     );
@@ -273,11 +276,12 @@ fn publish(c: Config, a: PublishArgs) -> Result<(), String> {
     }
     let s = publisher.stats();
     println!(
-        "axode_logger publish: published {} deliveries {} undelivered {} failed {} in {:.3} s",
+        "axode_logger publish: published {} deliveries {} undelivered {} failed {} unattended {} in {:.3} s",
         s.published,
         s.deliveries,
         s.undelivered,
         s.failed,
+        s.unattended,
         t0.elapsed().as_secs_f64()
     );
     Ok(())

@@ -24,6 +24,12 @@ pub struct Logger {
 /// (it has subscribed) and it catches SIGINT and SIGTERM (see [`catches_sigint_sigterm`]).
 /// At most 30 s, then the test fails.
 pub fn start_logger(cfg: &IpcConfig, out: &Path) -> Logger {
+    start_logger_with(cfg, out, &["--format", "mcap"])
+}
+
+/// [`start_logger`] with other `record` arguments than `--format mcap` (`args`: the
+/// formats, at least).
+pub fn start_logger_with(cfg: &IpcConfig, out: &Path, args: &[&str]) -> Logger {
     let stderr_path = PathBuf::from(format!("{}.stderr", out.display()));
     if let Some(parent) = stderr_path.parent() {
         std::fs::create_dir_all(parent).unwrap();
@@ -31,7 +37,9 @@ pub fn start_logger(cfg: &IpcConfig, out: &Path) -> Logger {
     let stderr = std::fs::File::create(&stderr_path)
         .unwrap_or_else(|e| panic!("{}: {e}", stderr_path.display()));
     let mut child = Command::new(env!("CARGO_BIN_EXE_axode_logger"))
-        .args(["record", "--format", "mcap", "--flush-ms", "50"])
+        .arg("record")
+        .args(args)
+        .args(["--flush-ms", "50"])
         .args(["--service", &cfg.service_name])
         .args(["--root", cfg.root_path.as_deref().unwrap()])
         .args(["--prefix", &cfg.prefix])
@@ -151,6 +159,35 @@ impl Logger {
             std::thread::sleep(Duration::from_millis(10));
         }
         status
+    }
+
+    /// Waits (at most `timeout`) for the logger to exit by itself; `None` when it still
+    /// runs (it is then left running). Then waits (at most 5 s) for stdout's end.
+    pub fn wait_exit(&mut self, timeout: Duration) -> Option<ExitStatus> {
+        let deadline = Instant::now() + timeout;
+        let status = loop {
+            let c = self.child.as_mut().expect("the logger runs");
+            if let Some(st) = c.try_wait().unwrap() {
+                break st;
+            }
+            if Instant::now() > deadline {
+                return None;
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        };
+        self.child = None;
+        let t0 = Instant::now();
+        while t0.elapsed() < Duration::from_secs(5) && Arc::strong_count(&self.stdout) > 1 {
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        Some(status)
+    }
+
+    /// True while the logger process runs.
+    pub fn running(&mut self) -> bool {
+        self.child
+            .as_mut()
+            .is_some_and(|c| c.try_wait().unwrap().is_none())
     }
 
     /// Everything the logger wrote to stdout so far.

@@ -33,7 +33,7 @@ mod subscriber;
 pub use publisher::{FramePublisher, PublishStats};
 pub use records::{InputRecord, ModelRecord, RecordError};
 pub use stream::{RecordPublisher, RecordSubscriber, Stream};
-pub use subscriber::{FrameSubscriber, GapEvent, GapTracker, SequenceCheck};
+pub use subscriber::{FrameSubscriber, GapEvent, GapTracker, PublisherSpan, SequenceCheck};
 
 use axode_msg::frame::{AxisFrame, FrameShape, FrameWord, FRAME_TYPE_NAME};
 use iceoryx2::prelude::*;

@@ -19,6 +19,9 @@ pub struct PublishStats {
     pub undelivered: u64,
     /// Frames not sent at all (no shared-memory sample could be loaned, or send failed).
     pub failed: u64,
+    /// Frames sent while no subscriber was connected (only the history, if any, keeps
+    /// them; a logger started later learns them missing from their sequence numbers).
+    pub unattended: u64,
 }
 
 /// Publishes [`AxisFrame`]s on the frame service. Sending never waits for a subscriber:
@@ -186,6 +189,7 @@ impl FramePublisher {
         match sample.send() {
             Ok(n) => {
                 self.stats.deliveries += n as u64;
+                self.stats.unattended += (n == 0) as u64;
                 self.stats.undelivered = self.undelivered.load(Ordering::Relaxed);
                 debug_assert!(self.stats.undelivered >= before);
                 Ok(n)

@@ -33,6 +33,18 @@ pub enum SequenceCheck {
         /// The one received.
         got: u64,
     },
+    /// The first frame of a publisher seen after another one (a node restart: a new
+    /// iceoryx2 publisher, its sequence numbers starting again), in this session or, by
+    /// [`GapTracker::count_from_start`], in the session before.
+    NewPublisher {
+        /// The sequence number received.
+        sequence: u64,
+        /// The last sequence number received from the publisher before.
+        previous_last: u64,
+        /// Frames `first..=last` of the new publisher that never arrived (with
+        /// [`GapTracker::count_from_start`]: those it sent before this one).
+        missed: Option<(u64, u64)>,
+    },
 }
 
 /// One detected loss.
@@ -53,10 +65,29 @@ impl GapEvent {
     }
 }
 
+/// A run of sequence numbers from one publisher, as received: a new one starts at
+/// every publisher restart ([`SequenceCheck::NewPublisher`], [`SequenceCheck::Restart`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PublisherSpan {
+    /// The publisher (iceoryx2 unique port id).
+    pub publisher: u128,
+    /// First sequence number received in the run.
+    pub first: u64,
+    /// Last sequence number received in the run.
+    pub last: u64,
+}
+
 /// Per-publisher expected sequence numbers; totals of received and missing frames.
 #[derive(Clone, Debug, Default)]
 pub struct GapTracker {
     next: Vec<(u128, u64)>,
+    /// With [`GapTracker::count_from_start`]: frames a publisher sent before the first
+    /// one received are missing.
+    from_start: bool,
+    /// Where the session before stopped: (publisher, last sequence recorded).
+    resume: Option<(u128, u64)>,
+    /// The runs of sequence numbers received, oldest first (at most [`GapTracker::KEEP`]).
+    pub spans: Vec<PublisherSpan>,
     /// Frames received.
     pub received: u64,
     /// Frames missing (sum of all gaps).
@@ -71,27 +102,95 @@ impl GapTracker {
     /// Most gap events kept (the totals count every one).
     pub const KEEP: usize = 1000;
 
+    /// Counts as missing what a publisher sent before the first frame received from it
+    /// (a logger that joins late, or a restarted one whose history does not reach back):
+    /// from its sequence 0, or, for the publisher of `resume` (publisher, last sequence
+    /// recorded by the session before), from the frame after that one. A `resume` of
+    /// another publisher than the first seen counts as a restart.
+    pub fn count_from_start(&mut self, resume: Option<(u128, u64)>) {
+        self.from_start = true;
+        self.resume = resume;
+    }
+
+    /// The session before's stop point given to [`GapTracker::count_from_start`].
+    pub fn resumed_from(&self) -> Option<(u128, u64)> {
+        self.resume
+    }
+
+    /// The publisher and sequence number of the last frame received.
+    pub fn last_received(&self) -> Option<(u128, u64)> {
+        self.spans.last().map(|s| (s.publisher, s.last))
+    }
+
+    fn gap(&mut self, publisher: u128, first: u64, last: u64) {
+        self.missing += last - first + 1;
+        if self.gaps.len() == Self::KEEP {
+            self.gaps.remove(0);
+        }
+        self.gaps.push(GapEvent {
+            publisher,
+            first,
+            last,
+        });
+    }
+
+    fn span(&mut self, publisher: u128, seq: u64) {
+        if self.spans.len() == Self::KEEP {
+            self.spans.remove(0);
+        }
+        self.spans.push(PublisherSpan {
+            publisher,
+            first: seq,
+            last: seq,
+        });
+    }
+
     /// Records frame `seq` of `publisher`.
     pub fn check(&mut self, publisher: u128, seq: u64) -> SequenceCheck {
         self.received += 1;
-        let Some(entry) = self.next.iter_mut().find(|(p, _)| *p == publisher) else {
+        let Some(i) = self.next.iter().position(|(p, _)| *p == publisher) else {
+            // The publisher before: the last one seen, else the session before's.
+            let previous = self
+                .spans
+                .last()
+                .map(|s| (s.publisher, s.last))
+                .or(self.resume);
+            let from = match self.resume {
+                Some((p, last)) if p == publisher => last + 1,
+                _ => 0,
+            };
+            let missed = (self.from_start && seq > from).then(|| (from, seq - 1));
+            if let Some((a, b)) = missed {
+                self.gap(publisher, a, b);
+            }
             self.next.push((publisher, seq + 1));
-            return SequenceCheck::First { sequence: seq };
+            self.span(publisher, seq);
+            return match previous {
+                Some((p, last)) if p != publisher => {
+                    self.restarts += 1;
+                    SequenceCheck::NewPublisher {
+                        sequence: seq,
+                        previous_last: last,
+                        missed,
+                    }
+                }
+                _ => match missed {
+                    Some((first, last)) => SequenceCheck::Gap { first, last },
+                    None => SequenceCheck::First { sequence: seq },
+                },
+            };
         };
-        let expected = entry.1;
-        entry.1 = seq + 1;
+        let expected = self.next[i].1;
+        self.next[i].1 = seq + 1;
+        let restart = seq < expected;
+        match self.spans.last_mut() {
+            Some(s) if s.publisher == publisher && !restart => s.last = seq,
+            _ => self.span(publisher, seq),
+        }
         if seq == expected {
             SequenceCheck::InOrder
         } else if seq > expected {
-            self.missing += seq - expected;
-            if self.gaps.len() == Self::KEEP {
-                self.gaps.remove(0);
-            }
-            self.gaps.push(GapEvent {
-                publisher,
-                first: expected,
-                last: seq - 1,
-            });
+            self.gap(publisher, expected, seq - 1);
             SequenceCheck::Gap {
                 first: expected,
                 last: seq - 1,
@@ -205,6 +304,11 @@ impl FrameSubscriber {
         &self.tracker
     }
 
+    /// Gap bookkeeping, to set up ([`GapTracker::count_from_start`]).
+    pub fn tracker_mut(&mut self) -> &mut GapTracker {
+        &mut self.tracker
+    }
+
     /// Samples received that were too short to be a frame.
     pub fn malformed(&self) -> u64 {
         self.malformed
@@ -223,5 +327,84 @@ impl FrameSubscriber {
     /// Dead processes whose resources were cleaned up when this subscriber was created.
     pub fn cleaned_dead_nodes(&self) -> u64 {
         self.cleaned
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn frames_before_the_first_count_from_zero_or_the_resume_point() {
+        // A late joiner: 0..=4 missing.
+        let mut t = GapTracker::default();
+        t.count_from_start(None);
+        assert_eq!(t.check(7, 5), SequenceCheck::Gap { first: 0, last: 4 });
+        assert_eq!(t.check(7, 6), SequenceCheck::InOrder);
+        assert_eq!((t.missing, t.restarts), (5, 0));
+        // Resumed after frame 9 of the same publisher: 10..=19 missing.
+        let mut t = GapTracker::default();
+        t.count_from_start(Some((7, 9)));
+        assert_eq!(
+            t.check(7, 20),
+            SequenceCheck::Gap {
+                first: 10,
+                last: 19
+            }
+        );
+        assert_eq!(t.missing, 10);
+        // The history reaches back: nothing missing.
+        let mut t = GapTracker::default();
+        t.count_from_start(Some((7, 9)));
+        assert_eq!(t.check(7, 3), SequenceCheck::First { sequence: 3 });
+        assert_eq!(t.missing, 0);
+        // The publisher of the resume point is gone: a restart, 0..=1 of the new one missing.
+        let mut t = GapTracker::default();
+        t.count_from_start(Some((7, 9)));
+        assert_eq!(
+            t.check(8, 2),
+            SequenceCheck::NewPublisher {
+                sequence: 2,
+                previous_last: 9,
+                missed: Some((0, 1))
+            }
+        );
+        assert_eq!((t.missing, t.restarts), (2, 1));
+        // Off (the default): a late joiner is not missing anything.
+        let mut t = GapTracker::default();
+        assert_eq!(t.check(7, 5), SequenceCheck::First { sequence: 5 });
+        assert_eq!(t.missing, 0);
+    }
+
+    #[test]
+    fn a_new_publisher_or_a_sequence_going_back_is_a_restart_with_its_own_span() {
+        let mut t = GapTracker::default();
+        for s in 0..3 {
+            t.check(1, s);
+        }
+        assert_eq!(
+            t.check(2, 0),
+            SequenceCheck::NewPublisher {
+                sequence: 0,
+                previous_last: 2,
+                missed: None
+            }
+        );
+        t.check(2, 1);
+        assert_eq!(
+            t.check(2, 0),
+            SequenceCheck::Restart {
+                expected: 2,
+                got: 0
+            }
+        );
+        assert_eq!(t.restarts, 2);
+        let spans: Vec<(u128, u64, u64)> = t
+            .spans
+            .iter()
+            .map(|s| (s.publisher, s.first, s.last))
+            .collect();
+        assert_eq!(spans, [(1, 0, 2), (2, 0, 1), (2, 0, 0)]);
+        assert_eq!(t.last_received(), Some((2, 0)));
     }
 }

@@ -4,8 +4,14 @@
 //! ([`LoggerThread`]) and as the `axode_logger` binary ([`run`]).
 //!
 //! Nothing is lost silently: every frame's sequence number is checked
-//! ([`crate::ipc::GapTracker`]); gaps are printed when seen and listed in the summary
-//! file `<session>_summary.yaml` written at the end. A logger killed with -9 leaves its
+//! ([`crate::ipc::GapTracker`]); gaps are printed when seen, written on the events topic
+//! (`<prefix>/logger/events`, [`Recorder::record_event`]) and listed in the summary
+//! file `<session>_summary.yaml` written at the end. So are the frames published before
+//! the session's first one (from sequence 0, or from the [`ResumePoint`] the session
+//! before in the same directory saved) and publisher restarts. A write error (a full
+//! disk: `disk full (ENOSPC)`) ends the session with [`LoggerError::Stopped`]: the
+//! kind, the file, the totals; the refused file gets nothing more, so it stays readable
+//! up to its last complete record. A logger killed with -9 leaves its
 //! files readable up to the last flushed chunk (`flush_interval_ms`); a restarted logger
 //! cleans up the dead one's iceoryx2 resources and resumes (with `ipc.history` > 0 it
 //! first receives the frames the publisher still holds).
@@ -27,8 +33,8 @@ pub mod sink;
 pub mod source;
 
 use crate::ipc::{
-    FrameSubscriber, GapTracker, InputRecord, IpcConfig, IpcError, ModelRecord, RecordSubscriber,
-    SequenceCheck, Stream,
+    FrameSubscriber, GapTracker, InputRecord, IpcConfig, IpcError, ModelRecord, PublisherSpan,
+    RecordSubscriber, SequenceCheck, Stream,
 };
 use axode_msg::axode::ScrewAxisArray;
 use axode_msg::frame::AxisFrame;
@@ -168,6 +174,21 @@ pub enum LoggerError {
     /// An output file failed.
     #[error(transparent)]
     Sink(#[from] SinkError),
+    /// Writing failed and ended the session: the cause names the kind (`disk full
+    /// (ENOSPC)`, ...) and the file; the totals are what was recorded before it.
+    #[error("{source}; stopped after {frames} frames ({messages} messages) recorded, {missing} frames missing; {summary}")]
+    Stopped {
+        /// The write error.
+        source: SinkError,
+        /// Frames recorded before it.
+        frames: u64,
+        /// Messages recorded before it.
+        messages: u64,
+        /// Frames missing by sequence number.
+        missing: u64,
+        /// Where the summary file is, or that it went to stderr.
+        summary: String,
+    },
     /// CDR serialisation failed.
     #[error("CDR encoding of {what}: {detail}")]
     Cdr {
@@ -209,13 +230,95 @@ pub struct LoggerSummary {
     pub models_missing: u64,
     /// Side-stream records that could not be read.
     pub malformed_records: u64,
+    /// The runs of sequence numbers received, one per publisher (a new one at every
+    /// publisher restart), oldest first.
+    pub publishers: Vec<PublisherSpan>,
+    /// Where the session before in this output directory stopped (its resume point).
+    pub resumed_from: Option<ResumePoint>,
+    /// Losses and restarts, in words, as written on the events topic (at most
+    /// [`LoggerSummary::EVENTS_KEPT`]).
+    pub events: Vec<String>,
+    /// The error that ended the session, if one did.
+    pub error: Option<String>,
+}
+
+/// Where a logger session stopped: the last frame received whose predecessors are all
+/// recorded and flushed (saved at every flush as `.axode_logger_resume_<service>.yaml`
+/// in the output directory). A later session in the same directory counts the frames
+/// of that publisher after it and before its own first one as missing.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ResumePoint {
+    /// The session that saved it.
+    pub session: String,
+    /// The publisher (iceoryx2 unique port id).
+    pub publisher: u128,
+    /// Its last sequence number recorded.
+    pub last_sequence: u64,
+}
+
+impl ResumePoint {
+    /// The file of `service`'s resume point in `dir`.
+    pub fn path(dir: &Path, service: &str) -> PathBuf {
+        let name: String = service
+            .chars()
+            .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+            .collect();
+        dir.join(format!(".axode_logger_resume_{name}.yaml"))
+    }
+
+    /// The resume point of `service` in `dir`, if one was saved (an unreadable one is
+    /// ignored).
+    pub fn load(dir: &Path, service: &str) -> Option<ResumePoint> {
+        let text = std::fs::read_to_string(Self::path(dir, service)).ok()?;
+        let field = |k: &str| {
+            text.lines()
+                .find_map(|l| l.strip_prefix(k)?.strip_prefix(": "))
+                .map(|v| v.trim().trim_matches('"').to_string())
+        };
+        if field("service")? != service {
+            return None;
+        }
+        Some(ResumePoint {
+            session: field("session")?,
+            publisher: u128::from_str_radix(field("publisher")?.trim_start_matches("0x"), 16)
+                .ok()?,
+            last_sequence: field("last_sequence")?.parse().ok()?,
+        })
+    }
+
+    /// Saves it (a temporary file renamed over the old one).
+    pub fn save(&self, dir: &Path, service: &str) -> Result<(), SinkError> {
+        let path = Self::path(dir, service);
+        let tmp = path.with_extension("yaml.tmp");
+        let text = format!(
+            "service: {}\nsession: {}\npublisher: \"{:#x}\"\nlast_sequence: {}\n",
+            yaml_str(service),
+            yaml_str(&self.session),
+            self.publisher,
+            self.last_sequence
+        );
+        let io = |p: &Path| {
+            let p = p.display().to_string();
+            move |source| SinkError::Io { path: p, source }
+        };
+        std::fs::write(&tmp, text).map_err(io(&tmp))?;
+        std::fs::rename(&tmp, &path).map_err(io(&path))
+    }
+}
+
+/// `s` as a YAML scalar (JSON's double-quoted string, which YAML reads as well).
+fn yaml_str(s: &str) -> String {
+    serde_json::to_string(s).unwrap_or_else(|_| "\"\"".into())
 }
 
 impl LoggerSummary {
+    /// Most events kept in the summary (the bag has them all).
+    pub const EVENTS_KEPT: usize = 1000;
+
     /// The summary as YAML (written to `<session>_summary.yaml`).
     pub fn to_yaml(&self) -> String {
         let mut y = format!(
-            "frames: {}\nmessages: {}\nmissing: {}\nrestarts: {}\nfirst_sequence: {}\nlast_sequence: {}\ncleaned_dead_nodes: {}\ngaps:\n",
+            "frames: {}\nmessages: {}\nmissing: {}\nrestarts: {}\nfirst_sequence: {}\nlast_sequence: {}\ncleaned_dead_nodes: {}\n",
             self.frames,
             self.messages,
             self.missing,
@@ -232,12 +335,37 @@ impl LoggerSummary {
             self.models_missing,
             self.malformed_records
         ));
+        y.push_str("gaps:\n");
         for (a, b) in &self.gaps {
             y.push_str(&format!("  - [{a}, {b}]\n"));
         }
         y.push_str("files:\n");
         for f in &self.files {
             y.push_str(&format!("  - {}\n", f.display()));
+        }
+        y.push_str("publishers:\n");
+        for p in &self.publishers {
+            y.push_str(&format!(
+                "  - {{publisher: \"{:#x}\", first: {}, last: {}}}\n",
+                p.publisher, p.first, p.last
+            ));
+        }
+        match &self.resumed_from {
+            Some(r) => y.push_str(&format!(
+                "resumed_from: {{session: {}, publisher: \"{:#x}\", last_sequence: {}}}\n",
+                yaml_str(&r.session),
+                r.publisher,
+                r.last_sequence
+            )),
+            None => y.push_str("resumed_from: null\n"),
+        }
+        y.push_str("events:\n");
+        for e in &self.events {
+            y.push_str(&format!("  - {}\n", yaml_str(e)));
+        }
+        match &self.error {
+            Some(e) => y.push_str(&format!("error: {}\n", yaml_str(e))),
+            None => y.push_str("error: null\n"),
         }
         y
     }
@@ -252,7 +380,9 @@ pub struct Recorder {
     summary: LoggerSummary,
     topic_axes: String,
     topic_markers: String,
+    topic_events: String,
     markers: FrameMarkers,
+    last_flush: Instant,
     /// The models seen (newest last, at most [`Recorder::MODELS_KEPT`]).
     models: Vec<ModelRecord>,
     /// The robot description last written.
@@ -304,6 +434,8 @@ impl Recorder {
             description: None,
             topic_axes: format!("{prefix}/axes"),
             topic_markers: format!("{prefix}/markers"),
+            topic_events: format!("{prefix}/logger/events"),
+            last_flush: Instant::now(),
             markers: FrameMarkers::new(cfg.marker.clone(), cfg.marker_pairs),
             cfg: cfg.clone(),
             session,
@@ -492,52 +624,175 @@ impl Recorder {
         Ok(())
     }
 
-    /// Flushes outputs whose flush interval has passed.
-    pub fn tick(&mut self) -> Result<(), LoggerError> {
-        for s in self.mcap.iter_mut() {
-            s.tick()?;
+    /// Flushes every output when the flush interval has passed; true when it did
+    /// (everything recorded so far is then in the files).
+    pub fn tick(&mut self) -> Result<bool, LoggerError> {
+        if self.last_flush.elapsed() < Duration::from_millis(self.cfg.flush_interval_ms) {
+            return Ok(false);
         }
-        if let Some(c) = self.csv.as_mut() {
-            c.tick()?;
-        }
-        Ok(())
+        self.flush()?;
+        Ok(true)
     }
 
     /// Flushes every output now (chunks closed and handed to the OS).
     pub fn flush(&mut self) -> Result<(), LoggerError> {
+        self.last_flush = Instant::now();
         for s in self.mcap.iter_mut() {
             s.flush()?;
+        }
+        if let Some(c) = self.csv.as_mut() {
+            c.flush()?;
         }
         Ok(())
     }
 
+    /// The topic of the logger's events (`<topic_prefix>/logger/events`,
+    /// `std_msgs/msg/String`): every loss and publisher restart, in words.
+    pub fn events_topic(&self) -> &str {
+        &self.topic_events
+    }
+
+    /// Writes `text` on the events topic (MCAP and rosbag2; the summary keeps it too).
+    pub fn record_event(&mut self, text: &str, log_ns: u64) -> Result<(), LoggerError> {
+        if self.summary.events.len() < LoggerSummary::EVENTS_KEPT {
+            self.summary.events.push(text.to_string());
+        }
+        if self.mcap.is_empty() {
+            return Ok(());
+        }
+        let data = cdr(
+            &RosString {
+                data: text.to_string(),
+            },
+            "String",
+        )?;
+        let seq = self.summary.events.len() as u64 - 1;
+        for s in self.mcap.iter_mut() {
+            s.write(
+                &self.topic_events,
+                RosString::TYPE_NAME,
+                RosString::SCHEMA,
+                seq,
+                log_ns,
+                log_ns,
+                &data,
+            )?;
+        }
+        self.summary.messages += self.mcap.len() as u64;
+        Ok(())
+    }
+
+    /// The event text of a sequence check that reveals a loss or a restart, `None`
+    /// for the others. A gap at the first frame received is what was published before
+    /// it: while no logger was attached, or after the session before stopped.
+    pub fn describe(&self, check: SequenceCheck) -> Option<String> {
+        let range = |a: u64, b: u64| format!("frames {a}..={b} ({} frames) missing", b - a + 1);
+        match check {
+            SequenceCheck::Gap { first, last } if self.summary.frames == 0 => {
+                Some(match &self.summary.resumed_from {
+                    Some(r) if r.last_sequence + 1 == first => format!(
+                        "gap: {}: published after session {} stopped (its last frame recorded: {}) and before this one's first",
+                        range(first, last),
+                        r.session,
+                        r.last_sequence
+                    ),
+                    _ => format!(
+                        "gap: {}: published before this logger attached",
+                        range(first, last)
+                    ),
+                })
+            }
+            SequenceCheck::Gap { first, last } => Some(format!("gap: {}", range(first, last))),
+            SequenceCheck::Restart { expected, got } => Some(format!(
+                "publisher restarted: sequence {got} after {} (the same publisher)",
+                expected.saturating_sub(1)
+            )),
+            SequenceCheck::NewPublisher {
+                sequence,
+                previous_last,
+                missed,
+            } => {
+                let mut t = format!(
+                    "publisher restarted: a new publisher starts at sequence {sequence} (the one before: last frame {previous_last})"
+                );
+                if let Some((a, b)) = missed {
+                    t.push_str(&format!("; {} of the new publisher", range(a, b)));
+                }
+                Some(t)
+            }
+            _ => None,
+        }
+    }
+
     /// Finishes every file and writes `<output_dir>/<session>_summary.yaml`.
-    pub fn finish(
+    pub fn finish(self, tracker: Option<&GapTracker>) -> Result<LoggerSummary, LoggerError> {
+        self.finish_after(tracker, None)
+    }
+
+    /// Finishes every file as far as it goes, and writes the summary (to stderr when
+    /// its file cannot be written), after `cause` ended the session (then it returns
+    /// `cause`, a write error as [`LoggerError::Stopped`] with the totals). A file whose
+    /// write failed gets nothing more (it stays cut where it was refused, readable and
+    /// recoverable up to its last complete record).
+    pub fn finish_after(
         mut self,
-        tracker: Option<&crate::ipc::GapTracker>,
+        tracker: Option<&GapTracker>,
+        cause: Option<LoggerError>,
     ) -> Result<LoggerSummary, LoggerError> {
+        let mut error = cause;
         let mut files = Vec::new();
         for s in self.mcap.drain(..) {
-            files.extend(s.finish()?.into_iter().map(|f| f.path));
+            files.extend(s.paths());
+            if let Err(e) = s.finish() {
+                error.get_or_insert(e.into());
+            }
         }
         if let Some(c) = self.csv.take() {
-            files.extend(c.finish()?);
+            files.extend(c.files().iter().cloned());
+            if let Err(e) = c.finish() {
+                error.get_or_insert(e.into());
+            }
         }
         self.summary.files = files;
         if let Some(t) = tracker {
             self.summary.missing = t.missing;
             self.summary.restarts = t.restarts;
             self.summary.gaps = t.gaps.iter().map(|g| (g.first, g.last)).collect();
+            self.summary.publishers = t.spans.clone();
         }
+        self.summary.error = error.as_ref().map(|e| e.to_string());
         let path = self
             .cfg
             .output_dir
             .join(format!("{}_summary.yaml", self.session));
-        std::fs::write(&path, self.summary.to_yaml()).map_err(|source| SinkError::Io {
-            path: path.display().to_string(),
-            source,
-        })?;
-        Ok(self.summary)
+        let yaml = self.summary.to_yaml();
+        let note = match std::fs::write(&path, &yaml) {
+            Ok(()) => format!("summary in {}", path.display()),
+            Err(source) => {
+                let kind = sink::write_failure(&source);
+                eprintln!(
+                    "axode_logger: {kind}: the summary `{}` could not be written ({source}); it follows:\n{yaml}",
+                    path.display()
+                );
+                let note = format!("summary not written ({kind}), printed to stderr");
+                error.get_or_insert(LoggerError::Sink(SinkError::Io {
+                    path: path.display().to_string(),
+                    source,
+                }));
+                note
+            }
+        };
+        match error {
+            None => Ok(self.summary),
+            Some(LoggerError::Sink(source)) => Err(LoggerError::Stopped {
+                source,
+                frames: self.summary.frames,
+                messages: self.summary.messages,
+                missing: self.summary.missing,
+                summary: note,
+            }),
+            Some(e) => Err(e),
+        }
     }
 }
 
@@ -700,26 +955,90 @@ pub fn run(
     let mut streams = Streams::open(&config.ipc, &sub, opts.report_gaps);
     let mut rec = Recorder::create(&config.logger)?;
     rec.summary.cleaned_dead_nodes = sub.cleaned_dead_nodes();
+    // Where the session before in this output directory stopped: what it left readable.
+    let resume = ResumePoint::load(&config.logger.output_dir, &config.ipc.service_name);
+    sub.tracker_mut()
+        .count_from_start(resume.as_ref().map(|r| (r.publisher, r.last_sequence)));
+    rec.summary.resumed_from = resume.clone();
     on_ready(&rec);
+    let mut saved = resume.map(|r| (r.publisher, r.last_sequence));
+    let r = record_loop(
+        config,
+        opts,
+        stop,
+        &mut sub,
+        &mut streams,
+        &mut rec,
+        &mut saved,
+    );
+    streams.note(&mut rec);
+    match r {
+        Ok(reason) => {
+            let session = rec.session().to_string();
+            let summary = rec.finish(Some(sub.tracker()))?;
+            save_resume(config, &session, sub.tracker(), &mut saved, true);
+            Ok((summary, reason))
+        }
+        Err(e) => Err(match rec.finish_after(Some(sub.tracker()), Some(e)) {
+            Err(e) => e,
+            Ok(_) => unreachable!("finish_after with a cause fails"),
+        }),
+    }
+}
+
+/// Saves the resume point (the last frame received, every frame before it recorded and
+/// flushed) when it changed; a failure is reported once per session (the files report
+/// their own).
+fn save_resume(
+    config: &Config,
+    session: &str,
+    tracker: &GapTracker,
+    saved: &mut Option<(u128, u64)>,
+    report: bool,
+) {
+    let Some(last) = tracker.last_received() else {
+        return;
+    };
+    if *saved == Some(last) {
+        return;
+    }
+    let point = ResumePoint {
+        session: session.to_string(),
+        publisher: last.0,
+        last_sequence: last.1,
+    };
+    match point.save(&config.logger.output_dir, &config.ipc.service_name) {
+        Ok(()) => *saved = Some(last),
+        Err(e) => {
+            if report {
+                eprintln!("axode_logger: warning: the resume point: {e}");
+            }
+        }
+    }
+}
+
+/// The receive loop of [`run`], then the drain of what is queued at the stop.
+#[allow(clippy::too_many_arguments)]
+fn record_loop(
+    config: &Config,
+    opts: &RunOptions,
+    stop: &AtomicBool,
+    sub: &mut FrameSubscriber,
+    streams: &mut Streams,
+    rec: &mut Recorder,
+    saved: &mut Option<(u128, u64)>,
+) -> Result<StopReason, LoggerError> {
     let per_poll = config.logger.max_frames_per_poll.max(1);
     let report = opts.report_gaps;
     let mut err: Option<LoggerError> = None;
     let mut asked: Option<u64> = None;
+    let mut resume_warned = false;
     let reason = loop {
         if stop.load(Ordering::Relaxed) {
             break StopReason::Requested;
         }
-        let side = streams
-            .take_models(&mut rec, report)
-            .and_then(|()| streams.take_inputs(&mut rec, per_poll, report));
-        let side_got = match side {
-            Ok(n) => n,
-            Err(e) => {
-                streams.note(&mut rec);
-                let _ = rec.finish(Some(sub.tracker()));
-                return Err(e);
-            }
-        };
+        streams.take_models(rec, report)?;
+        let side_got = streams.take_inputs(rec, per_poll, report)?;
         let limit = opts
             .max_frames
             .map(|m| m.saturating_sub(rec.summary.frames) as usize)
@@ -729,25 +1048,19 @@ pub fn run(
             if err.is_some() {
                 return;
             }
-            if report {
-                match check {
-                    SequenceCheck::Gap { first, last } => eprintln!(
-                        "axode_logger: gap: frames {first}..={last} ({} frames) missing",
-                        last - first + 1
-                    ),
-                    SequenceCheck::Restart { expected, got } => eprintln!(
-                        "axode_logger: publisher restarted (expected sequence {expected}, got {got})"
-                    ),
-                    SequenceCheck::First { sequence } if sequence > 0 => eprintln!(
-                        "axode_logger: joined at sequence {sequence}"
-                    ),
-                    _ => {}
+            if let Some(text) = rec.describe(check) {
+                if report {
+                    eprintln!("axode_logger: {text}");
+                }
+                if let Err(e) = rec.record_event(&text, crate::ipc::now_ns()) {
+                    err = Some(e);
+                    return;
                 }
             }
             // Once per unknown model (a node without the model stream sends none).
             if asked != Some(frame.mechanism_hash) && rec.model(frame.mechanism_hash).is_none() {
                 asked = Some(frame.mechanism_hash);
-                if let Err(e) = streams.take_models(&mut rec, report) {
+                if let Err(e) = streams.take_models(rec, report) {
                     err = Some(e);
                     return;
                 }
@@ -757,12 +1070,13 @@ pub fn run(
             }
         })?;
         if let Some(e) = err.take() {
-            // Keep what was written readable before reporting.
-            streams.note(&mut rec);
-            let _ = rec.finish(Some(sub.tracker()));
             return Err(e);
         }
-        rec.tick()?;
+        if rec.tick()? {
+            let session = rec.session().to_string();
+            save_resume(config, &session, sub.tracker(), saved, !resume_warned);
+            resume_warned |= *saved != sub.tracker().last_received();
+        }
         if opts.max_frames.is_some_and(|m| rec.summary.frames >= m) {
             break StopReason::FrameLimit;
         }
@@ -779,28 +1093,35 @@ pub fn run(
     // of the frames recorded were sent before them, so they are queued too.
     let deadline = Instant::now() + Duration::from_millis(500);
     while Instant::now() < deadline {
-        streams.take_models(&mut rec, report)?;
-        let inputs = streams.take_inputs(&mut rec, per_poll, report)?;
-        let mut failed = None;
+        streams.take_models(rec, report)?;
+        let inputs = streams.take_inputs(rec, per_poll, report)?;
         let got = if reason == StopReason::FrameLimit {
             0
         } else {
-            sub.receive(per_poll, |frame, _| {
-                if failed.is_none() {
-                    failed = rec.record(frame, crate::ipc::now_ns()).err();
+            sub.receive(per_poll, |frame, check| {
+                if err.is_some() {
+                    return;
                 }
+                if let Some(text) = rec.describe(check) {
+                    if report {
+                        eprintln!("axode_logger: {text}");
+                    }
+                    if let Err(e) = rec.record_event(&text, crate::ipc::now_ns()) {
+                        err = Some(e);
+                        return;
+                    }
+                }
+                err = rec.record(frame, crate::ipc::now_ns()).err();
             })?
         };
-        if let Some(e) = failed {
+        if let Some(e) = err.take() {
             return Err(e);
         }
         if got == 0 && inputs == 0 {
             break;
         }
     }
-    streams.note(&mut rec);
-    let summary = rec.finish(Some(sub.tracker()))?;
-    Ok((summary, reason))
+    Ok(reason)
 }
 
 /// The node's built-in logger: [`run`] on its own thread with its own iceoryx2 node
@@ -940,6 +1261,42 @@ mod tests {
     }
 
     use std::collections::BTreeMap;
+
+    #[test]
+    fn the_summary_is_yaml_with_its_gaps_publishers_events_and_the_resume_point() {
+        let rp = ResumePoint {
+            session: "axode_1".into(),
+            publisher: 0xab,
+            last_sequence: 7,
+        };
+        let s = LoggerSummary {
+            missing: 3,
+            gaps: vec![(8, 10)],
+            publishers: vec![PublisherSpan {
+                publisher: 0xab,
+                first: 11,
+                last: 19,
+            }],
+            resumed_from: Some(rp.clone()),
+            events: vec!["gap: frames 8..=10 \"x\": y".into()],
+            error: Some("disk full (ENOSPC): `a`".into()),
+            ..LoggerSummary::default()
+        };
+        let y: serde_yaml::Value = serde_yaml::from_str(&s.to_yaml()).unwrap();
+        assert_eq!(y["missing"], 3);
+        assert_eq!(y["gaps"][0][1], 10);
+        assert_eq!(y["publishers"][0]["last"], 19);
+        assert_eq!(y["resumed_from"]["publisher"], "0xab");
+        assert_eq!(y["resumed_from"]["last_sequence"], 7);
+        assert_eq!(y["events"][0], "gap: frames 8..=10 \"x\": y");
+        assert_eq!(y["error"], "disk full (ENOSPC): `a`");
+        // The resume point's file, per service.
+        let dir = tmp_dir("resume");
+        rp.save(&dir, "axode/frames").unwrap();
+        assert_eq!(ResumePoint::load(&dir, "axode/frames"), Some(rp));
+        assert_eq!(ResumePoint::load(&dir, "axode/other"), None);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 
     #[test]
     fn inputs_and_the_model_are_recorded_with_their_qos_and_csv_columns() {

@@ -8,25 +8,153 @@ use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-/// Errors of the output files; each names the file.
+/// Errors of the output files; each names the file and, for an I/O failure, what kind
+/// it is ([`write_failure`]): `disk full (ENOSPC)`, `disk quota exceeded (EDQUOT)`,
+/// `file too large (EFBIG)` or `I/O error (<kind>)`.
 #[derive(Debug, thiserror::Error)]
 pub enum SinkError {
     /// A file or directory could not be created or written.
-    #[error("`{path}`: {source}")]
+    #[error("{}: `{path}`: {source}", write_failure(source))]
     Io {
         /// The file.
         path: String,
         /// The cause.
         source: std::io::Error,
     },
-    /// The MCAP writer failed.
-    #[error("MCAP `{path}`: {detail}")]
+    /// The MCAP writer failed (an I/O error is found in its source chain, also inside
+    /// the compression stream, and named like [`SinkError::Io`]).
+    #[error("{}", mcap_message(path, source))]
     Mcap {
         /// The file.
         path: String,
         /// mcap's error.
-        detail: String,
+        source: mcap::McapError,
     },
+}
+
+impl SinkError {
+    /// The I/O error behind this one, if any (walking the source chain).
+    pub fn io_error(&self) -> Option<&std::io::Error> {
+        match self {
+            SinkError::Io { source, .. } => Some(source),
+            SinkError::Mcap { source, .. } => io_in_chain(source),
+        }
+    }
+
+    /// True when the file system is full (ENOSPC, EDQUOT or EFBIG): nothing more can
+    /// be written there.
+    pub fn is_storage_full(&self) -> bool {
+        self.io_error().is_some_and(is_storage_full)
+    }
+
+    /// The file that failed.
+    pub fn path(&self) -> &str {
+        match self {
+            SinkError::Io { path, .. } | SinkError::Mcap { path, .. } => path,
+        }
+    }
+}
+
+/// The first [`std::io::Error`] in `e`'s source chain (`e` itself included).
+pub fn io_in_chain<'a>(e: &'a (dyn std::error::Error + 'static)) -> Option<&'a std::io::Error> {
+    let mut cur: Option<&(dyn std::error::Error + 'static)> = Some(e);
+    while let Some(c) = cur {
+        if let Some(io) = c.downcast_ref::<std::io::Error>() {
+            return Some(io);
+        }
+        cur = c.source();
+    }
+    None
+}
+
+const ENOSPC: i32 = 28;
+const EFBIG: i32 = 27;
+const EDQUOT: i32 = 122;
+
+/// True for ENOSPC, EDQUOT and EFBIG (also as `ErrorKind::StorageFull`/`FileTooLarge`,
+/// matched by name: they are not stable before Rust 1.83).
+pub fn is_storage_full(e: &std::io::Error) -> bool {
+    matches!(e.raw_os_error(), Some(ENOSPC | EDQUOT | EFBIG))
+        || matches!(
+            format!("{:?}", e.kind()).as_str(),
+            "StorageFull" | "QuotaExceeded" | "FileTooLarge"
+        )
+}
+
+/// What kind of failure `e` is, in words: `disk full (ENOSPC)`, `disk quota exceeded
+/// (EDQUOT)`, `file too large (EFBIG)`, else `I/O error (<ErrorKind>)`.
+pub fn write_failure(e: &std::io::Error) -> String {
+    let kind = format!("{:?}", e.kind());
+    match (e.raw_os_error(), kind.as_str()) {
+        (Some(ENOSPC), _) | (_, "StorageFull") => "disk full (ENOSPC)".into(),
+        (Some(EDQUOT), _) | (_, "QuotaExceeded") => "disk quota exceeded (EDQUOT)".into(),
+        (Some(EFBIG), _) | (_, "FileTooLarge") => "file too large (EFBIG)".into(),
+        _ => format!("I/O error ({kind})"),
+    }
+}
+
+fn mcap_message(path: &str, e: &mcap::McapError) -> String {
+    match io_in_chain(e) {
+        Some(io) => format!("{}: MCAP `{path}`: {io}", write_failure(io)),
+        None => format!("MCAP `{path}`: {e}"),
+    }
+}
+
+/// A file that refuses every write, flush and seek after its first failure (with the
+/// same error): a file cut by a full disk stays cut where the disk refused it, with
+/// nothing appended after the cut (the MCAP writer's summary and footer, written on
+/// drop, included), so that it reads, and recovers, up to its last complete record.
+pub(crate) struct GuardedFile {
+    file: File,
+    failed: Option<(std::io::ErrorKind, Option<i32>)>,
+}
+
+impl GuardedFile {
+    pub(crate) fn new(file: File) -> Self {
+        GuardedFile { file, failed: None }
+    }
+
+    fn refuse(&self) -> std::io::Result<()> {
+        match self.failed {
+            None => Ok(()),
+            Some((_, Some(code))) => Err(std::io::Error::from_raw_os_error(code)),
+            Some((kind, None)) => Err(std::io::Error::new(
+                kind,
+                "an earlier write to this file failed",
+            )),
+        }
+    }
+
+    fn note<T>(&mut self, r: std::io::Result<T>) -> std::io::Result<T> {
+        if let Err(e) = &r {
+            if e.kind() != std::io::ErrorKind::Interrupted {
+                self.failed = Some((e.kind(), e.raw_os_error()));
+            }
+        }
+        r
+    }
+}
+
+impl Write for GuardedFile {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.refuse()?;
+        let r = self.file.write(buf);
+        self.note(r)
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.refuse()?;
+        let r = self.file.flush();
+        self.note(r)
+    }
+}
+
+impl std::io::Seek for GuardedFile {
+    fn seek(&mut self, pos: std::io::SeekFrom) -> std::io::Result<u64> {
+        self.refuse()?;
+        let r = self.file.seek(pos);
+        self.note(r)
+    }
 }
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> SinkError + '_ {
@@ -56,7 +184,7 @@ struct Topic {
 }
 
 struct OpenFile {
-    writer: mcap::Writer<BufWriter<File>>,
+    writer: mcap::Writer<BufWriter<GuardedFile>>,
     path: PathBuf,
     channels: BTreeMap<String, u16>,
     schemas: BTreeMap<&'static str, u16>,
@@ -143,8 +271,11 @@ impl McapSink {
             .library("axode_logger")
             .compression(None)
             .chunk_size(Some(self.policy.chunk_bytes.max(1024)));
-        let writer = mcap::Writer::with_options(BufWriter::with_capacity(1 << 16, f), opts)
-            .map_err(|e| mcap_err(&path, e))?;
+        let writer = mcap::Writer::with_options(
+            BufWriter::with_capacity(1 << 16, GuardedFile::new(f)),
+            opts,
+        )
+        .map_err(|e| mcap_err(&path, e))?;
         self.file = Some(OpenFile {
             writer,
             path,
@@ -296,6 +427,13 @@ impl McapSink {
         Ok(std::mem::take(&mut self.finished))
     }
 
+    /// Every file of this output so far: those finished and the one being written.
+    pub fn paths(&self) -> Vec<PathBuf> {
+        let mut v: Vec<PathBuf> = self.finished.iter().map(|f| f.path.clone()).collect();
+        v.extend(self.current_path().map(Path::to_path_buf));
+        v
+    }
+
     /// Files finished so far (rotation).
     pub fn finished_files(&self) -> &[FileInfo] {
         &self.finished
@@ -421,7 +559,7 @@ pub(crate) fn bag_metadata_yaml(files: &[BagFile], topics: &[BagTopic]) -> Strin
 fn mcap_err(path: &Path, e: mcap::McapError) -> SinkError {
     SinkError::Mcap {
         path: path.display().to_string(),
-        detail: e.to_string(),
+        source: e,
     }
 }
 
@@ -437,7 +575,7 @@ pub struct CsvSink {
     dir: PathBuf,
     name: String,
     policy: Policy,
-    out: BufWriter<File>,
+    out: BufWriter<GuardedFile>,
     path: PathBuf,
     index: u32,
     bytes: u64,
@@ -502,10 +640,10 @@ impl CsvSink {
         name: &str,
         i: u32,
         columns: &[String],
-    ) -> Result<(BufWriter<File>, PathBuf), SinkError> {
+    ) -> Result<(BufWriter<GuardedFile>, PathBuf), SinkError> {
         let path = dir.join(format!("{name}_{i}.csv"));
         let f = File::create(&path).map_err(io(&path))?;
-        let mut w = BufWriter::new(f);
+        let mut w = BufWriter::new(GuardedFile::new(f));
         writeln!(w, "{}", Self::header(columns)).map_err(io(&path))?;
         Ok((w, path))
     }
@@ -621,9 +759,58 @@ impl CsvSink {
         Ok(())
     }
 
+    /// Hands everything written so far to the OS.
+    pub fn flush(&mut self) -> Result<(), SinkError> {
+        self.last_flush = Instant::now();
+        self.out.flush().map_err(io(&self.path))
+    }
+
+    /// The files written so far (the current one last).
+    pub fn files(&self) -> &[PathBuf] {
+        &self.files
+    }
+
     /// Flushes and closes; returns the files written.
     pub fn finish(mut self) -> Result<Vec<PathBuf>, SinkError> {
         self.out.flush().map_err(io(&self.path))?;
         Ok(self.files)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_full_disk_is_named_through_the_mcap_error_and_the_file_refuses_more() {
+        let Ok(f) = File::options().write(true).open("/dev/full") else {
+            return; // no /dev/full here
+        };
+        // Dropping the writer (it finishes the file) writes nothing more and never panics.
+        let e = mcap::Writer::new(BufWriter::with_capacity(16, GuardedFile::new(f)))
+            .and_then(|mut w| {
+                w.add_schema("x", "ros2msg", &[0u8; 64])?;
+                w.flush()
+            })
+            .unwrap_err();
+        let e = SinkError::Mcap {
+            path: "/x/a.mcap".into(),
+            source: e,
+        };
+        assert!(e.is_storage_full());
+        let msg = e.to_string();
+        assert!(
+            msg.starts_with("disk full (ENOSPC): MCAP `/x/a.mcap`: "),
+            "{msg}"
+        );
+        let other = std::io::Error::from(std::io::ErrorKind::PermissionDenied);
+        assert_eq!(write_failure(&other), "I/O error (PermissionDenied)");
+        assert_eq!(
+            write_failure(&std::io::Error::from_raw_os_error(122)),
+            "disk quota exceeded (EDQUOT)"
+        );
+        let mut g = GuardedFile::new(File::options().write(true).open("/dev/null").unwrap());
+        g.failed = Some((std::io::ErrorKind::Other, Some(28)));
+        assert_eq!(g.write(b"x").unwrap_err().raw_os_error(), Some(28));
     }
 }
