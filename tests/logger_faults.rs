@@ -221,7 +221,8 @@ fn a_full_disk_ends_the_logger_with_enospc_totals_and_recoverable_files() {
             "{logs}"
         ),
     }
-    // Every file reads up to its cut: the frames in order from 0.
+    // Every file reads up to its cut (streaming readers: its complete chunks), the
+    // frames in order from 0.
     let bag = std::fs::read_dir(&disk)
         .unwrap()
         .map(|e| e.unwrap().path())
@@ -240,9 +241,8 @@ fn a_full_disk_ends_the_logger_with_enospc_totals_and_recoverable_files() {
             f.display()
         );
         assert!(seqs.len() as u64 <= recorded, "{}: {seqs:?}", f.display());
-        cut.push(seqs);
+        cut.push(seqs.len());
     }
-    assert!(!cut[0].is_empty(), "nothing readable\n{logs}");
     // On the still full disk, recovering in place fails and leaves the file as it was.
     let before = std::fs::read(&in_bag[0]).unwrap();
     let out = recover(&[bag.as_os_str()]);
@@ -250,16 +250,36 @@ fn a_full_disk_ends_the_logger_with_enospc_totals_and_recoverable_files() {
         assert_eq!(std::fs::read(&in_bag[0]).unwrap(), before);
         assert_eq!(out.status.code(), Some(1), "{out:?}");
     }
-    // Room again: both recovered, indexed, with every message read before the cut.
+    // Room again: both recovered, indexed, with every frame before the cut (also those
+    // of the chunk the disk cut, up to its last complete record).
     mount.resize("16m");
     let out = recover(&[bag.as_os_str()]);
     assert!(out.status.success(), "{out:?}");
     let recovered = dir.path().join("plain.recovered.mcap");
     let out = recover(&[plain[0].as_os_str(), "-o".as_ref(), recovered.as_os_str()]);
     assert!(out.status.success(), "{out:?}");
-    for (f, seqs) in [(&recovered, &cut[0]), (&in_bag[0], &cut[1])] {
-        let n = payloads(f, "/axode/axes").len();
-        assert_eq!(n, seqs.len(), "{}", f.display());
+    for (f, streamed) in [(&recovered, cut[0]), (&in_bag[0], cut[1])] {
+        let data = std::fs::read(f).unwrap();
+        let seqs: Vec<u32> = mcap::MessageStream::new(&data)
+            .unwrap()
+            .map(|m| m.unwrap())
+            .filter(|m| m.channel.topic == "/axode/axes")
+            .map(|m| m.sequence)
+            .collect();
+        assert_eq!(
+            seqs,
+            (0..seqs.len() as u32).collect::<Vec<_>>(),
+            "{}",
+            f.display()
+        );
+        // A frame cut after its axes message counts once more than those recorded.
+        assert!(
+            !seqs.is_empty() && seqs.len() >= streamed && seqs.len() as u64 <= recorded + 1,
+            "{}: {} frames recovered, {streamed} streamed, {recorded} recorded\n{}",
+            f.display(),
+            seqs.len(),
+            String::from_utf8_lossy(&out.stdout)
+        );
     }
     let meta = std::fs::read_to_string(bag.join("metadata.yaml")).unwrap();
     assert!(meta.contains("/axode/axes"), "{meta}");

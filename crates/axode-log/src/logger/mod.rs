@@ -766,7 +766,13 @@ impl Recorder {
             .output_dir
             .join(format!("{}_summary.yaml", self.session));
         let yaml = self.summary.to_yaml();
-        let note = match std::fs::write(&path, &yaml) {
+        // Written beside and renamed: a disk that refuses it leaves no cut summary.
+        let tmp = path.with_extension("yaml.tmp");
+        let written = std::fs::write(&tmp, &yaml).and_then(|()| std::fs::rename(&tmp, &path));
+        if written.is_err() {
+            let _ = std::fs::remove_file(&tmp);
+        }
+        let note = match written {
             Ok(()) => format!("summary in {}", path.display()),
             Err(source) => {
                 let kind = sink::write_failure(&source);

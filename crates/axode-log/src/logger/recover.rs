@@ -574,6 +574,55 @@ fn decode_chunk(header: records::ChunkHeader, data: &[u8]) -> Result<Vec<Record<
         .collect()
 }
 
+/// The records of the unfinished chunk at `at` (mcap's writer streams a chunk out with
+/// a placeholder length, patched when the chunk completes: a full disk or a kill leaves
+/// it so): for an uncompressed chunk, every record complete before the cut is applied
+/// (a record boundary: nothing after the first cut or unparsable record). Returns the
+/// records applied and the byte after the last, `None` when the record at `at` is not
+/// such a chunk or is compressed.
+fn salvage_open_chunk<W: Write + Seek>(
+    data: &[u8],
+    at: usize,
+    state: &mut State<'_, W>,
+) -> Result<Option<(u64, usize)>, Stop> {
+    let u64_at = |i: usize| -> Option<u64> {
+        Some(u64::from_le_bytes(
+            data.get(i..i.checked_add(8)?)?.try_into().ok()?,
+        ))
+    };
+    if data.get(at) != Some(&op::CHUNK) || u64_at(at + 1) != Some(u64::MAX) {
+        return Ok(None);
+    }
+    // Start and end time, uncompressed size (u64 each), CRC (u32), compression (u32
+    // length + text), records length (u64), then the records.
+    let clen_at = at + 9 + 8 + 8 + 8 + 4;
+    let Some(clen) = data
+        .get(clen_at..clen_at + 4)
+        .map(|b| u32::from_le_bytes(b.try_into().unwrap()) as usize)
+    else {
+        return Ok(None);
+    };
+    if clen != 0 {
+        return Ok(None);
+    }
+    let mut i = clen_at + 4 + 8;
+    let mut n = 0;
+    while let Some((opcode, body, end)) = frame(data, i) {
+        if opcode == op::ATTACHMENT || opcode == op::CHUNK {
+            break;
+        }
+        let Ok(rec) = mcap::parse_record(opcode, body) else {
+            break;
+        };
+        state
+            .apply(rec.into_owned())
+            .map_err(|s| s.placed(&format!("in the unfinished chunk at byte {at}")))?;
+        n += 1;
+        i = end;
+    }
+    Ok((n > 0).then_some((n, i)))
+}
+
 /// Reads `data` linearly, handing every readable record to `out` (when given).
 fn scan<W: Write + Seek>(
     data: &[u8],
@@ -621,9 +670,23 @@ fn scan<W: Write + Seek>(
                 break;
             }
             Some(Err(e)) => {
-                stopped = Some(
-                    cut_record(data, at).unwrap_or_else(|| format!("{e} (record at byte {at})")),
-                );
+                let mut reason =
+                    cut_record(data, at).unwrap_or_else(|| format!("{e} (record at byte {at})"));
+                if seen_header {
+                    match salvage_open_chunk(data, at, &mut state) {
+                        Ok(Some((records, upto))) => {
+                            reason.push_str(&format!(
+                                ": its first {records} records (to byte {upto}) salvaged"
+                            ));
+                        }
+                        Ok(None) => {}
+                        Err(Stop::Invalid { reason: r }) => {
+                            reason.push_str(&format!(": {r}"));
+                        }
+                        Err(Stop::Write { source }) => return Err(ScanError::Write { source }),
+                    }
+                }
+                stopped = Some(reason);
                 break;
             }
             Some(Ok(rec)) => rec,
