@@ -147,8 +147,24 @@ fn recover_after_kill9_gives_an_indexed_file_with_every_flushed_message() {
         }
         *got_counts.entry(m.channel.topic.clone()).or_insert(0) += 1;
     }
-    assert_eq!(got_seqs, seqs);
-    assert_eq!(got_counts, counts);
+    // At least what the linear read gave: recover also salvages the complete records of
+    // a chunk the kill cut (a streaming reader stops at that unfinished chunk).
+    assert_eq!(&got_seqs[..seqs.len()], &seqs[..]);
+    assert_eq!(got_seqs, (0..got_seqs.len() as u32).collect::<Vec<_>>());
+    let salvaged = got_seqs.len() > seqs.len();
+    if salvaged {
+        assert!(
+            report["stopped"]
+                .as_str()
+                .unwrap_or("")
+                .contains("salvaged"),
+            "{report}"
+        );
+    }
+    for (topic, n) in &counts {
+        assert!(got_counts.get(topic).unwrap_or(&0) >= n, "{topic}");
+    }
+    let counts = got_counts;
     let total: u64 = counts.values().sum();
     assert_eq!(summary.stats.as_ref().unwrap().message_count, total);
     assert_eq!(report["messages"], total);

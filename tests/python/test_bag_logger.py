@@ -281,36 +281,42 @@ def test_recover_makes_a_kill9_rosbag2_directory_readable(tmp_path):
     assert r.returncode == 0, r.stderr
     report = json.loads(r.stdout)
     assert [(f["file"], f["action"]) for f in report["files"]] == [(killed[0].name, "recovered")]
-    assert report["messages"] == total
-    assert {t: c["messages"] for t, c in report["topics"].items()} == counts
+    # At least what the streaming reader got: recover also salvages the complete records
+    # of the chunk the kill cut (a streaming reader stops at that unfinished chunk).
+    rcounts = {t: c["messages"] for t, c in report["topics"].items()}
+    rtotal = report["messages"]
+    assert rtotal >= total and all(rcounts.get(t, 0) >= n for t, n in counts.items()), \
+        (rcounts, counts)
     assert sorted(p.name for p in bag.iterdir()) == sorted([killed[0].name, "metadata.yaml"])
 
     # metadata.yaml agrees with the content.
     meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
     assert meta["storage_identifier"] == "mcap"
-    assert meta["message_count"] == total
+    assert meta["message_count"] == rtotal
     assert meta["relative_file_paths"] == [killed[0].name]
-    assert [(f["path"], f["message_count"]) for f in meta["files"]] == [(killed[0].name, total)]
+    assert [(f["path"], f["message_count"]) for f in meta["files"]] == [(killed[0].name, rtotal)]
     assert meta["starting_time"]["nanoseconds_since_epoch"] == min(log_times)
-    assert meta["duration"]["nanoseconds"] == max(log_times) - min(log_times)
+    assert meta["duration"]["nanoseconds"] >= max(log_times) - min(log_times)
     assert {t["topic_metadata"]["name"]: t["message_count"]
-            for t in meta["topics_with_message_count"]} == counts
+            for t in meta["topics_with_message_count"]} == rcounts
 
     # The independent reader opens the bag and reads every message.
     with Reader(bag) as reader:
-        assert reader.message_count == total
-        assert (reader.start_time, reader.end_time) == (min(log_times), max(log_times) + 1)
-        assert {c.topic: c.msgcount for c in reader.connections} == counts
+        assert reader.message_count == rtotal
+        assert reader.start_time == min(log_times)
+        assert reader.end_time - 1 - reader.start_time == meta["duration"]["nanoseconds"]
+        assert {c.topic: c.msgcount for c in reader.connections} == rcounts
         got = {}
         for conn, _t, _raw in reader.messages():
             got[conn.topic] = got.get(conn.topic, 0) + 1
-    assert got == counts
+    assert got == rcounts
     topics, msgs = read_axes(bag)
     assert topics["/axode/axes"] == "axode_msgs/msg/ScrewAxisArray"
-    assert len(msgs) == len(axes_seq) and all(len(m.axes) == 28 for m in msgs)
+    assert len(msgs) == rcounts["/axode/axes"] and all(len(m.axes) == 28 for m in msgs)
     # ... and so does mcap's indexed reader, with the same sequence numbers.
     with open(killed[0], "rb") as f:
         reader = make_reader(f)
         assert reader.get_summary() is not None
         seq = [m.sequence for _s, c, m in reader.iter_messages() if c.topic == "/axode/axes"]
-    assert seq == axes_seq
+    assert seq[:len(axes_seq)] == axes_seq
+    assert seq == list(range(seq[0], seq[0] + len(seq)))
