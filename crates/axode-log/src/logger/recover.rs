@@ -1,7 +1,10 @@
 //! Recovery of MCAP files cut short (the logger killed with -9, a full disk, a power
 //! cut), like `mcap recover` / `ros2 bag reindex`: the file is read record by record
 //! from its start ([`mcap::read::LinearReader`], chunks decoded and CRC-checked with
-//! [`mcap::read::ChunkReader`]) up to the first truncated or invalid record, and every
+//! [`mcap::read::ChunkReader`]) up to the first truncated or invalid record (an
+//! uncompressed chunk the writer had not finished, its length still mcap's placeholder,
+//! gives the records complete before the cut: a full disk or a kill -9 cuts the chunk
+//! being written), and every
 //! schema, channel, message, metadata record and attachment read before it is written
 //! into a new, complete MCAP (summary, indexes and footer) with the sink's options
 //! (ROS 2 profile, library `axode_logger`, uncompressed chunks). Schema and channel IDs
