@@ -1020,6 +1020,37 @@ mod tests {
     }
 
     #[test]
+    fn an_unfinished_chunk_gives_its_complete_records() {
+        let dir = tmp_dir("open");
+        let mut sink = McapSink::create(&dir, "s", false, policy(0)).unwrap();
+        let path = sink.current_path().unwrap().to_path_buf();
+        let mut snaps = Vec::new();
+        write_sink(&mut sink, 30, 10, |_, n| {
+            snaps.push((n, std::fs::read(&path).unwrap()))
+        });
+        let full = std::fs::read(&sink.finish().unwrap()[0].path).unwrap();
+        let want = messages(&full);
+        let (n, snap) = &snaps[0];
+        // The next chunk as the writer streams it (a kill or a full disk cuts it): its
+        // length still mcap's placeholder, its last record cut.
+        let at = snap.len();
+        assert_eq!(full[at], op::CHUNK);
+        let len = u64::from_le_bytes(full[at + 1..at + 9].try_into().unwrap()) as usize;
+        let mut cut = snap.clone();
+        cut.extend_from_slice(&full[at..at + 9 + len - 1]);
+        cut[at + 1..at + 9].copy_from_slice(&u64::MAX.to_le_bytes());
+        std::fs::write(dir.join("open.mcap"), &cut).unwrap();
+        let r = recover_mcap(&dir.join("open.mcap"), &dir.join("out.mcap")).unwrap();
+        assert!(!r.complete && !r.had_footer);
+        // Its 10 messages but the cut one.
+        assert_eq!(r.messages, n + 9, "{r:?}");
+        assert!(r.stopped.as_ref().unwrap().contains("salvaged"), "{r:?}");
+        let got = messages(&std::fs::read(dir.join("out.mcap")).unwrap());
+        assert_eq!(got[..], want[..*n as usize + 9]);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
     fn errors_name_the_file() {
         let dir = tmp_dir("errors");
         let out = dir.join("out.mcap");
