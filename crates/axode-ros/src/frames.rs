@@ -463,11 +463,12 @@ mod imp {
             if let Some(p) = self.publisher.take() {
                 let s = p.stats();
                 node_info!(
-                    "frames: {} published, {} delivered, {} undelivered, {} failed (service `{}`)",
+                    "frames: {} published, {} delivered, {} undelivered, {} failed, {} with no subscriber (service `{}`)",
                     s.published,
                     s.deliveries,
                     s.undelivered,
                     s.failed,
+                    s.unattended,
                     self.service
                 );
             }
