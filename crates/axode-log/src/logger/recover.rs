@@ -1,7 +1,10 @@
 //! Recovery of MCAP files cut short (the logger killed with -9, a full disk, a power
 //! cut), like `mcap recover` / `ros2 bag reindex`: the file is read record by record
 //! from its start ([`mcap::read::LinearReader`], chunks decoded and CRC-checked with
-//! [`mcap::read::ChunkReader`]) up to the first truncated or invalid record, and every
+//! [`mcap::read::ChunkReader`]) up to the first truncated or invalid record (an
+//! uncompressed chunk the writer had not finished, its length still mcap's placeholder,
+//! gives the records complete before the cut: a full disk or a kill -9 cuts the chunk
+//! being written), and every
 //! schema, channel, message, metadata record and attachment read before it is written
 //! into a new, complete MCAP (summary, indexes and footer) with the sink's options
 //! (ROS 2 profile, library `axode_logger`, uncompressed chunks). Schema and channel IDs
@@ -574,6 +577,55 @@ fn decode_chunk(header: records::ChunkHeader, data: &[u8]) -> Result<Vec<Record<
         .collect()
 }
 
+/// The records of the unfinished chunk at `at` (mcap's writer streams a chunk out with
+/// a placeholder length, patched when the chunk completes: a full disk or a kill leaves
+/// it so): for an uncompressed chunk, every record complete before the cut is applied
+/// (a record boundary: nothing after the first cut or unparsable record). Returns the
+/// records applied and the byte after the last, `None` when the record at `at` is not
+/// such a chunk or is compressed.
+fn salvage_open_chunk<W: Write + Seek>(
+    data: &[u8],
+    at: usize,
+    state: &mut State<'_, W>,
+) -> Result<Option<(u64, usize)>, Stop> {
+    let u64_at = |i: usize| -> Option<u64> {
+        Some(u64::from_le_bytes(
+            data.get(i..i.checked_add(8)?)?.try_into().ok()?,
+        ))
+    };
+    if data.get(at) != Some(&op::CHUNK) || u64_at(at + 1) != Some(u64::MAX) {
+        return Ok(None);
+    }
+    // Start and end time, uncompressed size (u64 each), CRC (u32), compression (u32
+    // length + text), records length (u64), then the records.
+    let clen_at = at + 9 + 8 + 8 + 8 + 4;
+    let Some(clen) = data
+        .get(clen_at..clen_at + 4)
+        .map(|b| u32::from_le_bytes(b.try_into().unwrap()) as usize)
+    else {
+        return Ok(None);
+    };
+    if clen != 0 {
+        return Ok(None);
+    }
+    let mut i = clen_at + 4 + 8;
+    let mut n = 0;
+    while let Some((opcode, body, end)) = frame(data, i) {
+        if opcode == op::ATTACHMENT || opcode == op::CHUNK {
+            break;
+        }
+        let Ok(rec) = mcap::parse_record(opcode, body) else {
+            break;
+        };
+        state
+            .apply(rec.into_owned())
+            .map_err(|s| s.placed(&format!("in the unfinished chunk at byte {at}")))?;
+        n += 1;
+        i = end;
+    }
+    Ok((n > 0).then_some((n, i)))
+}
+
 /// Reads `data` linearly, handing every readable record to `out` (when given).
 fn scan<W: Write + Seek>(
     data: &[u8],
@@ -621,9 +673,23 @@ fn scan<W: Write + Seek>(
                 break;
             }
             Some(Err(e)) => {
-                stopped = Some(
-                    cut_record(data, at).unwrap_or_else(|| format!("{e} (record at byte {at})")),
-                );
+                let mut reason =
+                    cut_record(data, at).unwrap_or_else(|| format!("{e} (record at byte {at})"));
+                if seen_header {
+                    match salvage_open_chunk(data, at, &mut state) {
+                        Ok(Some((records, upto))) => {
+                            reason.push_str(&format!(
+                                ": its first {records} records (to byte {upto}) salvaged"
+                            ));
+                        }
+                        Ok(None) => {}
+                        Err(Stop::Invalid { reason: r }) => {
+                            reason.push_str(&format!(": {r}"));
+                        }
+                        Err(Stop::Write { source }) => return Err(ScanError::Write { source }),
+                    }
+                }
+                stopped = Some(reason);
                 break;
             }
             Some(Ok(rec)) => rec,
@@ -950,6 +1016,37 @@ mod tests {
                 assert_eq!(got[..], want[..*n as usize]);
             }
         }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn an_unfinished_chunk_gives_its_complete_records() {
+        let dir = tmp_dir("open");
+        let mut sink = McapSink::create(&dir, "s", false, policy(0)).unwrap();
+        let path = sink.current_path().unwrap().to_path_buf();
+        let mut snaps = Vec::new();
+        write_sink(&mut sink, 30, 10, |_, n| {
+            snaps.push((n, std::fs::read(&path).unwrap()))
+        });
+        let full = std::fs::read(&sink.finish().unwrap()[0].path).unwrap();
+        let want = messages(&full);
+        let (n, snap) = &snaps[0];
+        // The next chunk as the writer streams it (a kill or a full disk cuts it): its
+        // length still mcap's placeholder, its last record cut.
+        let at = snap.len();
+        assert_eq!(full[at], op::CHUNK);
+        let len = u64::from_le_bytes(full[at + 1..at + 9].try_into().unwrap()) as usize;
+        let mut cut = snap.clone();
+        cut.extend_from_slice(&full[at..at + 9 + len - 1]);
+        cut[at + 1..at + 9].copy_from_slice(&u64::MAX.to_le_bytes());
+        std::fs::write(dir.join("open.mcap"), &cut).unwrap();
+        let r = recover_mcap(&dir.join("open.mcap"), &dir.join("out.mcap")).unwrap();
+        assert!(!r.complete && !r.had_footer);
+        // Its 10 messages but the cut one.
+        assert_eq!(r.messages, n + 9, "{r:?}");
+        assert!(r.stopped.as_ref().unwrap().contains("salvaged"), "{r:?}");
+        let got = messages(&std::fs::read(dir.join("out.mcap")).unwrap());
+        assert_eq!(got[..], want[..*n as usize + 9]);
         let _ = std::fs::remove_dir_all(&dir);
     }
 
