@@ -5,13 +5,22 @@
 //! writes of the larger messages (see benches/ros_latency.sh).
 //!
 //! Run: `cargo bench --bench node_update` (feature `ros`, on by default).
+//!
+//! `generated/<family>_50/node update`: the node's whole update on the 50-link
+//! generated mechanisms (`axode_core::generate`, every pair selected as by default:
+//! 1,225 pairs): ingest, compute, and `publish_update` of every output (markers of at
+//! most `marker.max_pairs`, the axis array of every pair, `max_twist_topics` twists) into
+//! a sink that copies each message as a DDS writer does (the DDS writes not included).
 
+use axode::generate::{Family, Generated};
 use axode::msg::axode::ScrewAxisArray;
+use axode::msg::geometry::TwistStamped;
+use axode::node::update::{publish_update, OutputSink, UpdateEncoder};
 use axode::msg::cdr::Encoded;
 use axode::msg::std::Header;
 use axode::msg::visualization::MarkerArray;
 use axode::msg::{to_cdr, Shared};
-use axode::node::engine::IngestJointState;
+use axode::node::engine::{Analyzer, IngestJointState};
 use axode::node::markers::MarkerBuilder;
 use axode::node::params::{defaults, NodeParams};
 use criterion::{criterion_group, criterion_main, Criterion};
@@ -102,9 +111,66 @@ fn bench(c: &mut Criterion) {
     group.finish();
 }
 
+/// Every output wanted (twists up to the node's cap); "sent" as a DDS writer does: its
+/// clone copied, then dropped.
+struct Sink {
+    twist_cap: usize,
+}
+impl OutputSink for Sink {
+    fn markers_wanted(&self) -> bool {
+        true
+    }
+    fn send_markers(&mut self, cdr: &Shared<Encoded<MarkerArray>>) {
+        drop(black_box(cdr.clone()));
+    }
+    fn axes_wanted(&self) -> bool {
+        true
+    }
+    fn send_axes(&mut self, cdr: &Shared<Encoded<ScrewAxisArray>>) {
+        drop(black_box(cdr.clone()));
+    }
+    fn twist_wanted(&self, i: usize) -> bool {
+        i < self.twist_cap
+    }
+    fn send_twist(&mut self, _i: usize, cdr: &Shared<Encoded<TwistStamped>>) {
+        drop(black_box(cdr.clone()));
+    }
+}
+
+fn bench_generated(c: &mut Criterion) {
+    let p = NodeParams::from_params(&defaults()).unwrap();
+    let mut group = c.benchmark_group("node_update");
+    for family in Family::ALL {
+        let g = Generated::with_links(family, 50, 3);
+        let model = axode::urdf::load_str(&g.urdf, "generated.urdf", None).unwrap();
+        let mut engine = Analyzer::new(model, &p.base_frame, &p.pairs).unwrap();
+        let mut enc = UpdateEncoder::new(p.marker.clone());
+        let mut sink = Sink {
+            twist_cap: p.max_twist_topics,
+        };
+        let mut input = common::Input::new(&g.driver, 0.05);
+        // The first compute runs the geometric engine (once per model).
+        engine.ingest_state(input.next()).unwrap();
+        engine.compute().unwrap();
+        let header = Header {
+            stamp: input.last().header.stamp,
+            frame_id: engine.base_frame().to_string(),
+        };
+        let name = format!("generated/{}_{}", family.name(), g.links);
+        group.bench_function(format!("{name}/node update"), |b| {
+            b.iter(|| {
+                engine.ingest_state(input.next()).unwrap();
+                let snap = engine.compute().unwrap();
+                black_box(publish_update(&mut enc, &mut sink, snap, &header));
+            })
+        });
+    }
+    group.finish();
+}
+
 criterion_group! {
     name = benches;
     config = Criterion::default().sample_size(30).measurement_time(std::time::Duration::from_secs(2));
-    targets = bench
+    targets = bench, bench_generated
 }
 criterion_main!(benches);
