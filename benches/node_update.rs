@@ -14,15 +14,15 @@
 
 use axode::generate::{Family, Generated};
 use axode::msg::axode::ScrewAxisArray;
-use axode::msg::geometry::TwistStamped;
-use axode::node::update::{publish_update, OutputSink, UpdateEncoder};
 use axode::msg::cdr::Encoded;
+use axode::msg::geometry::TwistStamped;
 use axode::msg::std::Header;
 use axode::msg::visualization::MarkerArray;
 use axode::msg::{to_cdr, Shared};
 use axode::node::engine::{Analyzer, IngestJointState};
 use axode::node::markers::MarkerBuilder;
 use axode::node::params::{defaults, NodeParams};
+use axode::node::update::{publish_update, OutputSink, UpdateEncoder};
 use criterion::{criterion_group, criterion_main, Criterion};
 
 mod common;
