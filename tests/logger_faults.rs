@@ -14,12 +14,10 @@ use axode::frame::FrameStamp;
 use axode::ipc::{FramePublisher, IpcConfig};
 use axode::logger::source::FixtureSource;
 use axode::logger::ResumePoint;
-use logger_common::{linear_read, mcap_files, start_logger, start_logger_with};
+use logger_common::{linear_read, mcap_files, recover, start_logger, start_logger_with};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::Command;
 use std::time::{Duration, Instant};
-
-const BIN: &str = env!("CARGO_BIN_EXE_axode_logger");
 
 /// A private iceoryx2 service, root and prefix per test (tests run in parallel).
 fn ipc_config(dir: &Path, tag: &str, history: usize) -> IpcConfig {
@@ -95,26 +93,6 @@ fn payloads(path: &Path, topic: &str) -> Vec<Vec<u8>> {
         .filter(|m| m.channel.topic == topic)
         .map(|m| m.data.into_owned())
         .collect()
-}
-
-/// `axode_logger recover ARGS`, killed after 60 s.
-fn recover(args: &[&std::ffi::OsStr]) -> Output {
-    let mut child = Command::new(BIN)
-        .arg("recover")
-        .args(args)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let deadline = Instant::now() + Duration::from_secs(60);
-    while child.try_wait().unwrap().is_none() {
-        if Instant::now() > deadline {
-            let _ = child.kill();
-            panic!("axode_logger recover did not finish in 60 s");
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    child.wait_with_output().unwrap()
 }
 
 /// A tmpfs of `size` mounted on a directory, unmounted on drop (also when the test fails).

@@ -10,13 +10,10 @@ mod logger_common;
 use axode::frame::FrameStamp;
 use axode::ipc::{FramePublisher, IpcConfig};
 use axode::logger::source::FixtureSource;
-use logger_common::{linear_read, mcap_files, start_logger};
+use logger_common::{linear_read, mcap_files, recover, start_logger};
 use std::collections::BTreeMap;
 use std::path::Path;
-use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
-
-const BIN: &str = env!("CARGO_BIN_EXE_axode_logger");
 
 /// A private iceoryx2 service, root and prefix per test (tests run in parallel).
 fn ipc_config(dir: &Path, tag: &str) -> IpcConfig {
@@ -29,26 +26,6 @@ fn ipc_config(dir: &Path, tag: &str) -> IpcConfig {
         history: 0,
         ..IpcConfig::default()
     }
-}
-
-/// Runs `axode_logger recover ARGS`, killed after 60 s.
-fn recover(args: &[&std::ffi::OsStr]) -> Output {
-    let mut child = Command::new(BIN)
-        .arg("recover")
-        .args(args)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let deadline = Instant::now() + Duration::from_secs(60);
-    while child.try_wait().unwrap().is_none() {
-        if Instant::now() > deadline {
-            let _ = child.kill();
-            panic!("axode_logger recover did not finish in 60 s");
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    child.wait_with_output().unwrap()
 }
 
 #[test]

@@ -272,3 +272,23 @@ pub fn linear_read(data: &[u8]) -> (BTreeMap<String, u64>, Vec<u32>) {
     }
     (counts, seqs)
 }
+
+/// Runs `axode_logger recover ARGS`, killed after 60 s.
+pub fn recover(args: &[&std::ffi::OsStr]) -> std::process::Output {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_axode_logger"))
+        .arg("recover")
+        .args(args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let deadline = Instant::now() + Duration::from_secs(60);
+    while child.try_wait().unwrap().is_none() {
+        if Instant::now() > deadline {
+            let _ = child.kill();
+            panic!("axode_logger recover did not finish in 60 s");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child.wait_with_output().unwrap()
+}

@@ -1566,9 +1566,8 @@ impl Analyzer {
     pub fn pairs_in_base(&self) -> impl Iterator<Item = PairAxis> + '_ {
         self.table().into_iter().flat_map(move |table| {
             let t = self.t_base_root();
-            let scale = self.base_scale(&t);
+            let frame = BaseFrame::new(t, self.base_scale(&t));
             table.pairs().iter().map(move |p| {
-                let frame = BaseFrame::new(t, scale);
                 let mut out = PairAxis::empty(p.a, p.b);
                 write_pair_in_frame(&mut out, &table, &self.base_twists, p.a, p.b, &frame);
                 out

@@ -682,6 +682,18 @@ impl Recorder {
         Ok(())
     }
 
+    /// Records the event a sequence check reveals ([`Recorder::describe`]), if any, and
+    /// prints it on stderr when `report`.
+    fn note_check(&mut self, check: SequenceCheck, report: bool) -> Result<(), LoggerError> {
+        if let Some(text) = self.describe(check) {
+            if report {
+                eprintln!("axode_logger: {text}");
+            }
+            self.record_event(&text, crate::ipc::now_ns())?;
+        }
+        Ok(())
+    }
+
     /// The event text of a sequence check that reveals a loss or a restart, `None`
     /// for the others. A gap at the first frame received is what was published before
     /// it: while no logger was attached, or after the session before stopped.
@@ -1054,14 +1066,9 @@ fn record_loop(
             if err.is_some() {
                 return;
             }
-            if let Some(text) = rec.describe(check) {
-                if report {
-                    eprintln!("axode_logger: {text}");
-                }
-                if let Err(e) = rec.record_event(&text, crate::ipc::now_ns()) {
-                    err = Some(e);
-                    return;
-                }
+            if let Err(e) = rec.note_check(check, report) {
+                err = Some(e);
+                return;
             }
             // Once per unknown model (a node without the model stream sends none).
             if asked != Some(frame.mechanism_hash) && rec.model(frame.mechanism_hash).is_none() {
@@ -1108,16 +1115,10 @@ fn record_loop(
                 if err.is_some() {
                     return;
                 }
-                if let Some(text) = rec.describe(check) {
-                    if report {
-                        eprintln!("axode_logger: {text}");
-                    }
-                    if let Err(e) = rec.record_event(&text, crate::ipc::now_ns()) {
-                        err = Some(e);
-                        return;
-                    }
-                }
-                err = rec.record(frame, crate::ipc::now_ns()).err();
+                err = rec
+                    .note_check(check, report)
+                    .and_then(|()| rec.record(frame, crate::ipc::now_ns()))
+                    .err();
             })?
         };
         if let Some(e) = err.take() {
