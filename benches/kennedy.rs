@@ -3,7 +3,10 @@
 //! (constraint QR + null space + rates + axis table), on the 8-link fixtures and, for
 //! scale, on a determinate one.
 //!
-//! Run: `cargo bench --bench kennedy` (fixtures from `fixtures/`).
+//! Run: `cargo bench --bench kennedy` (fixtures from `fixtures/`). After criterion's
+//! runs it times the engine once per size on the generated families (scissor lift,
+//! spatial chain; `AXODE_KENNEDY_LINKS=50,200` to choose the sizes), with the machine's
+//! threads and with one, and fits the growth exponent; results in docs/BENCHMARKS.md.
 //!
 //! Results log (`cargo bench --bench kennedy`, release, 2-core Intel Xeon VM,
 //! criterion median; 2026-12-14, final code of issue 4):
@@ -24,14 +27,19 @@
 //! factorises one. It answers a different question (how the axes follow from each
 //! other and why), not the real-time one.
 
+mod growth;
 use axode::axis_table::compute_axis_table;
 use axode::fixture::Fixture;
-use axode::kennedy::locate_axes;
+use axode::generate::{Family, Generated};
+use axode::kennedy::{locate_axes, locate_axes_with, AxisClass, Options};
+use axode::position::PositionSolver;
 use axode::velocity::{analyse, solve_rates};
-use axode::Input;
-use criterion::{criterion_group, criterion_main, Criterion};
+use axode::{Input, Workspace};
+use criterion::Criterion;
+use growth::slope;
 use std::hint::black_box;
 use std::path::PathBuf;
+use std::time::{Duration, Instant};
 
 const FIXTURES: [&str; 4] = [
     "planar_single_flyer",
@@ -73,11 +81,103 @@ fn bench(c: &mut Criterion) {
     }
 }
 
-criterion_group! {
-    name = benches;
-    config = Criterion::default()
-        .warm_up_time(std::time::Duration::from_millis(500))
-        .measurement_time(std::time::Duration::from_secs(3));
-    targets = bench
+/// Run by `cargo bench` (criterion's `--bench`), not as a test.
+fn benchmarking() -> bool {
+    std::env::args().any(|a| a == "--bench")
 }
-criterion_main!(benches);
+
+/// Sizes of the generated mechanisms: `AXODE_KENNEDY_LINKS=50,200`, else 25 to 200 links
+/// (10 and 25 when `cargo test --all-targets` runs the benchmark once, in debug).
+fn sizes() -> Vec<usize> {
+    std::env::var("AXODE_KENNEDY_LINKS")
+        .ok()
+        .map(|s| s.split(',').filter_map(|x| x.trim().parse().ok()).collect())
+        .unwrap_or_else(|| {
+            if benchmarking() {
+                vec![25, 50, 100, 200]
+            } else {
+                vec![10, 25]
+            }
+        })
+}
+
+/// CPU time of the whole process, every thread (`getrusage(RUSAGE_SELF)`).
+fn process_cpu_seconds() -> f64 {
+    // SAFETY: an all-zero rusage is a valid value for getrusage to overwrite.
+    let mut ru: libc::rusage = unsafe { std::mem::zeroed() };
+    // SAFETY: `ru` is a valid, writable rusage.
+    unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut ru) };
+    let tv = |t: libc::timeval| t.tv_sec as f64 + t.tv_usec as f64 * 1e-6;
+    tv(ru.ru_utime) + tv(ru.ru_stime)
+}
+
+/// The geometric engine on the generated families (`axode_core::generate`, seed 3) at
+/// their reference pose: one run per size and thread count (a run takes up to a second),
+/// wall time and the CPU time of all threads, and the growth exponent of the wall time.
+fn generated() {
+    println!("\nkennedy on generated mechanisms (one run each; cpu: all threads)");
+    println!(
+        "{:<14} {:>6} {:>7} {:>8} {:>10} {:>10} {:>10}",
+        "family", "links", "pairs", "threads", "wall", "cpu", "resolved"
+    );
+    for family in Family::ALL {
+        let mut points = Vec::new();
+        for &links in &sizes() {
+            let g = Generated::with_links(family, links, 3);
+            let model = axode::urdf::load_str(&g.urdf, "generated.urdf", None).unwrap();
+            let solver = PositionSolver::new(&model);
+            let mut ws = Workspace::new(model.mechanism());
+            solver.write_screws(&model, &mut ws).unwrap();
+            let n = model.mechanism().links().len();
+            for threads in [0, 1] {
+                let options = Options {
+                    max_links: n,
+                    threads,
+                    ..Options::default()
+                };
+                let (t0, c0) = (Instant::now(), process_cpu_seconds());
+                let table = locate_axes_with(model.mechanism(), &ws, &options).unwrap();
+                let (wall, cpu) = (t0.elapsed().as_secs_f64(), process_cpu_seconds() - c0);
+                let resolved = table
+                    .pairs
+                    .iter()
+                    .filter(|p| p.class != AxisClass::Unresolved)
+                    .count();
+                println!(
+                    "{:<14} {:>6} {:>7} {:>8} {:>8.1}ms {:>8.1}ms {:>10}",
+                    family.name(),
+                    n,
+                    table.pairs.len(),
+                    if threads == 0 {
+                        "auto".to_string()
+                    } else {
+                        threads.to_string()
+                    },
+                    wall * 1e3,
+                    cpu * 1e3,
+                    resolved
+                );
+                if threads == 0 {
+                    points.push((n as f64, wall));
+                }
+            }
+        }
+        if points.len() >= 2 {
+            println!(
+                "{:<14} growth exponent k (wall, auto threads): {:.2}",
+                family.name(),
+                slope(&points)
+            );
+        }
+    }
+}
+
+fn main() {
+    let mut c = Criterion::default()
+        .warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(3))
+        .configure_from_args();
+    bench(&mut c);
+    c.final_summary();
+    generated();
+}

@@ -22,6 +22,7 @@
 //! log t against log n. Run: `cargo bench --no-default-features --bench scale`
 //! (`AXODE_SCALE_LINKS=10,50` to choose the sizes). Results are in docs/BENCHMARKS.md.
 
+mod growth;
 use axode::analyzer::{Analyzer, PairSelection};
 use axode::axis_table::compute_axis_table;
 use axode::generate::{Family, Generated};
@@ -29,6 +30,7 @@ use axode::position::PositionSolver;
 use axode::velocity::{analyse, solve_rates, VelocityMethod};
 use axode::{Input, Workspace};
 use criterion::{BenchmarkId, Criterion};
+use growth::slope;
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
@@ -221,16 +223,6 @@ fn thread_cpu_seconds() -> f64 {
     // SAFETY: `ts` is a valid, writable timespec; the clock id is a constant.
     unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
     ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
-}
-
-/// Least-squares slope of log y against log x.
-fn slope(points: &[(f64, f64)]) -> f64 {
-    let n = points.len() as f64;
-    let (lx, ly): (Vec<f64>, Vec<f64>) = points.iter().map(|(x, y)| (x.ln(), y.ln())).unzip();
-    let (mx, my) = (lx.iter().sum::<f64>() / n, ly.iter().sum::<f64>() / n);
-    let sxy: f64 = lx.iter().zip(&ly).map(|(x, y)| (x - mx) * (y - my)).sum();
-    let sxx: f64 = lx.iter().map(|x| (x - mx) * (x - mx)).sum();
-    sxy / sxx
 }
 
 fn main() {

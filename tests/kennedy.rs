@@ -6,7 +6,12 @@
 mod common;
 
 use axode::fixture::{link_name, Fixture, FixturePitch};
-use axode::kennedy::{locate_axes, report::KennedyReport, AxisClass, KennedyAxis, KennedyTable};
+use axode::generate::{Family, Generated};
+use axode::kennedy::{
+    locate_axes, locate_axes_with, report::KennedyReport, AxisClass, KennedyAxis, KennedyTable,
+    Options,
+};
+use axode::position::PositionSolver;
 use axode::report::{axes_report, AxesReport};
 use axode::{Isa, Mechanism, MotionKind};
 use nalgebra::Vector3;
@@ -52,9 +57,21 @@ fn compare(
     want_pitch: Option<f64>,
     length: f64,
 ) -> Option<String> {
+    compare_within(got, want_dir, want_point, want_pitch, length, REL)
+}
+
+/// [`compare`] within the relative tolerance `rel`.
+fn compare_within(
+    got: &KennedyAxis,
+    want_dir: Vector3<f64>,
+    want_point: Option<Vector3<f64>>,
+    want_pitch: Option<f64>,
+    length: f64,
+    rel: f64,
+) -> Option<String> {
     let d = got.direction();
     let err = d.cross(&want_dir.normalize()).norm();
-    if err > REL || (d.norm() - 1.0).abs() > REL {
+    if err > rel || (d.norm() - 1.0).abs() > rel {
         return Some(format!("direction {d:?} vs {want_dir:?} (err {err:.2e})"));
     }
     match (got, want_point) {
@@ -62,14 +79,14 @@ fn compare(
             let r = wp - point;
             let dist = (r - d * r.dot(&d)).norm();
             let scale = length.max(wp.norm());
-            if dist > REL * scale {
+            if dist > rel * scale {
                 return Some(format!("axis {dist:.3e} away (rel {:.2e})", dist / scale));
             }
-            if point.dot(&d).abs() > REL * scale {
+            if point.dot(&d).abs() > rel * scale {
                 return Some("point is not the foot of the perpendicular".into());
             }
             if let (Some(h), Some(wh)) = (pitch, want_pitch) {
-                if (h - wh).abs() > REL * length.max(wh.abs()) {
+                if (h - wh).abs() > rel * length.max(wh.abs()) {
                     return Some(format!("pitch {h} vs {wh}"));
                 }
             }
@@ -710,4 +727,101 @@ fn planar_and_spherical_pictures_do_not_overlap_their_labels() {
             }
         }
     }
+}
+
+/// The engine on generated mechanisms big enough for its threaded passes (more than
+/// 2,000 pairs): the table is the same on one thread and on two and every pair is
+/// resolved.
+#[test]
+fn big_generated_mechanisms_give_the_same_table_on_any_thread_count() {
+    for (family, links) in [(Family::ScissorLift, 70), (Family::SpatialChain, 68)] {
+        let (g, model, ws) = generated(family, links);
+        let mech = model.mechanism();
+        let n = mech.links().len();
+        assert!(
+            n * (n - 1) / 2 > 2_000,
+            "{n} links: too few for the threaded passes"
+        );
+        let (one, two) = (engine(&model, &ws, 1), engine(&model, &ws, 2));
+        assert!(
+            one == two,
+            "{}: the table depends on the threads",
+            g.family.name()
+        );
+        assert!(
+            one.is_complete(),
+            "{}: not every pair resolved",
+            g.family.name()
+        );
+    }
+}
+
+/// Every axis of the generated mechanisms agrees with the velocity analysis within 1e-9
+/// relative, as on the fixtures, up to the depth where the Kennedy construction keeps
+/// that accuracy: 26 links (12 cells) of the scissor lift, 68 of the spatial chain.
+/// Deeper in the scissor lift the rounding grows with the number of cells between a pair
+/// and the ground (at 70 links: 2e-7 in position at far centres, and two adjacent pairs
+/// wrongly marked at rest by a contradicting far triangle; see docs/BENCHMARKS.md).
+#[test]
+fn generated_mechanisms_agree_with_the_velocity_analysis() {
+    for (family, links) in [(Family::ScissorLift, 26), (Family::SpatialChain, 68)] {
+        let (g, model, ws) = generated(family, links);
+        let mech = model.mechanism();
+        let table = engine(&model, &ws, 0);
+        let driver = model.joints()[model.joint_id(&g.driver).unwrap()].mech_joint;
+        let axes = axes_report(mech, &mut ws.clone(), driver, Some(1)).unwrap();
+        let length = axes.analysis.length;
+        let mut fails = Vec::new();
+        for p in &table.pairs {
+            let (a, b) = (&mech.link(p.a).name, &mech.link(p.b).name);
+            let v = axes.pairs.iter().find(|q| &q.a == a && &q.b == b).unwrap();
+            let Some(axis) = &p.axis else {
+                fails.push(format!("{a}-{b}: no axis ({:?})", p.class));
+                continue;
+            };
+            let (dir, point) = (Vector3::from(v.direction), v.point.map(Vector3::from));
+            if let Some(e) = compare(axis, dir, point, v.pitch, length) {
+                fails.push(format!("{a}-{b}: {e}"));
+            }
+        }
+        assert!(
+            fails.is_empty(),
+            "{}: {} of {} pairs differ: {:?}",
+            family.name(),
+            fails.len(),
+            table.pairs.len(),
+            &fails[..fails.len().min(5)]
+        );
+    }
+}
+
+/// A generated mechanism at its reference pose: the generator's output, the model and a
+/// workspace with the joint screws set.
+fn generated(
+    family: Family,
+    links: usize,
+) -> (
+    Generated,
+    axode::kinematics::KinematicModel,
+    axode::Workspace,
+) {
+    let g = Generated::with_links(family, links, 3);
+    let model = axode::urdf::load_str(&g.urdf, "generated.urdf", None).unwrap();
+    let mut ws = axode::Workspace::new(model.mechanism());
+    PositionSolver::new(&model)
+        .write_screws(&model, &mut ws)
+        .unwrap();
+    (g, model, ws)
+}
+
+fn engine(
+    model: &axode::kinematics::KinematicModel,
+    ws: &axode::Workspace,
+    threads: usize,
+) -> KennedyTable {
+    let options = Options {
+        threads,
+        ..Options::default()
+    };
+    locate_axes_with(model.mechanism(), ws, &options).unwrap()
 }

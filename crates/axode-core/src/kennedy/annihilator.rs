@@ -31,6 +31,83 @@ type Mat6 = SMatrix<Real, 6, 6>;
 pub const RANK_TOL: Real = 1e-8;
 /// A unit vector this close to a subspace lies in it (consistency checks).
 pub const CONTAIN_TOL: Real = 1e-7;
+/// A residual above this (on unit vectors) is a clear new direction: 100 x [`RANK_TOL`].
+pub const CLEAR_INDEPENDENT: Real = 1e-6;
+/// A residual below this (on unit vectors) is clearly no new direction: [`RANK_TOL`] / 100.
+pub const CLEAR_DEPENDENT: Real = 1e-10;
+
+/// True when every unit vector of `xs` lies within `within` of `span(a ∪ b)`, for
+/// orthonormal sets `a` and `b`, with every rank decision on the way clear. Gram-Schmidt
+/// of `b` against `a` (classical, reorthogonalised when a residual falls below half its
+/// norm) and
+/// the residual of each `x`; it answers `true` only when each vector of `b` leaves a
+/// residual either above [`CLEAR_INDEPENDENT`] or below [`CLEAR_DEPENDENT`] (far from
+/// [`RANK_TOL`]) and each of `xs` a residual below `within`. With `within =`
+/// [`CLEAR_DEPENDENT`] a `true` agrees with the pivoted-QR decisions of
+/// [`Subspace::sum`] and [`Subspace::intersect`] (no narrowing); with `within =
+/// CONTAIN_TOL / 10` with [`Subspace::contains`] on the sum.
+pub fn clearly_in_span(a: &[[Real; 6]], b: &[[Real; 6]], xs: &[[Real; 6]], within: Real) -> bool {
+    // Sizes known at compile time for the common small cases (the loops unroll).
+    match a.len() + b.len() {
+        0..=2 => span_kernel::<2>(a, b, xs, within),
+        3 => span_kernel::<3>(a, b, xs, within),
+        4 => span_kernel::<4>(a, b, xs, within),
+        5 | 6 => span_kernel::<6>(a, b, xs, within),
+        _ => false,
+    }
+}
+
+/// [`clearly_in_span`] with room for `K >= a.len() + b.len()` basis vectors: the slots of
+/// dependent (and unused) vectors stay zero, so every projection runs over all K.
+#[inline(always)]
+fn span_kernel<const K: usize>(
+    a: &[[Real; 6]],
+    b: &[[Real; 6]],
+    xs: &[[Real; 6]],
+    within: Real,
+) -> bool {
+    // Classical Gram-Schmidt steps: the dot products are independent of each other (and
+    // summed pairwise), so they pipeline; one pass against an orthonormal set.
+    #[inline(always)]
+    fn dot(u: &[Real; 6], w: &[Real; 6]) -> Real {
+        (u[0] * w[0] + u[1] * w[1]) + (u[2] * w[2] + u[3] * w[3]) + (u[4] * w[4] + u[5] * w[5])
+    }
+    #[inline(always)]
+    fn project_out<const K: usize>(q: &[[Real; 6]; K], w: &mut [Real; 6]) {
+        let mut d = [0.0; K];
+        for (d, u) in d.iter_mut().zip(q) {
+            *d = dot(u, w);
+        }
+        for (d, u) in d.iter().zip(q) {
+            for i in 0..6 {
+                w[i] -= d * u[i];
+            }
+        }
+    }
+    let mut q = [[0.0; 6]; K];
+    q[..a.len()].copy_from_slice(a);
+    for (k, v) in (a.len()..).zip(b) {
+        let mut w = *v;
+        project_out(&q, &mut w);
+        let mut n2 = dot(&w, &w);
+        if n2 < 0.25 {
+            project_out(&q, &mut w);
+            n2 = dot(&w, &w);
+        }
+        if n2 > CLEAR_INDEPENDENT * CLEAR_INDEPENDENT {
+            let r = 1.0 / n2.sqrt();
+            w.iter_mut().for_each(|x| *x *= r);
+            q[k] = w;
+        } else if n2 >= CLEAR_DEPENDENT * CLEAR_DEPENDENT {
+            return false;
+        }
+    }
+    xs.iter().all(|x| {
+        let mut w = *x;
+        project_out(&q, &mut w);
+        dot(&w, &w) < within * within
+    })
+}
 
 /// The Klein form's matrix `Q = [[0, I], [I, 0]]` applied to a 6-vector.
 #[inline]
@@ -165,6 +242,12 @@ impl Subspace {
             k += 1;
         }
         Self::from_columns(&cols[..k], true)
+    }
+
+    /// The unit basis vectors of the subspace as arrays (no copy).
+    #[inline]
+    pub fn columns(&self) -> &[[Real; 6]] {
+        &self.basis.data.0[..self.dim]
     }
 
     /// Distance of the unit vector `x/|x|` from the subspace (0 when it lies in it).

@@ -240,6 +240,10 @@ pub struct Options {
     pub seeds: Vec<Seed>,
     /// Most links accepted ([`MAX_LINKS`] by default; see [`check_size`]).
     pub max_links: usize,
+    /// Threads the propagation may use on a big mechanism (from about 70 links); 0 (the
+    /// default) takes the machine's parallelism, at most 8. The result does not depend on
+    /// it: every sweep reads only the previous sweep's state.
+    pub threads: usize,
 }
 
 impl Default for Options {
@@ -247,27 +251,36 @@ impl Default for Options {
         Options {
             seeds: Vec::new(),
             max_links: MAX_LINKS,
+            threads: 0,
         }
     }
 }
 
 /// Most links [`locate_axes`] accepts by default. The engine keeps a container (a 6x6
-/// basis) and a certificate for each of the `n (n - 1) / 2` pairs, and every sweep visits
-/// every triangle (`n^3 / 6`): at 200 links that is 19,900 pairs (some 10 MB) and
-/// 1.3 million triangles a sweep; a 3,000-link ring would take 4.5 million pairs (about
-/// 2 GB, measured 3 GB) and hours. Mechanisms with more links are refused with
+/// basis) and a certificate for each of the `n (n - 1) / 2` pairs and a compact copy of
+/// the containers for both orders of each pair (`n^2` entries); a sweep visits the
+/// triangles with a side changed by the previous one, and the final consistency check
+/// every triangle once (`n^3 / 6`). At 200 links that is 19,900 pairs (some 14 MB) and
+/// 1.3 million triangles; a 3,000-link ring would take 4.5 million pairs (about 3 GB)
+/// and minutes. Mechanisms with more links are refused with
 /// [`KennedyError::TooManyLinks`] before anything is allocated;
 /// [`Options::max_links`] raises the limit.
 pub const MAX_LINKS: usize = 200;
 
 /// Bytes the engine's working state takes for `links` links (the per-pair state, about
-/// 0.5 KB a pair, before the parameter processes' copies); saturates instead of
-/// overflowing.
+/// 0.5 KB a pair, and the `n^2` compact sides, before the parameter processes' copies);
+/// saturates instead of overflowing.
 pub fn estimate_bytes(links: usize) -> usize {
     let pairs = links.saturating_mul(links.saturating_sub(1)) / 2;
-    pairs.saturating_mul(
-        std::mem::size_of::<propagate::PairState>() + std::mem::size_of::<KennedyPair>(),
-    )
+    pairs
+        .saturating_mul(
+            std::mem::size_of::<propagate::PairState>() + std::mem::size_of::<KennedyPair>(),
+        )
+        .saturating_add(
+            links
+                .saturating_mul(links)
+                .saturating_mul(propagate::SIDE_BYTES),
+        )
 }
 
 /// The check [`locate_axes_with`] makes first: refuses a mechanism of more than
@@ -328,7 +341,7 @@ pub fn locate_axes_with(
         g = g.sum(&Subspace::span(chunk));
     }
 
-    let mut state = State::init(mech, ws, &frame, &g);
+    let mut state = State::init(mech, ws, &frame, &g, options.threads);
     state.run(Inputs::Known, AxisClass::Direct, Some(-2), 0, None);
     if state.open() > 0 {
         coupled::run(&mut state);

@@ -16,11 +16,81 @@
 //! line `span{S_a, S_b}` plus one primary screw is a 3-system that meets another line
 //! in one screw, which is the linear form of the thesis's simultaneous system 6.5.2.
 
-use super::annihilator::Subspace;
+use super::annihilator::{clearly_in_span, Subspace, CLEAR_DEPENDENT, CONTAIN_TOL};
 use super::frame::{Frame, Vec6};
 use super::AxisClass;
+use crate::math::Real;
 use crate::mechanism::{pair_index, JointId, LinkId, Mechanism};
 use crate::workspace::Workspace;
+
+/// A pair's new container, the intermediates that narrowed it and whether a triangle
+/// left no room (rest).
+type Update = (usize, Subspace, Vec<LinkId>, bool);
+
+/// What a triangle needs of one side (a pair's container), kept for both orders of the
+/// pair in an `n x n` table so that the sides of the triangles of a pair {a, b} are read
+/// along rows a and b (the pair states themselves are too large to stream).
+#[derive(Clone, Copy)]
+struct Side {
+    /// The first `dim` unit basis vectors when `dim <= 2` (else see the pair's state).
+    v: [[Real; 6]; 2],
+    dim: usize,
+    /// Usable as a side in this pass.
+    usable: bool,
+    rest: bool,
+}
+
+impl Side {
+    /// The diagonal (no pair).
+    const NONE: Side = Side {
+        v: [[0.0; 6]; 2],
+        dim: 6,
+        usable: false,
+        rest: true,
+    };
+}
+
+/// Three unit axes `x`, `y`, `z` of a triangle's pairs clearly satisfy the theorem of
+/// three axes for each of the three pairs: pairwise clearly independent (sines at least
+/// 1e-2) and `x` within [`CLEAR_DEPENDENT`] of `span{y, z}`. Then each axis is within
+/// `1e-8` of the span of the other two (the distance of y from span{x, z} is that of x
+/// times `sin(y,z) / sin(x,z)`), below [`CONTAIN_TOL`]: no triangle of these three pairs is
+/// a violation, so [`State::violations`] skips the three separate tests.
+fn clearly_consistent(x: &[Real; 6], y: &[Real; 6], z: &[Real; 6]) -> bool {
+    let dot = |u: &[Real; 6], v: &[Real; 6]| -> Real { (0..6).map(|i| u[i] * v[i]).sum() };
+    const MIN_SIN2: Real = 1e-4;
+    let (cxy, cxz, cyz) = (dot(x, y), dot(x, z), dot(y, z));
+    if 1.0 - cxy * cxy < MIN_SIN2 || 1.0 - cxz * cxz < MIN_SIN2 || 1.0 - cyz * cyz < MIN_SIN2 {
+        return false;
+    }
+    let mut q2 = [0.0; 6];
+    (0..6).for_each(|i| q2[i] = z[i] - cyz * y[i]);
+    let s = dot(&q2, &q2).sqrt();
+    if s * s < MIN_SIN2 {
+        return false;
+    }
+    q2.iter_mut().for_each(|v| *v /= s);
+    let c2 = dot(x, &q2);
+    let r2: Real = (0..6)
+        .map(|i| (x[i] - cxy * y[i] - c2 * q2[i]).powi(2))
+        .sum();
+    r2 < CLEAR_DEPENDENT * CLEAR_DEPENDENT
+}
+
+/// Bytes of one entry of the sides table (for [`super::estimate_bytes`]).
+pub(crate) const SIDE_BYTES: usize = std::mem::size_of::<Side>();
+
+/// Threads for a pass over `pairs` pairs with the option `wanted` (0: the machine's
+/// parallelism, at most 8): one below a few thousand pairs (about 70 links).
+fn threads(pairs: usize, wanted: usize) -> usize {
+    if pairs < 2_000 {
+        return 1;
+    }
+    match wanted {
+        0 => std::thread::available_parallelism().map_or(1, |n| n.get().min(8)),
+        n => n,
+    }
+}
 
 /// Which containers a sweep may use as the two sides of a triangle.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -70,6 +140,8 @@ pub(crate) struct State {
     pub g_dim: usize,
     /// Pairs whose inputs changed in the last sweep (only those are revisited).
     dirty: Vec<bool>,
+    /// Threads for the passes ([`super::Options::threads`]).
+    threads: usize,
 }
 
 impl State {
@@ -77,7 +149,13 @@ impl State {
     /// pair starts from `g`, the span of all joint screws: a relative twist is a sum of
     /// joint twists along any path, so it always lies there (se(2), so(3), y_u, x_u or
     /// se(3) itself).
-    pub fn init(mech: &Mechanism, ws: &Workspace, frame: &Frame, g: &Subspace) -> State {
+    pub fn init(
+        mech: &Mechanism,
+        ws: &Workspace,
+        frame: &Frame,
+        g: &Subspace,
+        threads: usize,
+    ) -> State {
         let n = mech.links().len();
         let mut pairs = Vec::with_capacity(n * n.saturating_sub(1) / 2);
         for a in 0..n {
@@ -175,6 +253,7 @@ impl State {
             pairs,
             g_dim: g.dim(),
             dirty,
+            threads,
         }
     }
 
@@ -204,48 +283,160 @@ impl State {
     }
 
     /// One sweep: the new containers of the pairs it could reduce, with the
-    /// intermediates used and whether a triangle left no room (rest).
-    fn sweep(&self, inputs: Inputs) -> Vec<(usize, Subspace, Vec<LinkId>, bool)> {
-        let mut out = Vec::new();
+    /// intermediates used and whether a triangle left no room (rest), in pair order.
+    ///
+    /// A triangle i-j-k is visited when one of its two sides changed in the last sweep
+    /// (a container only shrinks, so a triangle that did not narrow `K(i,k)` cannot do so
+    /// later unless a side changes); the intermediates of a pair are visited in
+    /// ascending order. The work is found from the changed pairs (per link, the links
+    /// whose pair with it changed), not by visiting every triangle, and the pairs are
+    /// split over [`threads`] threads: every update reads only the previous sweep's state,
+    /// so the result does not depend on the split.
+    fn sweep(&self, inputs: Inputs) -> Vec<Update> {
+        // For every link x, the links y (ascending) whose pair {x, y} changed and is
+        // usable. Pairs are enumerated as (a, b), a < b, lexicographically, so the pushes
+        // for x come in ascending y.
+        let mut changed_with: Vec<Vec<usize>> = vec![Vec::new(); self.n];
         for (p, st) in self.pairs.iter().enumerate() {
-            if st.rest || st.space.dim() <= 1 {
-                continue;
-            }
-            let (a, b) = (st.a.0, st.b.0);
-            let mut current = st.space;
-            let mut via = Vec::new();
-            let mut rest = false;
-            for j in (0..self.n).filter(|&j| j != a && j != b) {
-                let (pa, pb) = (self.idx(a, j), self.idx(j, b));
-                if !(self.dirty[pa] || self.dirty[pb])
-                    || !self.usable(pa, inputs)
-                    || !self.usable(pb, inputs)
-                {
-                    continue;
-                }
-                let (ka, kb) = (&self.pairs[pa].space, &self.pairs[pb].space);
-                if ka.dim() + kb.dim() >= 6 {
-                    continue;
-                }
-                let u = ka.sum(kb);
-                let cand = current.intersect(&u);
-                if cand.dim() < current.dim() {
-                    if cand.dim() == 0 {
-                        rest = true;
-                        break;
-                    }
-                    current = cand;
-                    via.push(LinkId(j));
-                    if current.dim() == 1 {
-                        break;
-                    }
-                }
-            }
-            if current.dim() < st.space.dim() || rest {
-                out.push((p, current, via, rest));
+            if self.dirty[p] && self.usable(p, inputs) {
+                changed_with[st.a.0].push(st.b.0);
+                changed_with[st.b.0].push(st.a.0);
             }
         }
-        out
+        let sides = self.sides(inputs);
+        let work = |range: std::ops::Range<usize>| -> Vec<Update> {
+            range
+                .filter_map(|p| self.narrow(p, &sides, &changed_with))
+                .collect()
+        };
+        let threads = threads(self.pairs.len(), self.threads);
+        if threads <= 1 {
+            return work(0..self.pairs.len());
+        }
+        let chunk = self.pairs.len().div_ceil(threads);
+        std::thread::scope(|scope| {
+            let handles: Vec<_> = (0..threads)
+                .map(|t| {
+                    let range = t * chunk..((t + 1) * chunk).min(self.pairs.len());
+                    scope.spawn(move || work(range))
+                })
+                .collect();
+            handles
+                .into_iter()
+                .flat_map(|h| h.join().expect("a sweep thread panicked"))
+                .collect()
+        })
+    }
+
+    /// The update of pair `p` from the triangles whose sides changed, if any narrows it.
+    fn narrow(&self, p: usize, sides: &[Side], changed_with: &[Vec<usize>]) -> Option<Update> {
+        let st = &self.pairs[p];
+        if st.rest || st.space.dim() <= 1 {
+            return None;
+        }
+        let (a, b) = (st.a.0, st.b.0);
+        let (ca, cb) = (&changed_with[a], &changed_with[b]);
+        if ca.is_empty() && cb.is_empty() {
+            return None;
+        }
+        let (row_a, row_b) = (
+            &sides[a * self.n..][..self.n],
+            &sides[b * self.n..][..self.n],
+        );
+        let mut current = st.space;
+        let mut via = Vec::new();
+        let mut rest = false;
+        // Merge of the two ascending lists: every j with {a, j} or {j, b} changed.
+        let (mut x, mut y) = (0, 0);
+        while x < ca.len() || y < cb.len() {
+            let j = match (ca.get(x), cb.get(y)) {
+                (Some(&u), Some(&v)) if u == v => {
+                    x += 1;
+                    y += 1;
+                    u
+                }
+                (Some(&u), Some(&v)) if u < v => {
+                    x += 1;
+                    u
+                }
+                (Some(&u), None) => {
+                    x += 1;
+                    u
+                }
+                (_, Some(&v)) => {
+                    y += 1;
+                    v
+                }
+                (None, None) => unreachable!(),
+            };
+            let (sa, sb) = (&row_a[j], &row_b[j]);
+            if j == a || j == b || !sa.usable || !sb.usable || sa.dim + sb.dim >= 6 {
+                continue;
+            }
+            if self.clearly_in_sum(sa, sb, [a, j, b], current.columns(), CLEAR_DEPENDENT) {
+                continue;
+            }
+            let (ka, kb) = (
+                &self.pairs[self.idx(a, j)].space,
+                &self.pairs[self.idx(j, b)].space,
+            );
+            let u = ka.sum(kb);
+            let cand = current.intersect(&u);
+            if cand.dim() < current.dim() {
+                if cand.dim() == 0 {
+                    rest = true;
+                    break;
+                }
+                current = cand;
+                via.push(LinkId(j));
+                if current.dim() == 1 {
+                    break;
+                }
+            }
+        }
+        (current.dim() < st.space.dim() || rest).then_some((p, current, via, rest))
+    }
+
+    /// The table of [`Side`]s for a pass with `inputs` (`usable` per [`State::usable`]).
+    fn sides(&self, inputs: Inputs) -> Vec<Side> {
+        let n = self.n;
+        let mut sides = vec![Side::NONE; n * n];
+        for (p, st) in self.pairs.iter().enumerate() {
+            let mut side = Side {
+                v: [[0.0; 6]; 2],
+                dim: st.space.dim(),
+                usable: self.usable(p, inputs),
+                rest: st.rest,
+            };
+            if side.dim <= 2 {
+                side.v[..side.dim].copy_from_slice(st.space.columns());
+            }
+            sides[st.a.0 * n + st.b.0] = side;
+            sides[st.b.0 * n + st.a.0] = side;
+        }
+        sides
+    }
+
+    /// [`clearly_in_span`] for the sides {a, j} and {j, b} of a triangle, from the compact
+    /// sides when both are at most 2-dimensional.
+    #[inline]
+    fn clearly_in_sum(
+        &self,
+        sa: &Side,
+        sb: &Side,
+        [a, j, b]: [usize; 3],
+        xs: &[[Real; 6]],
+        within: Real,
+    ) -> bool {
+        if sa.dim <= 2 && sb.dim <= 2 {
+            clearly_in_span(&sa.v[..sa.dim], &sb.v[..sb.dim], xs, within)
+        } else {
+            let (ka, kb) = (
+                &self.pairs[self.idx(a, j)].space,
+                &self.pairs[self.idx(j, b)].space,
+            );
+            clearly_in_span(ka.columns(), kb.columns(), xs, within)
+        }
     }
 
     /// Sweeps until nothing changes. Pairs fixed here get `class` and the mark
@@ -291,25 +482,75 @@ impl State {
     /// parameter process shows up here; with the right geometry a contradiction means
     /// the pair's twist is zero (it lies in `span{x} ∩ U = {0}`): the pair is at rest.
     pub fn violations(&self) -> Vec<usize> {
+        let n = self.n;
+        let sides = self.sides(Inputs::All);
+        // Every triangle {a < j < b} once: its fixed pairs' violations, with one test for
+        // the common case of three fixed axes that clearly agree.
+        let triangles_from = |a: usize, count: &mut [usize]| {
+            for j in a + 1..n {
+                for b in j + 1..n {
+                    let (ab, aj, jb) = (&sides[a * n + b], &sides[a * n + j], &sides[j * n + b]);
+                    if [ab, aj, jb].iter().all(|s| s.dim == 1 && !s.rest)
+                        && clearly_consistent(&ab.v[0], &aj.v[0], &jb.v[0])
+                    {
+                        continue;
+                    }
+                    for (t0, t1, mid) in [(a, b, j), (a, j, b), (j, b, a)] {
+                        if self.violated(&sides, t0, t1, mid) {
+                            count[self.idx(t0, t1)] += 1;
+                        }
+                    }
+                }
+            }
+        };
         let mut count = vec![0; self.pairs.len()];
-        for (p, st) in self.pairs.iter().enumerate() {
-            if st.rest || st.space.dim() != 1 {
-                continue;
-            }
-            let x = st.space.vector(0);
-            let (a, b) = (st.a.0, st.b.0);
-            for j in (0..self.n).filter(|&j| j != a && j != b) {
-                let (pa, pb) = (self.idx(a, j), self.idx(j, b));
-                let (sa, sb) = (&self.pairs[pa], &self.pairs[pb]);
-                if sa.rest || sb.rest || sa.space.dim() + sb.space.dim() >= 6 {
-                    continue;
-                }
-                if !sa.space.sum(&sb.space).contains(&x) {
-                    count[p] += 1;
-                }
-            }
+        let threads = threads(self.pairs.len(), self.threads);
+        if threads <= 1 {
+            (0..n).for_each(|a| triangles_from(a, &mut count));
+            return count;
         }
+        // Links interleaved over the threads (the triangles from a fall with a).
+        std::thread::scope(|scope| {
+            let handles: Vec<_> = (0..threads)
+                .map(|t| {
+                    scope.spawn(move || {
+                        let mut count = vec![0; self.pairs.len()];
+                        (t..n)
+                            .step_by(threads)
+                            .for_each(|a| triangles_from(a, &mut count));
+                        count
+                    })
+                })
+                .collect();
+            for h in handles {
+                let part = h.join().expect("a violations thread panicked");
+                count.iter_mut().zip(part).for_each(|(c, p)| *c += p);
+            }
+        });
         count
+    }
+
+    /// Pair {t0, t1} has a fixed axis that the triangle through `mid` contradicts: the axis
+    /// is not in `K(t0, mid) + K(mid, t1)` (sides at rest or filling se(3) say nothing).
+    fn violated(&self, sides: &[Side], t0: usize, t1: usize, mid: usize) -> bool {
+        let n = self.n;
+        let (st, sa, sb) = (
+            &sides[t0 * n + t1],
+            &sides[t0 * n + mid],
+            &sides[mid * n + t1],
+        );
+        if st.rest || st.dim != 1 || sa.rest || sb.rest || sa.dim + sb.dim >= 6 {
+            return false;
+        }
+        let x = &st.v[..1];
+        if self.clearly_in_sum(sa, sb, [t0, mid, t1], x, CONTAIN_TOL / 10.0) {
+            return false;
+        }
+        let (ka, kb) = (
+            &self.pairs[self.idx(t0, mid)].space,
+            &self.pairs[self.idx(mid, t1)].space,
+        );
+        !ka.sum(kb).contains(&x[0].into())
     }
 
     /// Marks every pair with a contradicting triangle as at rest; returns the number
