@@ -5,7 +5,12 @@ ipc:
   service_name: axode/frames     # iceoryx2 service name
   root_path: null                # iceoryx2 node/service files; null = /tmp/iceoryx2
   prefix: axode_                 # prefix of every /dev/shm object and file
-  subscriber_buffer: 1024        # frames queued per subscriber (1 s at 1 kHz)
+  # Frames queued per subscriber (1024: 1 s at 1 kHz). `auto` (the default without this
+  # file): the node chooses the largest that fits max_shared_memory for its model and
+  # subscribers take it from the service (a logger then waits for the node). A number lets
+  # a logger start first; frames of big models may then not fit (at 200 links, 2 MiB
+  # frames: `auto` and history 0, or subscriber_buffer 100 and history <= 100).
+  subscriber_buffer: 1024
   history: 256                   # frames kept for a late or restarted subscriber (<= buffer)
   max_subscribers: 4             # the built-in logger counts as one
   max_publishers: 2

@@ -64,8 +64,9 @@ struct IpcArgs {
     /// iceoryx2 history (overrides ipc.history).
     #[arg(long)]
     history: Option<usize>,
-    /// Subscriber queue (overrides ipc.subscriber_buffer).
-    #[arg(long)]
+    /// Subscriber queue (overrides ipc.subscriber_buffer): frames, or `auto` (the
+    /// publisher's choice for its model).
+    #[arg(long, value_parser = axode::ipc::parse_buffer)]
     buffer: Option<usize>,
 }
 
@@ -222,8 +223,12 @@ fn record(mut c: Config, a: RecordArgs) -> Result<(), String> {
 
 fn publish(c: Config, a: PublishArgs) -> Result<(), String> {
     let mut src = FixtureSource::load(&a.fixture, &a.frame_id).map_err(|e| e.to_string())?;
-    let mut publisher = FramePublisher::new(&c.ipc, &format!("axode_pub_{}", std::process::id()))
-        .map_err(|e| e.to_string())?;
+    let mut publisher = FramePublisher::with_shape(
+        &c.ipc,
+        &format!("axode_pub_{}", std::process::id()),
+        src.shape(),
+    )
+    .map_err(|e| e.to_string())?;
     let deadline = Instant::now() + Duration::from_secs_f64(a.wait_subscriber.max(0.0));
     while publisher.subscriber_count() == 0 && Instant::now() < deadline {
         std::thread::sleep(Duration::from_millis(10));

@@ -43,7 +43,13 @@ pub fn start_logger_with(cfg: &IpcConfig, out: &Path, args: &[&str]) -> Logger {
         .args(["--service", &cfg.service_name])
         .args(["--root", cfg.root_path.as_deref().unwrap()])
         .args(["--prefix", &cfg.prefix])
-        .args(["--buffer", &cfg.subscriber_buffer.to_string()])
+        .args([
+            "--buffer",
+            &match cfg.is_auto() {
+                true => "auto".to_string(),
+                false => cfg.subscriber_buffer.to_string(),
+            },
+        ])
         .args(["--history", &cfg.history.to_string()])
         .arg("--output-dir")
         .arg(out)

@@ -190,15 +190,20 @@ mod imp {
         /// The last JointState noted, encoded (reused).
         input_cdr: Encoded<JointState>,
         input_errors: u64,
+        /// The built-in logger's settings and name until it is started.
+        pending_logger: Option<(Config, String)>,
     }
 
     impl FrameOutput {
         /// Opens the service (and starts the built-in logger) as the parameters say.
         /// Errors only for bad settings; a service that cannot be opened is a warning.
+        /// `first`: the model the node starts with, if any (with `ipc.subscriber_buffer`
+        /// auto the service is sized for its frames; without one, at the first model).
         pub fn start(
             p: &NodeParams,
             node_name: &str,
             fq_name: &str,
+            first: Option<&Analyzer>,
         ) -> Result<FrameOutput, FramesError> {
             let mut out = FrameOutput {
                 publisher: None,
@@ -212,6 +217,7 @@ mod imp {
                 model_record: ModelRecord::default(),
                 input_cdr: Encoded::default(),
                 input_errors: 0,
+                pending_logger: None,
             };
             if !p.ipc.enabled {
                 if p.logger.enabled {
@@ -222,7 +228,17 @@ mod imp {
             let config = resolve_config(p, fq_name)?;
             out.service = config.ipc.service_name.clone();
             let pid = std::process::id();
-            match FramePublisher::new(&config.ipc, &format!("{node_name}_{pid}")) {
+            let shape = first.and_then(|e| {
+                FrameModel::new(e.mechanism(), e.base_frame())
+                    .ok()
+                    .map(|m| m.shape())
+            });
+            let iox_name = format!("{node_name}_{pid}");
+            let created = match shape {
+                Some(shape) => FramePublisher::with_shape(&config.ipc, &iox_name, shape),
+                None => FramePublisher::new(&config.ipc, &iox_name),
+            };
+            match created {
                 Ok(publ) => {
                     node_info!(
                         "publishing frames on iceoryx2 service `{}` (root {}, prefix {}){}",
@@ -258,22 +274,39 @@ mod imp {
                 }
             }
             if p.logger.enabled {
-                match LoggerThread::spawn(config.clone(), &format!("{node_name}_logger_{pid}")) {
-                    Ok(t) => {
-                        node_info!(
-                            "built-in logger recording to {} ({:?}), session {}",
-                            config.logger.output_dir.display(),
-                            config.logger.formats,
-                            t.session()
-                        );
-                        out.logger = Some(t);
-                    }
-                    Err(e) => node_warn!(
-                        "the built-in logger did not start (the node keeps publishing): {e}"
-                    ),
-                }
+                out.pending_logger = Some((config, format!("{node_name}_logger_{pid}")));
+                out.start_logger();
             }
             Ok(out)
+        }
+
+        /// Starts the built-in logger once the service is open (with
+        /// `ipc.subscriber_buffer` auto and no model at start: at the first model).
+        fn start_logger(&mut self) {
+            if self
+                .publisher
+                .as_ref()
+                .map_or(true, |p| p.subscriber_buffer().is_none())
+            {
+                return;
+            }
+            let Some((config, name)) = self.pending_logger.take() else {
+                return;
+            };
+            match LoggerThread::spawn(config.clone(), &name) {
+                Ok(t) => {
+                    node_info!(
+                        "built-in logger recording to {} ({:?}), session {}",
+                        config.logger.output_dir.display(),
+                        config.logger.formats,
+                        t.session()
+                    );
+                    self.logger = Some(t);
+                }
+                Err(e) => {
+                    node_warn!("the built-in logger did not start (the node keeps publishing): {e}")
+                }
+            }
         }
 
         /// The node's resolved input and description topics, recorded with every model.
@@ -303,7 +336,19 @@ mod imp {
             };
             self.model = match FrameModel::new(e.mechanism(), e.base_frame()) {
                 Ok(m) => match publ.reserve(m.shape()) {
-                    Ok(()) => Some(m),
+                    Ok(()) => {
+                        let (samples, chunk, need) = publ.shared_memory(m.shape());
+                        let mib = |b: u64| b as f64 / (1u64 << 20) as f64;
+                        node_info!(
+                            "frames of {} bytes: ipc.subscriber_buffer {}{}, {samples} samples of {chunk} bytes = {:.1} MiB of shared memory (ipc.max_shared_memory {:.1} MiB)",
+                            m.shape().words() * 8,
+                            publ.subscriber_buffer().unwrap_or(0),
+                            if publ.config().is_auto() { " (auto)" } else { "" },
+                            mib(need),
+                            mib(publ.config().max_shared_memory)
+                        );
+                        Some(m)
+                    }
                     Err(err) => {
                         node_warn!("no frames for this model: {err}");
                         None
@@ -314,6 +359,7 @@ mod imp {
                     None
                 }
             };
+            self.start_logger();
         }
 
         /// Sends one JointState the analyzer ingested (it counted: some joint of the
@@ -498,6 +544,7 @@ mod stub {
             p: &NodeParams,
             _node_name: &str,
             _fq_name: &str,
+            _first: Option<&Analyzer>,
         ) -> Result<FrameOutput, FramesError> {
             if p.ipc.enabled || p.logger.enabled {
                 crate::node_warn!(

@@ -639,7 +639,12 @@ impl Node {
             },
             dds.joint_states_topic
         );
-        let frames = frames::FrameOutput::start(&p, &names.node, &names.fully_qualified())?;
+        let frames = frames::FrameOutput::start(
+            &p,
+            &names.node,
+            &names.fully_qualified(),
+            loaded.as_ref().map(|(e, _, _)| e),
+        )?;
         let mut out = Outputs {
             engine: None,
             dds,

@@ -13,6 +13,13 @@
 //! refuses a model that would need more than `max_shared_memory`
 //! ([`IpcError::SharedMemory`]).
 //!
+//! `subscriber_buffer` defaults to auto ([`SUBSCRIBER_BUFFER_AUTO`]): the publisher, which
+//! creates the service, chooses the largest buffer (at most [`AUTO_BUFFER_MAX`]) with
+//! which the frames of its model fit `max_shared_memory` ([`IpcConfig::auto_buffer`]),
+//! and creates the service once it knows the model; an auto subscriber opens the service
+//! as it exists and takes its buffer from the service's static configuration (and waits
+//! for the publisher when the service does not exist yet: [`FrameSubscriber::new_waiting`]).
+//!
 //! Both sides must open the service with identical settings ([`IpcConfig`]): a
 //! mismatch is reported as [`IpcError::Mismatch`] naming the setting. All of
 //! iceoryx2's state (node and service files under `root_path`, shared memory under
@@ -66,7 +73,14 @@ pub struct IpcConfig {
     pub root_path: Option<String>,
     /// Prefix of every shared-memory object and file iceoryx2 creates.
     pub prefix: String,
-    /// Frames each subscriber's queue holds (at 1 kHz, 1024 = 1 s of slack).
+    /// Frames each subscriber's queue holds (at 1 kHz, 1024 = 1 s of slack);
+    /// [`SUBSCRIBER_BUFFER_AUTO`] (0, `auto` in YAML, the default): chosen by the
+    /// publisher per model, the largest that fits `max_shared_memory` (at most
+    /// [`AUTO_BUFFER_MAX`]), taken by subscribers from the service.
+    #[serde(
+        deserialize_with = "buffer_from_yaml",
+        serialize_with = "buffer_to_yaml"
+    )]
     pub subscriber_buffer: usize,
     /// Frames the publisher keeps for late or restarted subscribers (<= `subscriber_buffer`).
     pub history: usize,
@@ -94,7 +108,7 @@ impl Default for IpcConfig {
             service_name: "axode/frames".into(),
             root_path: None,
             prefix: "axode_".into(),
-            subscriber_buffer: 1024,
+            subscriber_buffer: SUBSCRIBER_BUFFER_AUTO,
             history: 0,
             max_subscribers: 4,
             max_publishers: 2,
@@ -103,6 +117,49 @@ impl Default for IpcConfig {
             poll_interval_us: 500,
             max_shared_memory: 1 << 30,
         }
+    }
+}
+
+/// `subscriber_buffer` value of auto (`auto` in YAML): see [`IpcConfig::subscriber_buffer`].
+pub const SUBSCRIBER_BUFFER_AUTO: usize = 0;
+/// The largest buffer auto chooses (1 s at 1 kHz).
+pub const AUTO_BUFFER_MAX: usize = 1024;
+
+fn buffer_from_yaml<'de, D: serde::Deserializer<'de>>(d: D) -> Result<usize, D::Error> {
+    #[derive(Deserialize)]
+    #[serde(untagged)]
+    enum Buffer {
+        Frames(usize),
+        Word(String),
+    }
+    match Buffer::deserialize(d)? {
+        Buffer::Frames(0) => Err(serde::de::Error::custom(
+            "subscriber_buffer must be at least 1 (or `auto`)",
+        )),
+        Buffer::Frames(n) => Ok(n),
+        Buffer::Word(w) if w == "auto" => Ok(SUBSCRIBER_BUFFER_AUTO),
+        Buffer::Word(w) => Err(serde::de::Error::custom(format!(
+            "subscriber_buffer `{w}`: a number of frames or `auto`"
+        ))),
+    }
+}
+
+fn buffer_to_yaml<S: serde::Serializer>(b: &usize, s: S) -> Result<S::Ok, S::Error> {
+    match *b {
+        SUBSCRIBER_BUFFER_AUTO => s.serialize_str("auto"),
+        n => s.serialize_u64(n as u64),
+    }
+}
+
+/// Parses a `--buffer` argument: a number of frames (at least 1) or `auto`.
+pub fn parse_buffer(text: &str) -> Result<usize, String> {
+    match text {
+        "auto" => Ok(SUBSCRIBER_BUFFER_AUTO),
+        _ => match text.parse::<usize>() {
+            Ok(0) => Err("must be at least 1 (or `auto`)".into()),
+            Ok(n) => Ok(n),
+            Err(_) => Err(format!("`{text}`: a number of frames or `auto`")),
+        },
     }
 }
 
@@ -185,10 +242,7 @@ impl IpcConfig {
         if self.service_name.is_empty() {
             return bad("service_name", "empty");
         }
-        if self.subscriber_buffer == 0 {
-            return bad("subscriber_buffer", "must be at least 1");
-        }
-        if self.history > self.subscriber_buffer {
+        if !self.is_auto() && self.history > self.subscriber_buffer {
             return bad(
                 "history",
                 &format!(
@@ -204,6 +258,48 @@ impl IpcConfig {
             );
         }
         Ok(())
+    }
+
+    /// True when `subscriber_buffer` is auto ([`SUBSCRIBER_BUFFER_AUTO`]).
+    pub fn is_auto(&self) -> bool {
+        self.subscriber_buffer == SUBSCRIBER_BUFFER_AUTO
+    }
+
+    /// These settings with `subscriber_buffer` set to `buffer`.
+    pub fn with_buffer(&self, buffer: usize) -> IpcConfig {
+        IpcConfig {
+            subscriber_buffer: buffer,
+            ..self.clone()
+        }
+    }
+
+    /// Auto's choice for frames of `frame_bytes` bytes (each sample `header_bytes` more,
+    /// rounded up to a power of two): the largest `subscriber_buffer`, at most
+    /// [`AUTO_BUFFER_MAX`] and at least `max(history, 1)`, with which they fit
+    /// `max_shared_memory`. Error: [`IpcError::SharedMemory`] when even the smallest does
+    /// not fit (it names that buffer).
+    pub fn auto_buffer(&self, frame_bytes: usize, header_bytes: usize) -> Result<usize, IpcError> {
+        let chunk = (frame_bytes as u64 + header_bytes as u64).next_power_of_two();
+        let fit = self.max_shared_memory / chunk.max(1);
+        let fixed = self.history as u64 + PUBLISHER_LOANS as u64;
+        let per_subscriber = fit.saturating_sub(fixed) / (self.max_subscribers.max(1) as u64);
+        let buffer = per_subscriber
+            .saturating_sub(SUBSCRIBER_BORROWED as u64)
+            .min(AUTO_BUFFER_MAX as u64) as usize;
+        let least = self.history.max(1);
+        if buffer < least {
+            self.with_buffer(least)
+                .check_shared_memory(frame_bytes, header_bytes)?;
+        }
+        Ok(buffer.max(least))
+    }
+
+    /// Shared memory frames of `frame_bytes` bytes need with these settings:
+    /// (samples, bytes of one sample, samples x sample bytes).
+    pub fn shared_memory(&self, frame_bytes: usize, header_bytes: usize) -> (u64, u64, u64) {
+        let chunk = (frame_bytes as u64 + header_bytes as u64).next_power_of_two();
+        let samples = self.samples();
+        (samples, chunk, samples.saturating_mul(chunk))
     }
 
     /// Samples of the publisher's data segment: every subscriber's queue and borrowed
@@ -223,9 +319,7 @@ impl IpcConfig {
         frame_bytes: usize,
         header_bytes: usize,
     ) -> Result<(), IpcError> {
-        let chunk = (frame_bytes as u64 + header_bytes as u64).next_power_of_two();
-        let samples = self.samples();
-        let need = samples.saturating_mul(chunk);
+        let (samples, chunk, need) = self.shared_memory(frame_bytes, header_bytes);
         if need > self.max_shared_memory {
             return Err(IpcError::SharedMemory {
                 frame_bytes,
@@ -306,6 +400,55 @@ impl IpcConfig {
             .map_err(|e| self.open_error(e))
     }
 
+    /// Opens the frame service with these settings but whatever subscriber buffer it has
+    /// (auto: [`IpcConfig::is_auto`]); when it does not exist and `create_buffer` is
+    /// given, creates it with that buffer; else [`IpcError::NoService`]. The buffer of
+    /// the service is in its static configuration ([`service_buffer`]).
+    pub fn open_service_auto(
+        &self,
+        node: &Node<ipc::Service>,
+        create_buffer: Option<usize>,
+    ) -> Result<FrameService, IpcError> {
+        let name = ServiceName::new(&self.service_name).map_err(|e| IpcError::Config {
+            setting: "service_name",
+            reason: format!("`{}`: {e:?}", self.service_name),
+        })?;
+        let builder = || {
+            node.service_builder(&name)
+                .publish_subscribe::<[FrameWord]>()
+                .history_size(self.history)
+                .max_subscribers(self.max_subscribers)
+                .max_publishers(self.max_publishers)
+                .max_nodes(self.max_nodes)
+                .enable_safe_overflow(self.safe_overflow)
+                .subscriber_max_borrowed_samples(SUBSCRIBER_BORROWED)
+        };
+        let open_err = |e| self.open_error(PublishSubscribeOpenOrCreateError::PublishSubscribeOpenError(e));
+        // Two tries: another process may create it between our open and our create.
+        for _ in 0..2 {
+            match builder().open() {
+                Ok(s) => return Ok(s),
+                Err(PublishSubscribeOpenError::DoesNotExist) => {}
+                Err(e) => return Err(open_err(e)),
+            }
+            let Some(buffer) = create_buffer else {
+                return Err(IpcError::NoService {
+                    service: self.service_name.clone(),
+                });
+            };
+            match builder().subscriber_max_buffer_size(buffer).create() {
+                Ok(s) => return Ok(s),
+                Err(PublishSubscribeCreateError::AlreadyExists) => {}
+                Err(e) => {
+                    return Err(self.with_buffer(buffer).open_error(
+                        PublishSubscribeOpenOrCreateError::PublishSubscribeCreateError(e),
+                    ))
+                }
+            }
+        }
+        builder().open().map_err(open_err)
+    }
+
     fn open_error(&self, e: PublishSubscribeOpenOrCreateError) -> IpcError {
         use PublishSubscribeOpenError as O;
         let service = self.service_name.clone();
@@ -374,6 +517,16 @@ impl IpcConfig {
             },
         }
     }
+}
+
+/// The subscriber buffer of an open frame service (its static configuration).
+pub fn service_buffer(service: &FrameService) -> usize {
+    service.static_config().subscriber_max_buffer_size()
+}
+
+/// Bytes iceoryx2 puts before each frame in a sample (its header; no user header).
+pub fn sample_header_bytes() -> usize {
+    std::mem::size_of::<iceoryx2::service::header::publish_subscribe::Header>()
 }
 
 /// Samples a subscriber may hold borrowed at once.
@@ -491,7 +644,7 @@ mod tests {
 
     #[test]
     fn shared_memory_is_counted_per_sample() {
-        let c = IpcConfig::default();
+        let c = IpcConfig::default().with_buffer(1024);
         // 4 x (1024 + 2) + 0 + 2
         assert_eq!(c.samples(), 4106);
         // 50 links: 90 KB frames in 128 KiB samples fit 1 GiB; 200 links do not.
@@ -501,5 +654,39 @@ mod tests {
             e.to_string().contains("4106 samples of 2097152 bytes"),
             "{e}"
         );
+    }
+
+    #[test]
+    fn auto_chooses_the_largest_buffer_that_fits() {
+        let c = IpcConfig::default();
+        assert!(c.is_auto());
+        // Small frames: the cap.
+        assert_eq!(c.auto_buffer(1_000, 64).unwrap(), AUTO_BUFFER_MAX);
+        assert_eq!(c.auto_buffer(92_000, 64).unwrap(), AUTO_BUFFER_MAX);
+        // 200 links: 2 MiB samples, 512 fit 1 GiB: 4 x (125 + 2) + 2 = 510.
+        let b = c.auto_buffer(1_443_576, 64).unwrap();
+        assert_eq!(b, 125);
+        c.with_buffer(b).check_shared_memory(1_443_576, 64).unwrap();
+        c.with_buffer(b + 1)
+            .check_shared_memory(1_443_576, 64)
+            .unwrap_err();
+        // Nothing fits: the error names the smallest buffer (the history).
+        let tight = IpcConfig {
+            history: 64,
+            max_shared_memory: 64 << 20,
+            ..IpcConfig::default()
+        };
+        let e = tight.auto_buffer(1_443_576, 64).unwrap_err().to_string();
+        assert!(e.contains("subscriber_buffer 64") && e.contains("history 64"), "{e}");
+        // YAML: `auto`, a number, and 0 or a word refused.
+        let y: IpcConfig = serde_yaml::from_str("subscriber_buffer: auto").unwrap();
+        assert!(y.is_auto());
+        let y: IpcConfig = serde_yaml::from_str("subscriber_buffer: 100").unwrap();
+        assert_eq!(y.subscriber_buffer, 100);
+        assert!(serde_yaml::from_str::<IpcConfig>("subscriber_buffer: 0").is_err());
+        assert!(serde_yaml::from_str::<IpcConfig>("subscriber_buffer: big").is_err());
+        assert_eq!(parse_buffer("auto"), Ok(SUBSCRIBER_BUFFER_AUTO));
+        assert_eq!(parse_buffer("7"), Ok(7));
+        assert!(parse_buffer("0").is_err());
     }
 }

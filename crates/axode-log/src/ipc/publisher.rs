@@ -34,12 +34,21 @@ pub struct PublishStats {
 /// [`FramePublisher::reserve`] does that growth when a model is loaded, so that the
 /// updates only loan, fill and send (no allocation).
 ///
+/// With `subscriber_buffer` auto the service is created (or opened) only when the first
+/// model's frame shape is known ([`FramePublisher::with_shape`], or the first
+/// [`FramePublisher::reserve`]), with the largest buffer those frames fit
+/// ([`IpcConfig::auto_buffer`]); a later model that does not fit re-creates the service
+/// with a smaller buffer when no subscriber is connected (else the error of
+/// [`IpcError::SharedMemory`]).
+///
 /// Not `Send` (iceoryx2 nodes belong to one thread): create it on the thread that publishes.
 pub struct FramePublisher {
-    // Field order is drop order: the port before the service before the node.
-    publisher: Publisher<ipc::Service, [FrameWord], ()>,
-    service: FrameService,
+    // Field order is drop order: the port before the node.
+    port: Option<Port>,
     node: Node<ipc::Service>,
+    /// The settings as given (`subscriber_buffer` maybe auto).
+    given: IpcConfig,
+    /// The settings in effect: `subscriber_buffer` that of the open service.
     config: IpcConfig,
     header_bytes: usize,
     reserved_words: usize,
@@ -49,21 +58,84 @@ pub struct FramePublisher {
     cleaned: u64,
 }
 
+/// The open service and our publisher on it.
+struct Port {
+    // Field order is drop order: the port before the service.
+    publisher: Publisher<ipc::Service, [FrameWord], ()>,
+    service: FrameService,
+}
+
 impl FramePublisher {
     /// Opens (or creates) the service and a publisher on it. `node_name` names the
     /// iceoryx2 node (e.g. `axode`). iceoryx2's signal handling is off: the caller owns
-    /// SIGINT/SIGTERM. Stale resources of dead processes are removed first.
+    /// SIGINT/SIGTERM. Stale resources of dead processes are removed first. With
+    /// `subscriber_buffer` auto the service is opened at the first
+    /// [`FramePublisher::reserve`] (or publish), sized for those frames.
     pub fn new(config: &IpcConfig, node_name: &str) -> Result<Self, IpcError> {
+        Self::create(config, node_name, None)
+    }
+
+    /// [`FramePublisher::new`] for a first model whose frames have `shape`: with
+    /// `subscriber_buffer` auto the service is created (or opened) now with the largest
+    /// buffer those frames fit (the smallest one when none fits: the model then gets the
+    /// error at [`FramePublisher::reserve`]).
+    pub fn with_shape(
+        config: &IpcConfig,
+        node_name: &str,
+        shape: FrameShape,
+    ) -> Result<Self, IpcError> {
+        Self::create(config, node_name, Some(shape))
+    }
+
+    fn create(
+        config: &IpcConfig,
+        node_name: &str,
+        shape: Option<FrameShape>,
+    ) -> Result<Self, IpcError> {
+        config.validate()?;
         let node = config.node(node_name, false)?;
         let (cleaned, _) = super::cleanup_dead_nodes(&node);
-        let service = config.open_service(&node)?;
-        let undelivered = Arc::new(AtomicU64::new(0));
-        let counter = undelivered.clone();
+        let mut p = FramePublisher {
+            port: None,
+            node,
+            given: config.clone(),
+            config: config.clone(),
+            header_bytes: super::sample_header_bytes(),
+            reserved_words: INITIAL_FRAME_SHAPE.words(),
+            sequence: 0,
+            stats: PublishStats::default(),
+            undelivered: Arc::new(AtomicU64::new(0)),
+            cleaned,
+        };
+        if !config.is_auto() {
+            p.open_port(None)?;
+        } else if let Some(shape) = shape {
+            p.open_port(Some(shape))?;
+        }
+        Ok(p)
+    }
+
+    /// Opens the service and our publisher (auto: sized for frames of `shape`, or of
+    /// [`INITIAL_FRAME_SHAPE`]).
+    fn open_port(&mut self, shape: Option<FrameShape>) -> Result<(), IpcError> {
+        let config = &self.given;
+        let service = if config.is_auto() {
+            let words = shape.unwrap_or(INITIAL_FRAME_SHAPE).words();
+            let frame_bytes = words.saturating_mul(8);
+            let buffer = config
+                .auto_buffer(frame_bytes, self.header_bytes)
+                .unwrap_or(config.history.max(1));
+            config.open_service_auto(&self.node, Some(buffer))?
+        } else {
+            config.open_service(&self.node)?
+        };
         let details = service.static_config().message_type_details();
-        let header_bytes = details.header.size() + details.user_header.size();
+        self.header_bytes = details.header.size() + details.user_header.size();
+        self.config = config.with_buffer(super::service_buffer(&service));
+        let counter = self.undelivered.clone();
         let publisher = service
             .publisher_builder()
-            .initial_max_slice_len(INITIAL_FRAME_SHAPE.words())
+            .initial_max_slice_len(self.reserved_words.max(INITIAL_FRAME_SHAPE.words()))
             .allocation_strategy(AllocationStrategy::PowerOfTwo)
             .max_loaned_samples(PUBLISHER_LOANS)
             .backpressure_strategy(BackpressureStrategy::DiscardData)
@@ -85,32 +157,37 @@ impl FramePublisher {
                     detail: format!("{other:?}"),
                 },
             })?;
-        Ok(FramePublisher {
-            publisher,
-            service,
-            node,
-            config: config.clone(),
-            header_bytes,
-            reserved_words: INITIAL_FRAME_SHAPE.words(),
-            sequence: 0,
-            stats: PublishStats::default(),
-            undelivered,
-            cleaned,
-        })
+        self.port = Some(Port { publisher, service });
+        Ok(())
     }
 
     /// Makes room for frames of `shape` once (a model's: [`FrameModel::shape`]), off the
     /// update path: checks the shared memory they need against `max_shared_memory` and
     /// loans (without sending) one frame of that size, which grows the data segment if
-    /// needed. Errors: [`IpcError::SharedMemory`], or iceoryx2 could not grow the segment.
+    /// needed. With `subscriber_buffer` auto, opens the service sized for them first if
+    /// not open yet, or re-creates it with a smaller buffer when they do not fit and no
+    /// subscriber is connected. Errors: [`IpcError::SharedMemory`], or iceoryx2 could not
+    /// open the service or grow the segment.
     ///
     /// [`FrameModel::shape`]: axode_msg::frame::FrameModel::shape
     pub fn reserve(&mut self, shape: FrameShape) -> Result<(), IpcError> {
         let words = shape.words();
+        if self.port.is_none() {
+            self.open_port(Some(shape))?;
+        } else if self.given.is_auto()
+            && self.check_shared_memory(words).is_err()
+            && self.subscriber_count() == 0
+        {
+            // Closed first, so that the service goes (no one else holds it) and is
+            // created again with the buffer these frames fit.
+            self.port = None;
+            self.open_port(Some(shape))?;
+        }
         self.check_shared_memory(words)?;
         if words > self.reserved_words {
+            let port = self.port.as_ref().expect("opened above");
             let sample =
-                self.publisher
+                port.publisher
                     .loan_slice_uninit(words)
                     .map_err(|e| IpcError::Iceoryx {
                         op: "loan",
@@ -120,6 +197,24 @@ impl FramePublisher {
             self.reserved_words = words;
         }
         Ok(())
+    }
+
+    /// The subscriber buffer of the service (auto's choice, or the configured one);
+    /// `None` while the service is not open (auto, before the first model).
+    pub fn subscriber_buffer(&self) -> Option<usize> {
+        self.port.as_ref().map(|_| self.config.subscriber_buffer)
+    }
+
+    /// The settings as given (`subscriber_buffer` maybe auto).
+    pub fn config(&self) -> &IpcConfig {
+        &self.given
+    }
+
+    /// Shared memory frames of `shape` take with the service's settings: (samples,
+    /// bytes of one sample, bytes in all); see [`IpcConfig::shared_memory`].
+    pub fn shared_memory(&self, shape: FrameShape) -> (u64, u64, u64) {
+        self.config
+            .shared_memory(shape.words().saturating_mul(8), self.header_bytes)
     }
 
     fn check_shared_memory(&self, words: usize) -> Result<(), IpcError> {
@@ -146,6 +241,12 @@ impl FramePublisher {
         self.sequence += 1;
         self.stats.published += 1;
         let words = shape.words();
+        if self.port.is_none() {
+            if let Err(e) = self.open_port(Some(shape)) {
+                self.stats.failed += 1;
+                return Err(e);
+            }
+        }
         if words > self.reserved_words {
             if let Err(e) = self.check_shared_memory(words) {
                 self.stats.failed += 1;
@@ -153,7 +254,8 @@ impl FramePublisher {
             }
             self.reserved_words = words;
         }
-        let mut sample = match self.publisher.loan_slice_uninit(words) {
+        let port = self.port.as_ref().expect("opened above");
+        let mut sample = match port.publisher.loan_slice_uninit(words) {
             Ok(s) => s,
             Err(e) => {
                 self.stats.failed += 1;
@@ -230,7 +332,9 @@ impl FramePublisher {
 
     /// Subscribers currently connected to the service.
     pub fn subscriber_count(&self) -> usize {
-        self.service.dynamic_config().number_of_subscribers()
+        self.port
+            .as_ref()
+            .map_or(0, |p| p.service.dynamic_config().number_of_subscribers())
     }
 
     /// The iceoryx2 node (for the side streams' publishers, [`super::RecordPublisher::on_node`]).
@@ -251,7 +355,10 @@ impl FramePublisher {
     /// Delivers pending history to newly connected subscribers without sending a frame.
     pub fn update_connections(&self) -> Result<(), IpcError> {
         use iceoryx2::port::update_connections::UpdateConnections;
-        self.publisher
+        let Some(port) = self.port.as_ref() else {
+            return Ok(());
+        };
+        port.publisher
             .update_connections()
             .map_err(|e| IpcError::Iceoryx {
                 op: "update connections",

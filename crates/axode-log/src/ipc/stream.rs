@@ -45,6 +45,10 @@ impl Stream {
     pub fn config(self, frames: &IpcConfig) -> IpcConfig {
         let mut c = frames.clone();
         c.service_name = self.service_name(&frames.service_name);
+        if c.is_auto() {
+            // Records are small: auto's largest buffer.
+            c.subscriber_buffer = super::AUTO_BUFFER_MAX;
+        }
         if self == Stream::Model {
             c.subscriber_buffer = MODEL_BUFFER;
             c.history = MODEL_HISTORY;

@@ -202,10 +202,17 @@ impl GapTracker {
     }
 }
 
+type Parts = (
+    u64,
+    FrameService,
+    Subscriber<ipc::Service, [FrameWord], ()>,
+);
+
 /// A subscriber of the frame service with gap detection.
 ///
 /// Not `Send`: create it on the thread that receives.
 pub struct FrameSubscriber {
+    buffer: usize,
     subscriber: Subscriber<ipc::Service, [FrameWord], ()>,
     service: FrameService,
     node: Node<ipc::Service>,
@@ -218,18 +225,85 @@ pub struct FrameSubscriber {
 impl FrameSubscriber {
     /// Opens (or creates) the service and subscribes, asking for up to `config.history`
     /// frames of history. `handle_signals`: let iceoryx2 catch SIGINT/SIGTERM so that
-    /// [`FrameSubscriber::wait`] returns false on them (standalone tools only).
+    /// [`FrameSubscriber::wait`] returns false on them (standalone tools only). With
+    /// `subscriber_buffer` auto the service must exist ([`IpcError::NoService`] else: its
+    /// publisher sizes it) and the subscriber takes the service's buffer.
     pub fn new(
         config: &IpcConfig,
         node_name: &str,
         handle_signals: bool,
     ) -> Result<Self, IpcError> {
         let node = config.node(node_name, handle_signals)?;
-        let (cleaned, _) = super::cleanup_dead_nodes(&node);
-        let service = config.open_service(&node)?;
+        Self::on_node(node, config)
+    }
+
+    /// [`FrameSubscriber::new`] that, with `subscriber_buffer` auto, waits for the
+    /// service to exist (for its publisher to create it), calling `waiting` once if it
+    /// has to. `None` when `stop` was set or (with `handle_signals`) iceoryx2 caught
+    /// SIGINT/SIGTERM meanwhile.
+    pub fn new_waiting(
+        config: &IpcConfig,
+        node_name: &str,
+        handle_signals: bool,
+        stop: &std::sync::atomic::AtomicBool,
+        waiting: impl FnOnce(),
+    ) -> Result<Option<Self>, IpcError> {
+        let node = config.node(node_name, handle_signals)?;
+        if !config.is_auto() {
+            return Self::on_node(node, config).map(Some);
+        }
+        let mut waiting = Some(waiting);
+        loop {
+            match Self::on_node_ref(&node, config) {
+                Err(IpcError::NoService { .. }) => {}
+                Ok(parts) => return Ok(Some(Self::assemble(node, config, parts))),
+                Err(e) => return Err(e),
+            }
+            if let Some(w) = waiting.take() {
+                w();
+            }
+            if stop.load(std::sync::atomic::Ordering::Relaxed)
+                || node.wait(Duration::from_millis(20)).is_err()
+            {
+                return Ok(None);
+            }
+        }
+    }
+
+    fn on_node(node: Node<ipc::Service>, config: &IpcConfig) -> Result<Self, IpcError> {
+        let parts = Self::on_node_ref(&node, config)?;
+        Ok(Self::assemble(node, config, parts))
+    }
+
+    fn assemble(
+        node: Node<ipc::Service>,
+        config: &IpcConfig,
+        (cleaned, service, subscriber): Parts,
+    ) -> Self {
+        FrameSubscriber {
+            buffer: subscriber.buffer_size(),
+            subscriber,
+            service,
+            node,
+            tracker: GapTracker::default(),
+            malformed: 0,
+            poll: Duration::from_micros(config.poll_interval_us.max(1)),
+            cleaned,
+        }
+    }
+
+    fn on_node_ref(node: &Node<ipc::Service>, config: &IpcConfig) -> Result<Parts, IpcError> {
+        let (cleaned, _) = super::cleanup_dead_nodes(node);
+        let (service, buffer) = if config.is_auto() {
+            let service = config.open_service_auto(node, None)?;
+            let buffer = super::service_buffer(&service);
+            (service, buffer)
+        } else {
+            (config.open_service(node)?, config.subscriber_buffer)
+        };
         let subscriber = service
             .subscriber_builder()
-            .buffer_size(config.subscriber_buffer)
+            .buffer_size(buffer)
             .history_request(config.history)
             .create()
             .map_err(|e| match e {
@@ -245,15 +319,12 @@ impl FrameSubscriber {
                     detail: format!("{other:?}"),
                 },
             })?;
-        Ok(FrameSubscriber {
-            subscriber,
-            service,
-            node,
-            tracker: GapTracker::default(),
-            malformed: 0,
-            poll: Duration::from_micros(config.poll_interval_us.max(1)),
-            cleaned,
-        })
+        Ok((cleaned, service, subscriber))
+    }
+
+    /// Frames this subscriber's queue holds (auto: the service's buffer).
+    pub fn buffer_size(&self) -> usize {
+        self.buffer
     }
 
     /// Takes up to `max` queued frames, calling `f` on each with its sequence check

@@ -969,7 +969,30 @@ pub fn run(
     stop: &AtomicBool,
     on_ready: impl FnOnce(&Recorder),
 ) -> Result<(LoggerSummary, StopReason), LoggerError> {
-    let mut sub = FrameSubscriber::new(&config.ipc, &opts.node_name, opts.handle_signals)?;
+    let waiting = || {
+        eprintln!(
+            "axode_logger: waiting for the frame service `{}` (ipc.subscriber_buffer auto: its publisher creates it, sized for its model)",
+            config.ipc.service_name
+        )
+    };
+    let Some(mut sub) = FrameSubscriber::new_waiting(
+        &config.ipc,
+        &opts.node_name,
+        opts.handle_signals,
+        stop,
+        waiting,
+    )?
+    else {
+        // Stopped before any publisher came: an empty session.
+        let mut rec = Recorder::create(&config.logger)?;
+        on_ready(&rec);
+        let reason = match stop.load(std::sync::atomic::Ordering::Relaxed) {
+            true => StopReason::Requested,
+            false => StopReason::Signal,
+        };
+        rec.summary.cleaned_dead_nodes = 0;
+        return Ok((rec.finish(None)?, reason));
+    };
     let mut streams = Streams::open(&config.ipc, &sub, opts.report_gaps);
     let mut rec = Recorder::create(&config.logger)?;
     rec.summary.cleaned_dead_nodes = sub.cleaned_dead_nodes();
