@@ -34,6 +34,8 @@ fn latency(rate_hz: f64, count: u64, poll_us: u64) {
         root_path: Some(dir.join("iox").display().to_string()),
         prefix: format!("bench{}_", std::process::id()),
         poll_interval_us: poll_us,
+        // The subscriber starts first: an explicit buffer lets it create the service.
+        subscriber_buffer: 1024,
         ..IpcConfig::default()
     };
     let ready = Arc::new(AtomicBool::new(false));

@@ -268,11 +268,13 @@ fn losses_with_the_smaller_auto_buffer_are_counted_and_reported() {
         .find(|p| p.to_string_lossy().ends_with("_summary.yaml"))
         .map(|p| std::fs::read_to_string(p).unwrap())
         .unwrap_or_default();
-    let gap: String = format!("- - {buffer}\n  - {}\n", published - 2);
-    assert!(
-        summary.contains(&format!("missing: {missing}\n")) && summary.contains(&gap),
-        "{gap:?} not in the summary:\n{summary}"
-    );
+    for line in [
+        format!("missing: {missing}\n"),
+        format!("gaps:\n  - [{buffer}, {}]\n", published - 2),
+        format!("first_sequence: 0\nlast_sequence: {}\n", published - 1),
+    ] {
+        assert!(summary.contains(&line), "{line:?} not in the summary:\n{summary}");
+    }
     let got = recorded_axes(&out);
     assert_eq!(got.len(), buffer + 1);
     for (k, (_, rates)) in got.iter().enumerate() {

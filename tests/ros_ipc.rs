@@ -699,3 +699,78 @@ fn demo_status_lists_the_axes() {
         .collect();
     assert!(nums[..3].iter().all(|x| x.abs() < 1e-3), "{line}");
 }
+
+/// A generated 200-link model (1.4 MB frames) with the default ipc settings (no
+/// `logger_config`: `ipc.subscriber_buffer` auto) and the built-in logger: the node sizes
+/// the service for the model (buffer 125, logged with the memory it takes) and the logger
+/// records every frame the node published, each with every pair. At most 10 updates a
+/// second and a stop soon after the fifth frame: fewer frames than the buffer, so none
+/// may be dropped whatever the logger's speed.
+#[test]
+fn a_200_link_model_is_recorded_with_the_default_ipc_settings() {
+    use axode::generate::{Family, Generated};
+    let domain = 240;
+    let ipc = Ipc::new("auto200");
+    let out = ipc.dir.join("out");
+    let g = Generated::with_links(Family::ScissorLift, 200, 3);
+    let urdf = ipc.dir.join("lift200.urdf");
+    std::fs::write(&urdf, &g.urdf).unwrap();
+    let args: Vec<String> = vec![
+        "-p".into(),
+        format!("urdf_path:={}", urdf.display()),
+        "-p".into(),
+        "max_rate:=10".into(),
+        "-p".into(),
+        format!("ipc.root_path:={}", ipc.root),
+        "-p".into(),
+        format!("ipc.prefix:={}", ipc.prefix),
+        "-p".into(),
+        format!("ipc.service_name:={}", ipc.service),
+        "-p".into(),
+        "logger.enabled:=true".into(),
+        "-p".into(),
+        format!("logger.output_dir:={}", out.display()),
+        "-p".into(),
+        "logger.formats:=[mcap]".into(),
+    ];
+    let mut node = Node::start_with(domain, &["--demo"], &args);
+    let t0 = Instant::now();
+    while node.status_frames() < 5 {
+        assert!(
+            t0.elapsed() < Duration::from_secs(300),
+            "no 5 frames published:\n{}",
+            node.stderr()
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    assert!(node.stop("TERM"), "clean exit\n{}", node.stderr());
+    let err = node.stderr();
+    assert!(
+        err.contains("ipc.subscriber_buffer 125 (auto), 510 samples of 2097152 bytes"),
+        "{err}"
+    );
+    assert!(!err.contains("no frames for this model"), "{err}");
+    let [published, delivered, undelivered, failed] = node.frame_totals();
+    assert!(published >= 5, "{err}");
+    assert_eq!((delivered, undelivered, failed), (published, 0, 0), "{err}");
+    assert!(
+        err.contains(&format!("built-in logger: {published} frames, 0 missing")),
+        "{err}"
+    );
+    let pairs = g.links * (g.links - 1) / 2;
+    let mut recorded = 0u64;
+    for file in mcap_files(&out) {
+        let bytes = std::fs::read(&file).unwrap();
+        for m in mcap::MessageStream::new(&bytes).unwrap() {
+            let m = m.unwrap();
+            if m.channel.topic == "/axode/axes" {
+                let axes: axode::msg::axode::ScrewAxisArray =
+                    axode::msg::from_cdr(&m.data).unwrap();
+                assert_eq!(axes.axes.len(), pairs, "frame {recorded}");
+                assert!(axes.axes.iter().all(|a| [a.direction.x, a.direction.y, a.direction.z].iter().all(|x| x.is_finite())));
+                recorded += 1;
+            }
+        }
+    }
+    assert_eq!(recorded, published, "{err}");
+}
