@@ -42,8 +42,11 @@ fn lift_200() -> FixtureSource {
     src
 }
 
-/// Every `/axode/axes` message of the MCAP files in `out`: (pair names, rates).
-fn recorded_axes(out: &Path) -> Vec<(Vec<(String, String)>, Vec<f64>)> {
+/// One recorded axis array: its pairs' names and rates.
+type Recorded = (Vec<(String, String)>, Vec<f64>);
+
+/// Every `/axode/axes` message of the MCAP files in `out`.
+fn recorded_axes(out: &Path) -> Vec<Recorded> {
     use axode::msg::axode::ScrewAxisArray;
     let mut v = Vec::new();
     for file in mcap_files(out) {
@@ -56,7 +59,10 @@ fn recorded_axes(out: &Path) -> Vec<(Vec<(String, String)>, Vec<f64>)> {
             let axes: ScrewAxisArray = axode::msg::from_cdr(&m.data).unwrap();
             assert_eq!(axes.header.frame_id, "world");
             v.push((
-                axes.axes.iter().map(|a| (a.a.clone(), a.b.clone())).collect(),
+                axes.axes
+                    .iter()
+                    .map(|a| (a.a.clone(), a.b.clone()))
+                    .collect(),
                 axes.axes.iter().map(|a| a.rate).collect(),
             ));
         }
@@ -153,8 +159,14 @@ fn a_200_link_model_is_recorded_with_the_default_ipc_settings() {
     let got = recorded_axes(&out);
     assert_eq!(got.len() as u64, frames);
     for (k, (pairs, rates)) in got.iter().enumerate() {
-        assert!(*pairs == want, "frame {k}: the pairs differ from the model's");
-        assert_eq!(rates, &sent[k], "frame {k}: the rates differ from those sent");
+        assert!(
+            *pairs == want,
+            "frame {k}: the pairs differ from the model's"
+        );
+        assert_eq!(
+            rates, &sent[k],
+            "frame {k}: the rates differ from those sent"
+        );
     }
     // The in-process subscriber got the same frames, in order, whole.
     let mut seen = 0u64;
@@ -204,7 +216,12 @@ fn losses_with_the_smaller_auto_buffer_are_counted_and_reported() {
     let mut logger = start_logger_with(
         &cfg,
         &out,
-        &["--format", "mcap", "--max-frames", &(buffer + 1).to_string()],
+        &[
+            "--format",
+            "mcap",
+            "--max-frames",
+            &(buffer + 1).to_string(),
+        ],
     );
     let pid = logger.id();
     // SIGSTOP: the logger takes nothing while its queue overflows.
@@ -232,8 +249,8 @@ fn losses_with_the_smaller_auto_buffer_are_counted_and_reported() {
     // The queue held `buffer` frames: the rest were not delivered, and counted.
     assert_eq!(publisher.stats().undelivered, lost);
     assert_eq!(unsafe { kill(pid as i32, 18) }, 0); // SIGCONT
-    // Sent only once the logger has taken the queue: while it is still full, this one
-    // would be dropped too (and counted), so send until it is delivered.
+                                                    // Sent only once the logger has taken the queue: while it is still full, this one
+                                                    // would be dropped too (and counted), so send until it is delivered.
     let deadline = Instant::now() + Duration::from_secs(300);
     loop {
         let before = publisher.stats().undelivered;
@@ -256,10 +273,8 @@ fn losses_with_the_smaller_auto_buffer_are_counted_and_reported() {
     let missing = published - (buffer as u64 + 1);
     assert_eq!(missing, undelivered);
     assert!(
-        stdout.contains(&format!(
-            "{} frames, ",
-            buffer + 1
-        )) && stdout.contains(&format!(" {missing} missing in 1 gaps")),
+        stdout.contains(&format!("{} frames, ", buffer + 1))
+            && stdout.contains(&format!(" {missing} missing in 1 gaps")),
         "{stdout}"
     );
     let summary = std::fs::read_dir(&out)
@@ -273,12 +288,19 @@ fn losses_with_the_smaller_auto_buffer_are_counted_and_reported() {
         format!("gaps:\n  - [{buffer}, {}]\n", published - 2),
         format!("first_sequence: 0\nlast_sequence: {}\n", published - 1),
     ] {
-        assert!(summary.contains(&line), "{line:?} not in the summary:\n{summary}");
+        assert!(
+            summary.contains(&line),
+            "{line:?} not in the summary:\n{summary}"
+        );
     }
     let got = recorded_axes(&out);
     assert_eq!(got.len(), buffer + 1);
     for (k, (_, rates)) in got.iter().enumerate() {
-        let seq = if k < buffer { k } else { published as usize - 1 };
+        let seq = if k < buffer {
+            k
+        } else {
+            published as usize - 1
+        };
         assert_eq!(rates, &sent[seq], "frame {k} (sequence {seq})");
     }
 }

@@ -343,9 +343,9 @@ mod imp {
                             "frames of {} bytes: ipc.subscriber_buffer {}{}, {samples} samples of {chunk} bytes = {:.1} MiB of shared memory (ipc.max_shared_memory {:.1} MiB)",
                             m.shape().words() * 8,
                             publ.subscriber_buffer().unwrap_or(0),
-                            if publ.config().is_auto() { " (auto)" } else { "" },
+                            if publ.settings().is_auto() { " (auto)" } else { "" },
                             mib(need),
-                            mib(publ.config().max_shared_memory)
+                            mib(publ.settings().max_shared_memory)
                         );
                         Some(m)
                     }

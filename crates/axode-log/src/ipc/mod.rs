@@ -423,7 +423,8 @@ impl IpcConfig {
                 .enable_safe_overflow(self.safe_overflow)
                 .subscriber_max_borrowed_samples(SUBSCRIBER_BORROWED)
         };
-        let open_err = |e| self.open_error(PublishSubscribeOpenOrCreateError::PublishSubscribeOpenError(e));
+        let open_err =
+            |e| self.open_error(PublishSubscribeOpenOrCreateError::PublishSubscribeOpenError(e));
         // Two tries: another process may create it between our open and our create.
         for _ in 0..2 {
             match builder().open() {
@@ -677,7 +678,10 @@ mod tests {
             ..IpcConfig::default()
         };
         let e = tight.auto_buffer(1_443_576, 64).unwrap_err().to_string();
-        assert!(e.contains("subscriber_buffer 64") && e.contains("history 64"), "{e}");
+        assert!(
+            e.contains("subscriber_buffer 64") && e.contains("history 64"),
+            "{e}"
+        );
         // YAML: `auto`, a number, and 0 or a word refused.
         let y: IpcConfig = serde_yaml::from_str("subscriber_buffer: auto").unwrap();
         assert!(y.is_auto());

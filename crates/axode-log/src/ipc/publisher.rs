@@ -206,7 +206,7 @@ impl FramePublisher {
     }
 
     /// The settings as given (`subscriber_buffer` maybe auto).
-    pub fn config(&self) -> &IpcConfig {
+    pub fn settings(&self) -> &IpcConfig {
         &self.given
     }
 

@@ -202,11 +202,7 @@ impl GapTracker {
     }
 }
 
-type Parts = (
-    u64,
-    FrameService,
-    Subscriber<ipc::Service, [FrameWord], ()>,
-);
+type Parts = (u64, FrameService, Subscriber<ipc::Service, [FrameWord], ()>);
 
 /// A subscriber of the frame service with gap detection.
 ///
