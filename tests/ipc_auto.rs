@@ -10,7 +10,7 @@ mod common;
 #[path = "common/logger.rs"]
 mod logger_common;
 
-use axode::frame::FrameStamp;
+use axode::frame::{FrameShape, FrameStamp};
 use axode::generate::{Family, Generated};
 use axode::ipc::{FramePublisher, FrameSubscriber, IpcConfig, SequenceCheck, AUTO_BUFFER_MAX};
 use axode::logger::source::FixtureSource;
@@ -303,4 +303,128 @@ fn losses_with_the_smaller_auto_buffer_are_counted_and_reported() {
         };
         assert_eq!(rates, &sent[seq], "frame {k} (sequence {seq})");
     }
+}
+
+/// A logger with `--buffer auto` started before any publisher waits for the service
+/// (saying so) instead of creating it, then records what the publisher sends.
+#[test]
+fn an_auto_logger_started_first_waits_for_the_publisher() {
+    use std::io::{BufRead, BufReader};
+    use std::process::{Command, Stdio};
+    let dir = TempDir::new("autowait");
+    let cfg = private_ipc("wait", &dir);
+    let out = dir.join("out");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_axode_logger"))
+        .args([
+            "record",
+            "--format",
+            "mcap",
+            "--max-frames",
+            "5",
+            "--buffer",
+            "auto",
+        ])
+        .args(["--service", &cfg.service_name])
+        .args(["--root", cfg.root_path.as_deref().unwrap()])
+        .args(["--prefix", &cfg.prefix])
+        .arg("--output-dir")
+        .arg(&out)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Its first stderr line says it waits (read on a thread: bounded by the channel).
+    let stderr = BufReader::new(child.stderr.take().unwrap());
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        for line in stderr.lines().map_while(Result::ok) {
+            let _ = tx.send(line);
+        }
+    });
+    let first = rx.recv_timeout(Duration::from_secs(60));
+    let waiting = first.as_deref().unwrap_or_default().to_string();
+    if !waiting.contains("waiting for the frame service") {
+        let _ = child.kill();
+        panic!("{first:?}");
+    }
+    assert!(waiting.contains(&cfg.service_name), "{waiting}");
+    let mut src = lift_200();
+    let shape = src.shape();
+    let mut publisher = FramePublisher::with_shape(&cfg, "pub", shape).unwrap();
+    publisher.reserve(shape).unwrap();
+    let deadline = Instant::now() + Duration::from_secs(60);
+    while publisher.subscriber_count() == 0 {
+        assert!(Instant::now() < deadline, "the logger never subscribed");
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    for i in 0..5 {
+        publisher
+            .publish_with(shape, |f| {
+                src.fill(i, FrameStamp::from_nanos(1_000_000 * (i + 1)), f)
+                    .unwrap()
+            })
+            .unwrap();
+    }
+    assert_eq!(publisher.stats().undelivered, 0);
+    let deadline = Instant::now() + Duration::from_secs(300);
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        if Instant::now() > deadline {
+            let _ = child.kill();
+            panic!("the logger did not exit after 5 frames");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    let mut stdout = String::new();
+    std::io::Read::read_to_string(&mut child.stdout.take().unwrap(), &mut stdout).unwrap();
+    assert!(status.success(), "{status:?}\n{stdout}");
+    assert!(
+        stdout.contains("recording")
+            && stdout.contains("5 frames, ")
+            && stdout.contains(" 0 missing"),
+        "{stdout}"
+    );
+    assert_eq!(recorded_axes(&out).len(), 5);
+}
+
+/// Auto with no subscriber connected: a bigger model re-creates the service with the
+/// buffer its frames fit, which an auto subscriber and another auto publisher (of a
+/// smaller model) then take from the service.
+#[test]
+fn a_bigger_model_resizes_the_auto_service_while_no_one_subscribes() {
+    let dir = TempDir::new("autogrow");
+    let cfg = private_ipc("grow", &dir);
+    let small = FrameShape {
+        links: 4,
+        freedoms: 4,
+        names_bytes: 64,
+    };
+    let big = lift_200().shape();
+    let mut publisher = FramePublisher::with_shape(&cfg, "pub", small).unwrap();
+    publisher.reserve(small).unwrap();
+    assert_eq!(publisher.subscriber_buffer(), Some(AUTO_BUFFER_MAX));
+    publisher.reserve(big).unwrap();
+    let header = axode::ipc::sample_header_bytes();
+    let fitted = cfg.auto_buffer(big.bytes(), header).unwrap();
+    assert_eq!(publisher.subscriber_buffer(), Some(fitted));
+    let mut sub = FrameSubscriber::new(&cfg, "sub", false).unwrap();
+    assert_eq!(sub.buffer_size(), fitted);
+    publisher.publish_with(big, |_| ()).unwrap();
+    let mut n = 0;
+    sub.receive(10, |f, _| {
+        assert_eq!(f.shape(), big);
+        n += 1;
+    })
+    .unwrap();
+    assert_eq!(n, 1);
+    let mut other = FramePublisher::with_shape(&cfg, "pub2", small).unwrap();
+    other.reserve(small).unwrap();
+    assert_eq!(
+        other.subscriber_buffer(),
+        Some(fitted),
+        "the existing service's"
+    );
 }
