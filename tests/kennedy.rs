@@ -759,18 +759,13 @@ fn big_generated_mechanisms_give_the_same_table_on_any_thread_count() {
 /// Every axis of the generated mechanisms agrees with the velocity analysis within 1e-9
 /// relative, as on the fixtures, up to the depth where the Kennedy construction keeps
 /// that accuracy: 26 links (12 cells) of the scissor lift, 68 of the spatial chain.
-/// Deeper in the scissor lift the rounding grows with the number of cells between a pair
-/// and the ground (at 70 links: 2e-7 in position at far centres, and two adjacent pairs
-/// wrongly marked at rest by a contradicting far triangle; see docs/BENCHMARKS.md).
 #[test]
 fn generated_mechanisms_agree_with_the_velocity_analysis() {
     for (family, links) in [(Family::ScissorLift, 26), (Family::SpatialChain, 68)] {
         let (g, model, ws) = generated(family, links);
         let mech = model.mechanism();
         let table = engine(&model, &ws, 0);
-        let driver = model.joints()[model.joint_id(&g.driver).unwrap()].mech_joint;
-        let axes = axes_report(mech, &mut ws.clone(), driver, Some(1)).unwrap();
-        let length = axes.analysis.length;
+        let axes = velocity_axes(&g, &model, &ws);
         let mut fails = Vec::new();
         for p in &table.pairs {
             let (a, b) = (&mech.link(p.a).name, &mech.link(p.b).name);
@@ -780,7 +775,7 @@ fn generated_mechanisms_agree_with_the_velocity_analysis() {
                 continue;
             };
             let (dir, point) = (Vector3::from(v.direction), v.point.map(Vector3::from));
-            if let Some(e) = compare(axis, dir, point, v.pitch, length) {
+            if let Some(e) = compare(axis, dir, point, v.pitch, axes.analysis.length) {
                 fails.push(format!("{a}-{b}: {e}"));
             }
         }
@@ -793,6 +788,67 @@ fn generated_mechanisms_agree_with_the_velocity_analysis() {
             &fails[..fails.len().min(5)]
         );
     }
+}
+
+/// Deeper in the scissor lift (70 links, 34 cells) the rounding grows with the number of
+/// cells between a pair and the ground: the far centres drift to 2e-7 in position, one of
+/// them (where the Kennedy lines are nearly parallel) 1.4e-4. As unit screws (moment over
+/// the model's length, sign free), every axis still agrees with the velocity analysis
+/// within 1e-7 (measured: 2.1e-8), and no moving pair is marked at rest: the contradiction test scales its
+/// tolerance with the angle of the two axes it spans (it had marked two adjacent pairs at
+/// rest from a far triangle).
+#[test]
+fn a_deep_scissor_lift_agrees_as_screws_and_keeps_every_pair_moving() {
+    let (g, model, ws) = generated(Family::ScissorLift, 70);
+    let mech = model.mechanism();
+    let table = engine(&model, &ws, 0);
+    let axes = velocity_axes(&g, &model, &ws);
+    let length = axes.analysis.length;
+    let unit = |w: Vector3<f64>, v: Vector3<f64>| {
+        let x = nalgebra::Vector6::new(w.x, w.y, w.z, v.x / length, v.y / length, v.z / length);
+        x / x.norm()
+    };
+    let (mut worst, mut fails) = (0.0f64, Vec::new());
+    for p in &table.pairs {
+        let (a, b) = (&mech.link(p.a).name, &mech.link(p.b).name);
+        let v = axes.pairs.iter().find(|q| &q.a == a && &q.b == b).unwrap();
+        if p.at_rest || p.axis.is_none() {
+            fails.push(format!(
+                "{a}-{b}: at rest ({:?}), velocity {:?}",
+                p.class, v.motion
+            ));
+            continue;
+        }
+        let s = p.axis.unwrap().unit_screw();
+        let d = Vector3::from(v.direction);
+        let want = match (v.point, v.pitch) {
+            (Some(r), h) => unit(d, Vector3::from(r).cross(&d) + d * h.unwrap_or(0.0)),
+            (None, _) => unit(Vector3::zeros(), d),
+        };
+        let got = unit(s.w, s.v);
+        let err = (got - want).norm().min((got + want).norm());
+        worst = worst.max(err);
+        if err > 1e-7 {
+            fails.push(format!("{a}-{b}: unit screws {err:.2e} apart"));
+        }
+    }
+    assert!(
+        fails.is_empty(),
+        "{} pairs: {:?}",
+        fails.len(),
+        &fails[..fails.len().min(5)]
+    );
+    eprintln!("70-link scissor lift: unit screws at most {worst:.2e} apart");
+}
+
+/// The velocity analysis's axes of a generated mechanism, driven by its driver.
+fn velocity_axes(
+    g: &Generated,
+    model: &axode::kinematics::KinematicModel,
+    ws: &axode::Workspace,
+) -> AxesReport {
+    let driver = model.joints()[model.joint_id(&g.driver).unwrap()].mech_joint;
+    axes_report(model.mechanism(), &mut ws.clone(), driver, Some(1)).unwrap()
 }
 
 /// A generated mechanism at its reference pose: the generator's output, the model and a

@@ -16,7 +16,9 @@
 //! line `span{S_a, S_b}` plus one primary screw is a 3-system that meets another line
 //! in one screw, which is the linear form of the thesis's simultaneous system 6.5.2.
 
-use super::annihilator::{clearly_in_span, Subspace, CLEAR_DEPENDENT, CONTAIN_TOL};
+use super::annihilator::{
+    clearly_in_span, Subspace, CLEAR_DEPENDENT, CLEAR_INDEPENDENT, CONTAIN_TOL,
+};
 use super::frame::{Frame, Vec6};
 use super::AxisClass;
 use crate::math::Real;
@@ -550,7 +552,21 @@ impl State {
             &self.pairs[self.idx(t0, mid)].space,
             &self.pairs[self.idx(mid, t1)].space,
         );
-        !ka.sum(kb).contains(&x[0].into())
+        // Two fixed axes at an angle of sine s span a plane whose orientation carries
+        // their rounding divided by s: the tolerance grows as 1 + 1/s (nearly parallel
+        // Kennedy lines meet at far centres, where the axes are least accurate).
+        let tol = if sa.dim == 1 && sb.dim == 1 {
+            let (y, z) = (&sa.v[0], &sb.v[0]);
+            let c: Real = (0..6).map(|i| y[i] * z[i]).sum();
+            let s = (0..6)
+                .map(|i| (z[i] - c * y[i]).powi(2))
+                .sum::<Real>()
+                .sqrt();
+            CONTAIN_TOL * (1.0 + 1.0 / s.max(CLEAR_INDEPENDENT))
+        } else {
+            CONTAIN_TOL
+        };
+        ka.sum(kb).distance(&x[0].into()) > tol
     }
 
     /// Marks every pair with a contradicting triangle as at rest; returns the number
