@@ -2,10 +2,11 @@
 //! is closed at its reference pose and has the mobility its header comment states; the
 //! MJCF knee leg has the same axes as its URDF twin (urdf/knee_leg.urdf) at several poses.
 
-use axode::kinematics::{JointType, KinematicModel};
+use axode::kinematics::KinematicModel;
 use axode::position::PositionSolver;
 use axode::report::{axes_report_with_inputs, AxesReport};
 use axode::urdf::{PosedModel, UrdfError};
+use axode::JointKind;
 use axode::{velocity, Input, Workspace};
 use std::path::{Path, PathBuf};
 
@@ -170,7 +171,7 @@ fn knee_leg_has_the_axes_of_its_urdf_twin() {
         ]
     );
     assert_eq!(mj.closures().len(), 1);
-    assert_eq!(mj.joints()[mj.closures()[0]].jtype, JointType::Spherical);
+    assert_eq!(mj.joints()[mj.closures()[0]].jtype, JointKind::Spherical);
     let bodies: Vec<&str> = mj
         .mechanism()
         .links()

@@ -2,10 +2,11 @@
 //! `closing_*` frames and a plain extra `<joint>` whose frame is not its child's frame
 //! all give the four-bar of urdf/fourbar.urdf, with its axes.
 
-use axode::kinematics::{Declared, JointType, KinematicModel};
+use axode::kinematics::{Declared, KinematicModel};
 use axode::position::PositionSolver;
 use axode::report::{axes_report, AxesReport};
 use axode::urdf::{load_str, PosedModel, UrdfError};
+use axode::JointKind;
 use axode::{velocity, Workspace};
 use std::path::PathBuf;
 
@@ -81,7 +82,7 @@ fn a_gazebo_joint_closes_the_fourbar() {
     assert_eq!(g.closures().len(), 1);
     let pin = &g.joints()[g.closures()[0]];
     assert_eq!(pin.name, "rocker_pin");
-    assert_eq!(pin.jtype, JointType::Revolute);
+    assert_eq!(pin.jtype, JointKind::Revolute);
     assert_eq!(pin.declared, Declared::LoopJoint);
     // The joint frame is turned 90 deg about x: its axis (0, -1, 0) is the world's -z.
     assert!((pin.origin.rotation * pin.axis + nalgebra::Vector3::z()).norm() < 1e-12);
@@ -129,7 +130,7 @@ fn onshape_closing_frames_are_a_ball() {
     assert_eq!(o.closures().len(), 1);
     let pin = &o.joints()[o.closures()[0]];
     assert_eq!(pin.name, "closing_pin");
-    assert_eq!(pin.jtype, JointType::Spherical);
+    assert_eq!(pin.jtype, JointKind::Spherical);
     assert_eq!(
         (
             o.links()[pin.parent].name.as_str(),

@@ -6,7 +6,6 @@
 use super::instant::{self, PoseArgs};
 use super::{CliError, Format};
 use axode_core::analyzer::{Analyzer, PairSelection};
-use axode_core::kinematics::JointType;
 use axode_core::math::{Iso3, Rot3};
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -93,7 +92,7 @@ pub fn run(args: CheckArgs) -> Result<(), CliError> {
     let mech = model.mechanism();
     let mut joints: Vec<(String, usize)> = Vec::new();
     for j in model.joints() {
-        let kind = joint_type_name(j.jtype).to_string();
+        let kind = j.jtype.name().to_string();
         match joints.iter_mut().find(|(k, _)| *k == kind) {
             Some((_, n)) => *n += 1,
             None => joints.push((kind, 1)),
@@ -112,7 +111,7 @@ pub fn run(args: CheckArgs) -> Result<(), CliError> {
             let (gap_m, gap_rad) = model.closure_gap(l, &q0, &s0, &poses);
             LoopCheck {
                 joint: model.joints()[j].name.clone(),
-                kind: joint_type_name(model.joints()[j].jtype).to_string(),
+                kind: model.joints()[j].jtype.name().to_string(),
                 gap_m,
                 gap_rad,
             }
@@ -188,19 +187,6 @@ pub fn run(args: CheckArgs) -> Result<(), CliError> {
             message: format!("{file}: {e}"),
         }),
         None => Ok(()),
-    }
-}
-
-fn joint_type_name(t: JointType) -> &'static str {
-    match t {
-        JointType::Revolute => "revolute",
-        JointType::Continuous => "continuous",
-        JointType::Prismatic => "prismatic",
-        JointType::Helical { .. } => "helical",
-        JointType::Cylindrical => "cylindrical",
-        JointType::Universal => "universal",
-        JointType::Spherical => "spherical",
-        JointType::Fixed => "fixed",
     }
 }
 

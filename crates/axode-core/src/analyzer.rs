@@ -40,8 +40,9 @@
 
 use crate::axis_table::{axis_table, compute_axis_pairs, compute_axis_table, AxisTable, PairAxis};
 use crate::isa::{Isa, MotionScale};
+use crate::joint::JointKind;
 use crate::kennedy::AxisClass;
-use crate::kinematics::{rotation_vector, JointType, KinematicModel};
+use crate::kinematics::{rotation_vector, KinematicModel};
 use crate::math::{Iso3, Real, Vec3};
 use crate::mechanism::{pair_index, LinkId, Mechanism};
 use crate::position::{ClosureGap, PositionError, PositionSolver, SolverOptions};
@@ -1214,7 +1215,7 @@ impl Analyzer {
         let jt = &self.model.joints()[m.joint];
         let d = m.value - self.solver.q()[m.coord];
         match jt.jtype {
-            JointType::Prismatic => d / self.model.length(),
+            JointKind::Prismatic => d / self.model.length(),
             _ => wrap_angle(d),
         }
     }
@@ -1371,7 +1372,7 @@ impl Analyzer {
                         .mech_joint
                         .map(|mj| mech.joint(mj).first_freedom);
                     let scale = match self.model.joints()[m.joint].jtype {
-                        JointType::Prismatic => 1.0 / self.model.length(),
+                        JointKind::Prismatic => 1.0 / self.model.length(),
                         _ => 1.0,
                     };
                     self.jac[r * nd + k] = c
@@ -1424,7 +1425,7 @@ impl Analyzer {
             let m = self.measured[at.unwrap_or(0)];
             let jt = &self.model.joints()[m.joint];
             let (distance, unit) = match jt.jtype {
-                JointType::Prismatic => (dist * self.model.length(), "m"),
+                JointKind::Prismatic => (dist * self.model.length(), "m"),
                 _ => (dist, "rad"),
             };
             return Err(ComputeError::InconsistentInput {

@@ -62,85 +62,9 @@ use crate::workspace::Workspace;
 use nalgebra::{Translation3, Unit};
 use std::collections::HashMap;
 
-/// Joint types of the URDF loader (standard joints and `<loop_joint>` types).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum JointType {
-    /// Rotation about the axis (limited).
-    Revolute,
-    /// Rotation about the axis (unlimited).
-    Continuous,
-    /// Translation along the axis.
-    Prismatic,
-    /// Screw motion about the axis.
-    Helical {
-        /// Translation per radian (m/rad).
-        pitch: Real,
-    },
-    /// Rotation about and translation along the axis.
-    Cylindrical,
-    /// Rotation about `axis`, then about `axis2`.
-    Universal,
-    /// Ball joint.
-    Spherical,
-    /// No motion: the two links are one rigid body.
-    Fixed,
-}
-
-impl JointType {
-    /// Position coordinates held in the configuration vector (a spherical joint keeps
-    /// its rotation apart).
-    pub const fn coords(&self) -> usize {
-        match self {
-            JointType::Revolute
-            | JointType::Continuous
-            | JointType::Prismatic
-            | JointType::Helical { .. } => 1,
-            JointType::Cylindrical | JointType::Universal => 2,
-            JointType::Spherical | JointType::Fixed => 0,
-        }
-    }
-
-    /// Freedoms (dimension of the joint's screw system).
-    pub const fn freedoms(&self) -> usize {
-        match self {
-            JointType::Spherical => 3,
-            t => t.coords(),
-        }
-    }
-
-    /// The Mechanism joint kind (None for fixed).
-    pub fn kind(&self) -> Option<JointKind> {
-        Some(match *self {
-            JointType::Revolute | JointType::Continuous => JointKind::Revolute,
-            JointType::Prismatic => JointKind::Prismatic,
-            JointType::Helical { pitch } => JointKind::Helical { pitch },
-            JointType::Cylindrical => JointKind::Cylindrical,
-            JointType::Universal => JointKind::Universal,
-            JointType::Spherical => JointKind::Spherical,
-            JointType::Fixed => return None,
-        })
-    }
-
-    /// True for a type whose freedoms are lengths only (prismatic).
-    fn is_prismatic(&self) -> bool {
-        matches!(self, JointType::Prismatic)
-    }
-
-    /// Parses a URDF / `<loop_joint>` type name (`helical` needs its pitch).
-    pub fn parse(name: &str, pitch: Option<Real>) -> Option<JointType> {
-        Some(match name {
-            "revolute" => JointType::Revolute,
-            "continuous" => JointType::Continuous,
-            "prismatic" => JointType::Prismatic,
-            "helical" | "screw" => JointType::Helical { pitch: pitch? },
-            "cylindrical" => JointType::Cylindrical,
-            "universal" => JointType::Universal,
-            "spherical" | "ball" => JointType::Spherical,
-            "fixed" => JointType::Fixed,
-            _ => return None,
-        })
-    }
-}
+/// The loader's name for [`JointKind`], the one joint-type enum (kept so that
+/// `kinematics::JointKind::Revolute` and the like still name the same type).
+pub type JointType = JointKind;
 
 /// How a joint was declared.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -182,7 +106,7 @@ pub struct JointSpec {
     /// Its name.
     pub name: String,
     /// Its type.
-    pub jtype: JointType,
+    pub jtype: JointKind,
     /// How it was declared.
     pub declared: Declared,
     /// Parent link (`<parent>`, `link1`).
@@ -207,7 +131,7 @@ pub struct ModelJoint {
     /// Its name.
     pub name: String,
     /// Its type.
-    pub jtype: JointType,
+    pub jtype: JointKind,
     /// How it was declared.
     pub declared: Declared,
     /// Parent link index (`link1` of a closure).
@@ -325,7 +249,7 @@ fn check_finite(s: &JointSpec) -> Result<(), UrdfError> {
             format!("{:?}", s.child_origin.translation.vector.as_slice()),
         ));
     }
-    if let JointType::Helical { pitch } = s.jtype {
+    if let JointKind::Helical { pitch } = s.jtype {
         if !pitch.is_finite() {
             return Err(bad("pitch", pitch.to_string()));
         }
@@ -389,13 +313,13 @@ impl KinematicModel {
                     })
             };
             let (p, c) = (get(&s.parent)?, get(&s.child)?);
-            let needs_axis = !matches!(s.jtype, JointType::Fixed | JointType::Spherical);
+            let needs_axis = !matches!(s.jtype, JointKind::Fixed | JointKind::Spherical);
             let axis = if needs_axis {
                 unit_or_err(s.axis, &s.name)?
             } else {
                 s.axis.try_normalize(1e-12).unwrap_or_else(Vec3::x)
             };
-            let axis2 = if s.jtype == JointType::Universal {
+            let axis2 = if s.jtype == JointKind::Universal {
                 let a2 = s.axis2.ok_or_else(|| UrdfError::Missing {
                     item: format!("universal joint `{}`", s.name),
                     what: "<axis2 xyz=...>".into(),
@@ -424,11 +348,11 @@ impl KinematicModel {
             if !closure {
                 has_parent[c] = Some(i);
             }
-            let sphere = (s.jtype == JointType::Spherical).then(|| {
+            let sphere = (s.jtype == JointKind::Spherical).then(|| {
                 spheres += 1;
                 spheres - 1
             });
-            for k in 0..s.jtype.freedoms() {
+            for k in 0..s.jtype.dof() {
                 freedom_joint.push((i, k));
             }
             joints.push(ModelJoint {
@@ -453,7 +377,7 @@ impl KinematicModel {
                 mech_joint: None,
             });
             coords += s.jtype.coords();
-            freedoms += s.jtype.freedoms();
+            freedoms += s.jtype.dof();
         }
         let root = (0..n)
             .find(|&l| has_parent[l].is_none())
@@ -498,7 +422,7 @@ impl KinematicModel {
             order_pos[joints[j].child] = k + 1;
         }
         for j in &joints {
-            if j.jtype != JointType::Fixed {
+            if j.jtype != JointKind::Fixed {
                 continue;
             }
             let (a, b) = (find(&mut set, j.parent), find(&mut set, j.child));
@@ -534,7 +458,7 @@ impl KinematicModel {
             body_geometry[body[l]] |= spec.has_geometry;
         }
         for j in &joints {
-            if j.jtype != JointType::Fixed && body[j.parent] == body[j.child] {
+            if j.jtype != JointKind::Fixed && body[j.parent] == body[j.child] {
                 return Err(UrdfError::ClosureWithinBody {
                     joint: j.name.clone(),
                     link1: links[j.parent].name.clone(),
@@ -565,9 +489,9 @@ impl KinematicModel {
             joints[i].mimic = Some((master, m.multiplier, m.offset));
             dependents[master].push((i, m.multiplier));
             let (jm, jp) = (&joints[master], &joints[i]);
-            let revolute = matches!(jm.jtype, JointType::Revolute | JointType::Continuous);
+            let revolute = matches!(jm.jtype, JointKind::Revolute | JointKind::Continuous);
             let adjacent = !jm.closure && (jm.child == jp.parent || jp.child == jm.parent);
-            if revolute && jp.jtype.is_prismatic() && adjacent {
+            if revolute && jp.jtype == JointKind::Prismatic && adjacent {
                 helical_pairs.push((master, i, m.multiplier));
             } else {
                 // Any other mimic (gears, couplers): a rate coupling of the Mechanism.
@@ -655,16 +579,16 @@ impl KinematicModel {
         let nb = model.body_names.len();
         let mut at: Vec<Vec<(Vec3, Vec3, bool)>> = vec![Vec::new(); nb];
         for (j, jt) in model.joints.iter().enumerate() {
-            if jt.jtype == JointType::Fixed {
+            if jt.jtype == JointKind::Fixed {
                 continue;
             }
             let f = poses[jt.parent] * jt.origin;
             let rotational = matches!(
                 jt.jtype,
-                JointType::Revolute
-                    | JointType::Continuous
-                    | JointType::Universal
-                    | JointType::Spherical
+                JointKind::Revolute
+                    | JointKind::Continuous
+                    | JointKind::Universal
+                    | JointKind::Spherical
             );
             let entry = (centres[j], f.rotation * jt.axis, rotational);
             at[model.body[jt.parent]].push(entry);
@@ -728,7 +652,7 @@ impl KinematicModel {
         b.ground(model.body_names[model.body[model.root]].clone());
         let mut count = 0;
         for j in model.joints.iter_mut() {
-            if let Some(kind) = j.jtype.kind() {
+            if let Some(kind) = j.jtype.mechanism_kind() {
                 b.joint(
                     j.name.clone(),
                     kind,
@@ -888,29 +812,29 @@ impl KinematicModel {
         let c = jt.first_coord;
         let ax = Unit::new_unchecked(jt.axis);
         match jt.jtype {
-            JointType::Revolute | JointType::Continuous => {
+            JointKind::Revolute | JointKind::Continuous => {
                 Iso3::from_parts(Translation3::identity(), Rot3::from_axis_angle(&ax, q[c]))
             }
-            JointType::Prismatic => {
+            JointKind::Prismatic => {
                 Iso3::from_parts(Translation3::from(jt.axis * q[c]), Rot3::identity())
             }
-            JointType::Helical { pitch } => Iso3::from_parts(
+            JointKind::Helical { pitch } => Iso3::from_parts(
                 Translation3::from(jt.axis * (pitch * q[c])),
                 Rot3::from_axis_angle(&ax, q[c]),
             ),
-            JointType::Cylindrical => Iso3::from_parts(
+            JointKind::Cylindrical => Iso3::from_parts(
                 Translation3::from(jt.axis * q[c + 1]),
                 Rot3::from_axis_angle(&ax, q[c]),
             ),
-            JointType::Universal => Iso3::from_parts(
+            JointKind::Universal => Iso3::from_parts(
                 Translation3::identity(),
                 Rot3::from_axis_angle(&ax, q[c])
                     * Rot3::from_axis_angle(&Unit::new_unchecked(jt.axis2), q[c + 1]),
             ),
-            JointType::Spherical => {
+            JointKind::Spherical => {
                 Iso3::from_parts(Translation3::identity(), sph[jt.sphere.unwrap_or(0)])
             }
-            JointType::Fixed => Iso3::identity(),
+            JointKind::Fixed => Iso3::identity(),
         }
     }
 
@@ -952,28 +876,28 @@ impl KinematicModel {
         let a = jt.axis;
         let z = Vec3::zeros();
         match jt.jtype {
-            JointType::Revolute | JointType::Continuous => {
+            JointKind::Revolute | JointKind::Continuous => {
                 out[0] = Twist::new(a, z).transformed(&f)
             }
-            JointType::Prismatic => out[0] = Twist::new(z, a).transformed(&f),
-            JointType::Helical { pitch } => out[0] = Twist::new(a, a * pitch).transformed(&f),
-            JointType::Cylindrical => {
+            JointKind::Prismatic => out[0] = Twist::new(z, a).transformed(&f),
+            JointKind::Helical { pitch } => out[0] = Twist::new(a, a * pitch).transformed(&f),
+            JointKind::Cylindrical => {
                 out[0] = Twist::new(a, z).transformed(&f);
                 out[1] = Twist::new(z, a).transformed(&f);
             }
-            JointType::Universal => {
+            JointKind::Universal => {
                 out[0] = Twist::new(a, z).transformed(&f);
                 let r = Rot3::from_axis_angle(&Unit::new_unchecked(a), q[jt.first_coord]);
                 out[1] = Twist::new(r * jt.axis2, z).transformed(&f);
             }
-            JointType::Spherical => {
+            JointKind::Spherical => {
                 for (k, o) in out.iter_mut().enumerate().take(3) {
                     let mut e = Vec3::zeros();
                     e[k] = 1.0;
                     *o = Twist::new(e, z).transformed(&f);
                 }
             }
-            JointType::Fixed => {}
+            JointKind::Fixed => {}
         }
     }
 
@@ -989,7 +913,7 @@ impl KinematicModel {
         let mut buf = [Twist::ZERO; 3];
         for (j, jt) in self.joints.iter().enumerate() {
             let Some(mj) = jt.mech_joint else { continue };
-            let nf = jt.jtype.freedoms();
+            let nf = jt.jtype.dof();
             self.joint_screws(j, q, poses, &mut buf[..nf]);
             ws.set_joint_screws(&self.mechanism, mj, &buf[..nf])?;
         }

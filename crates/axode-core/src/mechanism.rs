@@ -33,7 +33,7 @@ pub struct Link {
 pub struct Joint {
     /// Unique name.
     pub name: String,
-    /// Its type.
+    /// Its type (never [`JointKind::Fixed`]: the builder refuses it).
     pub kind: JointKind,
     /// `[a, b]`: the joint's twist is that of b relative to a.
     pub links: [LinkId; 2],
@@ -122,6 +122,16 @@ pub enum ModelError {
         joint: String,
         /// The link.
         link: String,
+    },
+    /// A joint is of kind [`JointKind::Fixed`]: no pair (join its two links into one).
+    #[error("joint `{joint}` is fixed: its links `{link1}` and `{link2}` are one link")]
+    FixedJoint {
+        /// The joint.
+        joint: String,
+        /// Its first link.
+        link1: String,
+        /// Its second link.
+        link2: String,
     },
     /// A coupling names a joint that does not exist.
     #[error("coupling of `{slave}` names unknown joint `{joint}`")]
@@ -244,6 +254,13 @@ impl MechanismBuilder {
                 return Err(ModelError::SelfJoint {
                     joint: name.clone(),
                     link: a.clone(),
+                });
+            }
+            if *kind == JointKind::Fixed {
+                return Err(ModelError::FixedJoint {
+                    joint: name.clone(),
+                    link1: a.clone(),
+                    link2: b.clone(),
                 });
             }
             joints.push(Joint {

@@ -69,7 +69,8 @@
 //! # Ok::<(), axode_core::urdf::UrdfError>(())
 //! ```
 
-use crate::kinematics::{Declared, JointSpec, JointType, KinematicModel, LinkSpec, MimicSpec};
+use crate::joint::JointKind;
+use crate::kinematics::{Declared, JointSpec, KinematicModel, LinkSpec, MimicSpec};
 use crate::load_error::UrdfError;
 use crate::math::{Iso3, Mat3, Real, Rot3, Vec3};
 use crate::urdf::{xml, Sidecar, MAX_INPUT_BYTES};
@@ -525,7 +526,7 @@ impl Loader {
             self.add_link(name.clone(), geometry, false);
             self.joints.push(JointSpec {
                 name: format!("{name}.fixed"),
-                jtype: JointType::Fixed,
+                jtype: JointKind::Fixed,
                 declared: Declared::Joint,
                 parent: cur.clone(),
                 child: name.clone(),
@@ -592,13 +593,13 @@ impl Loader {
             match kind {
                 "hinge" | "ball" => {
                     let jtype = if kind == "ball" {
-                        JointType::Spherical
+                        JointKind::Spherical
                     } else {
                         let limited = self.attr(*j, &class, "joint", "limited");
                         let range = self.attr(*j, &class, "joint", "range").is_some();
                         match (limited, range) {
-                            (Some("true"), _) | (None | Some("auto"), true) => JointType::Revolute,
-                            _ => JointType::Continuous,
+                            (Some("true"), _) | (None | Some("auto"), true) => JointKind::Revolute,
+                            _ => JointKind::Continuous,
                         }
                     };
                     let origin = pre * Iso3::translation(pos.x, pos.y, pos.z);
@@ -609,7 +610,7 @@ impl Loader {
                 "slide" => {
                     self.joints.push(spec(
                         jname.clone(),
-                        JointType::Prismatic,
+                        JointKind::Prismatic,
                         cur,
                         link.clone(),
                         pre,
@@ -637,7 +638,7 @@ impl Loader {
                         );
                         self.joints.push(spec(
                             format!("{jname}.{c}"),
-                            JointType::Prismatic,
+                            JointKind::Prismatic,
                             from,
                             l.clone(),
                             origin,
@@ -649,7 +650,7 @@ impl Loader {
                     let origin = Iso3::from_parts(Translation3::identity(), pre.rotation);
                     self.joints.push(spec(
                         jname.clone(),
-                        JointType::Spherical,
+                        JointKind::Spherical,
                         from,
                         link.clone(),
                         origin,
@@ -704,7 +705,7 @@ impl Loader {
     fn closure(
         &mut self,
         name: String,
-        jtype: JointType,
+        jtype: JointKind,
         b1: &BodyInfo,
         o1: Iso3,
         b2: &BodyInfo,
@@ -760,7 +761,7 @@ impl Loader {
                 if let Some(p) = p2 {
                     o2.translation = p;
                 }
-                self.closure(name, JointType::Spherical, &b1, o1, &b2, o2);
+                self.closure(name, JointKind::Spherical, &b1, o1, &b2, o2);
             }
             "weld" => {
                 let (b1, o1, b2, o2) = if node.attribute("site1").is_some() {
@@ -795,7 +796,7 @@ impl Loader {
                     let o2 = b2.t_link_body;
                     (b1, o1, b2, o2)
                 };
-                self.closure(name, JointType::Fixed, &b1, o1, &b2, o2);
+                self.closure(name, JointKind::Fixed, &b1, o1, &b2, o2);
             }
             "joint" => {
                 let jref = |attr: &str| -> Result<Option<JointInfo>, UrdfError> {
@@ -831,7 +832,7 @@ impl Loader {
                     });
                 }
                 let s1 = &mut self.joints[j1.spec];
-                if s1.mimic.is_some() || s1.jtype == JointType::Fixed {
+                if s1.mimic.is_some() || s1.jtype == JointKind::Fixed {
                     return Err(unsupported(
                         node,
                         format!("a second equality on joint `{}`", s1.name),
@@ -864,7 +865,7 @@ impl Loader {
                             Iso3::translation(a.x * c[0], a.y * c[0], a.z * c[0])
                         };
                         s1.origin *= m;
-                        s1.jtype = JointType::Fixed;
+                        s1.jtype = JointKind::Fixed;
                     }
                 }
             }
@@ -1069,12 +1070,12 @@ mod tests {
             ["s", "h", "joint2", "joint3.x", "joint3.y", "joint3.z", "joint3"]
         );
         let j = |n: &str| &model.joints()[model.joint_id(n).unwrap()];
-        assert_eq!(j("s").jtype, JointType::Prismatic);
+        assert_eq!(j("s").jtype, JointKind::Prismatic);
         assert_eq!(j("s").axis, Vec3::x());
-        assert_eq!(j("h").jtype, JointType::Continuous);
+        assert_eq!(j("h").jtype, JointKind::Continuous);
         assert_eq!(j("h").axis, Vec3::y());
-        assert_eq!(j("joint2").jtype, JointType::Prismatic);
-        assert_eq!(j("joint3").jtype, JointType::Spherical);
+        assert_eq!(j("joint2").jtype, JointKind::Prismatic);
+        assert_eq!(j("joint3").jtype, JointKind::Spherical);
         // The hinge's link frame is on its axis: (1, 0, 1) at the reference pose.
         let h = j("h");
         assert!((h.origin.translation.vector - Vec3::new(0.0, 0.0, 1.0)).norm() < 1e-15);
@@ -1120,7 +1121,7 @@ mod tests {
         assert_eq!(model.closures().len(), 1);
         let pin = &model.joints()[model.closures()[0]];
         assert_eq!(pin.name, "pin");
-        assert_eq!(pin.jtype, JointType::Spherical);
+        assert_eq!(pin.jtype, JointKind::Spherical);
         // The anchor (0.4, 0.1, 0) in the world is (0, 0.1, -0.5) in the rocker's link frame.
         assert!((pin.child_origin.translation.vector - Vec3::new(0.0, 0.1, -0.5)).norm() < 1e-15);
         let o = &model.joints()[model.joint_id("o").unwrap()];
@@ -1150,7 +1151,7 @@ mod tests {
             d - 1
         );
         let model = load(&text).unwrap();
-        assert_eq!(model.joints()[0].jtype, JointType::Prismatic);
+        assert_eq!(model.joints()[0].jtype, JointKind::Prismatic);
     }
 
     #[test]
@@ -1184,7 +1185,7 @@ mod tests {
         assert!((ja.origin.rotation * Vec3::x() - Vec3::y()).norm() < 1e-15);
         // w1: body b at (1, 0, 0) of a's frame; b's link frame is 1 below its body frame.
         let w1 = j("w1");
-        assert_eq!(w1.jtype, JointType::Fixed);
+        assert_eq!(w1.jtype, JointKind::Fixed);
         assert!((w1.origin.translation.vector - Vec3::new(1.0, 0.0, 0.0)).norm() < 1e-15);
         assert!((w1.child_origin.translation.vector - Vec3::new(0.0, 1.0, 0.0)).norm() < 1e-15);
         // w2: the sites: (0, 1, 0.5) in a; (0, -1, 0.5) in b's body, which is on b's hinge:

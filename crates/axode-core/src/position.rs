@@ -46,7 +46,8 @@
 //! Every buffer is allocated once in [`PositionSolver::new`]: a solve does not allocate.
 
 use crate::envelope::Envelope;
-use crate::kinematics::{JointType, KinematicModel};
+use crate::joint::JointKind;
+use crate::kinematics::KinematicModel;
 use crate::math::{Iso3, Real, Rot3, Vec3};
 use crate::screw::Twist;
 use crate::velocity::VelocityError;
@@ -383,7 +384,7 @@ impl PositionSolver {
             if jt.mimic.is_some() {
                 continue;
             }
-            if jt.jtype != JointType::Spherical && self.given[jt.first_coord + k] {
+            if jt.jtype != JointKind::Spherical && self.given[jt.first_coord + k] {
                 continue;
             }
             self.free.push(f);
@@ -512,8 +513,8 @@ impl PositionSolver {
         for jt in model.joints() {
             if c >= jt.first_coord && c < jt.first_coord + jt.jtype.coords() {
                 let k = c - jt.first_coord;
-                let length = matches!(jt.jtype, JointType::Prismatic)
-                    || (jt.jtype == JointType::Cylindrical && k == 1);
+                let length = matches!(jt.jtype, JointKind::Prismatic)
+                    || (jt.jtype == JointKind::Cylindrical && k == 1);
                 return if length { model.length() } else { 1.0 };
             }
         }
@@ -667,7 +668,7 @@ impl PositionSolver {
     fn build_jacobian(&mut self, model: &KinematicModel) {
         let inv_l = 1.0 / model.length();
         for (j, jt) in model.joints().iter().enumerate() {
-            let nf = jt.jtype.freedoms();
+            let nf = jt.jtype.dof();
             if nf > 0 {
                 let f0 = jt.first_freedom;
                 model.joint_screws(j, &self.wq, &self.tposes, &mut self.screws[f0..f0 + nf]);

@@ -12,7 +12,8 @@
 //! ```
 //! When the loop is closed and the joint's own coordinates are zero, the two frames coincide.
 
-use crate::kinematics::{Declared, JointSpec, JointType, LinkSpec};
+use crate::joint::JointKind;
+use crate::kinematics::{Declared, JointSpec, LinkSpec};
 use crate::math::{Iso3, Real, Vec3};
 use crate::urdf::xml::{GazeboJoint, NamedFrame, SdfAxis, SdfFrame};
 use crate::urdf::UrdfError;
@@ -50,7 +51,7 @@ pub fn pose(xyz: [Real; 3], rpy: [Real; 3]) -> Iso3 {
 impl ClosureSpec {
     /// Converts to a joint of the model.
     pub fn to_joint(&self, declared: Declared) -> Result<JointSpec, UrdfError> {
-        let jtype = JointType::parse(&self.kind, self.pitch).ok_or_else(|| {
+        let jtype = JointKind::parse(&self.kind, self.pitch).ok_or_else(|| {
             if self.kind == "helical" || self.kind == "screw" {
                 UrdfError::Missing {
                     item: format!("helical loop joint `{}`", self.name),
@@ -155,7 +156,7 @@ pub fn gazebo_closure(
     g: &GazeboJoint,
     poses: &HashMap<String, Iso3>,
 ) -> Result<JointSpec, UrdfError> {
-    let jtype = JointType::parse(&g.kind, g.pitch).ok_or_else(|| {
+    let jtype = JointKind::parse(&g.kind, g.pitch).ok_or_else(|| {
         if g.kind == "screw" {
             UrdfError::Missing {
                 item: format!("gazebo screw joint `{}`", g.name),
@@ -256,7 +257,7 @@ pub fn closing_frames(
         };
         out.push(JointSpec {
             name: format!("closing_{mid}"),
-            jtype: JointType::Spherical,
+            jtype: JointKind::Spherical,
             declared: Declared::LoopJoint,
             parent: l1.to_string(),
             child: l2.to_string(),

@@ -57,7 +57,8 @@ pub mod xml;
 pub use crate::load_error::UrdfError;
 pub use sidecar::Sidecar;
 
-use crate::kinematics::{Declared, JointSpec, JointType, KinematicModel, MimicSpec};
+use crate::joint::JointKind;
+use crate::kinematics::{Declared, JointSpec, KinematicModel, MimicSpec};
 use crate::math::Vec3;
 use std::path::Path;
 
@@ -97,11 +98,11 @@ pub fn load_str(
     let mut joints = Vec::with_capacity(robot.joints.len() + extras.loop_joints.len());
     for j in &robot.joints {
         let jtype = match j.joint_type {
-            urdf_rs::JointType::Revolute => JointType::Revolute,
-            urdf_rs::JointType::Continuous => JointType::Continuous,
-            urdf_rs::JointType::Prismatic => JointType::Prismatic,
-            urdf_rs::JointType::Fixed => JointType::Fixed,
-            urdf_rs::JointType::Spherical => JointType::Spherical,
+            urdf_rs::JointType::Revolute => JointKind::Revolute,
+            urdf_rs::JointType::Continuous => JointKind::Continuous,
+            urdf_rs::JointType::Prismatic => JointKind::Prismatic,
+            urdf_rs::JointType::Fixed => JointKind::Fixed,
+            urdf_rs::JointType::Spherical => JointKind::Spherical,
             ref other => {
                 return Err(UrdfError::UnsupportedJointType {
                     joint: j.name.clone(),
@@ -214,7 +215,7 @@ impl PosedModel {
         self.model
             .joints()
             .iter()
-            .find(|j| !j.closure && j.mimic.is_none() && j.jtype.freedoms() == 1)
+            .find(|j| !j.closure && j.mimic.is_none() && j.jtype.dof() == 1)
             .and_then(|j| j.mech_joint)
     }
 
