@@ -220,7 +220,7 @@ impl CliError {
 /// analysis's.
 pub fn kennedy_error(file: &str, e: axode_core::kennedy::KennedyError) -> CliError {
     use axode_core::kennedy::KennedyError;
-    use axode_core::VelocityError;
+    use axode_core::{ScrewError, VelocityError};
     let file = file.to_string();
     match e {
         KennedyError::ScrewsNotSet { joint } => CliError::Velocity {
@@ -229,7 +229,7 @@ pub fn kennedy_error(file: &str, e: axode_core::kennedy::KennedyError) -> CliErr
         },
         KennedyError::NonFiniteScrew { joint, index } => CliError::Velocity {
             file,
-            source: VelocityError::NonFiniteScrew { joint, index },
+            source: VelocityError::Screw(ScrewError::NonFiniteScrew { joint, index }),
         },
         source => CliError::Kennedy { file, source },
     }

@@ -349,7 +349,9 @@ impl Fixture {
         let mechanism = b.build()?;
         let mut workspace = Workspace::new(&mechanism);
         for (j, ts) in screws.iter().enumerate() {
-            workspace.set_joint_screws(&mechanism, JointId(j), ts)?;
+            workspace
+                .set_joint_screws(&mechanism, JointId(j), ts)
+                .map_err(VelocityError::from)?;
         }
         let driver = match &self.driver {
             Some(d) => Some((

@@ -52,44 +52,19 @@ use crate::linalg;
 use crate::math::{Real, Vec3};
 use crate::mechanism::{JointId, Mechanism};
 use crate::screw::Twist;
-use crate::workspace::Workspace;
+use crate::workspace::{ScrewError, Workspace};
 
-/// Relative pivot threshold of the numerical rank (see the module docs).
-pub const RANK_TOL: Real = 1e-9;
+pub use crate::constraint::{Analysis, VelocityMethod, VelocityPath, RANK_TOL};
+
 /// Relative threshold under which an input cannot drive the mechanism or inputs conflict.
 pub const INPUT_TOL: Real = 1e-9;
 
 /// Errors of the velocity analysis; each names the offending item.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum VelocityError {
-    /// A joint was given the wrong number of screws.
-    #[error("joint `{joint}` of type {kind} needs {expected} screw(s), got {got}")]
-    ScrewCount {
-        /// The joint.
-        joint: String,
-        /// Its type symbol.
-        kind: &'static str,
-        /// Its number of freedoms.
-        expected: usize,
-        /// The number given.
-        got: usize,
-    },
-    /// A screw has a non-finite component.
-    #[error("joint `{joint}` screw {index} has a non-finite component")]
-    NonFiniteScrew {
-        /// The joint.
-        joint: String,
-        /// Which of its screws.
-        index: usize,
-    },
-    /// A screw is zero (a zero axis).
-    #[error("joint `{joint}` screw {index} is zero (zero axis)")]
-    ZeroScrew {
-        /// The joint.
-        joint: String,
-        /// Which of its screws.
-        index: usize,
-    },
+    /// The screws given for a joint were refused ([`Workspace::set_joint_screws`]).
+    #[error(transparent)]
+    Screw(#[from] ScrewError),
     /// The screws of a joint were never set.
     #[error("joint `{joint}` has no screws set for this instant")]
     ScrewsNotSet {
@@ -187,62 +162,6 @@ impl Input {
     }
 }
 
-/// What the analysis found about the instant.
-#[derive(Clone, Copy, Debug, PartialEq, Default)]
-pub struct Analysis {
-    /// Dimension of the null space of the loop constraints.
-    pub mobility: usize,
-    /// Numerical rank of the constraint matrix.
-    pub rank: usize,
-    /// Number of scalar constraint equations: 6 per loop plus one per coupling.
-    pub equations: usize,
-    /// Number of joint freedoms (columns).
-    pub freedoms: usize,
-    /// Ratio of the smallest kept pivot to the largest dropped one (infinite when
-    /// nothing was dropped or kept): a measure of how clear the rank decision was.
-    pub rank_gap: Real,
-    /// Mobility above the nominal one of the model: a singular instant.
-    pub singular: bool,
-    /// Centre of the mechanism (centroid of the joint axes' foot points).
-    pub centre: Vec3,
-    /// Characteristic length (largest distance of a joint axis from the centre).
-    pub length: Real,
-}
-
-impl Analysis {
-    /// Redundant constraints: equations that repeat others (`equations - rank`).
-    pub fn redundant(&self) -> usize {
-        self.equations - self.rank
-    }
-}
-
-/// Which factorisation [`analyse`] uses (see the module docs, "Structured analysis").
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum VelocityMethod {
-    /// The structured factorisation from [`STRUCTURED_MIN_FREEDOMS`] freedoms on, when
-    /// its rank decision is clear; else the dense one.
-    #[default]
-    Auto,
-    /// Always the dense pivoted QR (the reference).
-    Dense,
-    /// The structured factorisation at every size, when its rank decision is clear; else
-    /// the dense one (the fallback is never skipped).
-    Structured,
-}
-
-/// The factorisation the last [`analyse`] used ([`Workspace::velocity_path`]).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum VelocityPath {
-    /// The dense pivoted QR, chosen (method or size).
-    #[default]
-    Dense,
-    /// The structured (banded) QR.
-    Structured,
-    /// The dense pivoted QR after the structured one could not decide the rank clearly
-    /// (a near-singular instant).
-    DenseFallback,
-}
-
 /// From this many joint freedoms on, [`VelocityMethod::Auto`] tries the structured
 /// factorisation (below it the dense one is as fast; docs/BENCHMARKS.md).
 pub const STRUCTURED_MIN_FREEDOMS: usize = 40;
@@ -262,31 +181,6 @@ pub const STRUCTURED_KEPT_GAP: Real = 2.0;
 /// `STRUCTURED_COND * first`, so that the null basis from it is accurate to about
 /// `1e-16 / STRUCTURED_COND` relative.
 pub const STRUCTURED_COND: Real = 1e-6;
-
-/// The fixed layout of the structured factorisation of `mech`'s constraint matrix: row
-/// `6 l + i` of loop `l` touches the freedoms of the loop's joints, coupling rows their
-/// two freedoms.
-pub(crate) fn constraint_layout(mech: &Mechanism) -> linalg::BandedQr {
-    let m = mech.constraint_rows();
-    let mut rows: Vec<Vec<usize>> = Vec::with_capacity(m);
-    for lp in mech.loops() {
-        let cols: Vec<usize> = lp
-            .joints
-            .iter()
-            .flat_map(|&(j, _)| mech.joint(j).freedoms())
-            .collect();
-        for _ in 0..6 {
-            rows.push(cols.clone());
-        }
-    }
-    for cp in mech.couplings() {
-        rows.push(vec![
-            mech.joint(cp.slave).first_freedom,
-            mech.joint(cp.master).first_freedom,
-        ]);
-    }
-    linalg::BandedQr::new(m, mech.freedoms(), &rows)
-}
 
 /// Assembles the loop-closure constraints from the joint screws in `ws` (plus one row per
 /// rate [`crate::mechanism::Coupling`]), finds the

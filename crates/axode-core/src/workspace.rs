@@ -2,11 +2,45 @@
 //! then every analysis writes into it without allocating.
 
 use crate::axis_table::PairAxis;
+use crate::constraint::{self, Analysis, VelocityMethod, VelocityPath};
 use crate::isa::MotionScale;
 use crate::linalg::BandedQr;
 use crate::mechanism::{JointId, LinkId, Mechanism};
 use crate::screw::Twist;
-use crate::velocity::{Analysis, VelocityError, VelocityMethod, VelocityPath};
+
+/// Screws refused by [`Workspace::set_joint_screws`]; each names the joint (a
+/// [`crate::VelocityError`] converts from it, with the same message).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ScrewError {
+    /// A joint was given the wrong number of screws.
+    #[error("joint `{joint}` of type {kind} needs {expected} screw(s), got {got}")]
+    ScrewCount {
+        /// The joint.
+        joint: String,
+        /// Its type symbol.
+        kind: &'static str,
+        /// Its number of freedoms.
+        expected: usize,
+        /// The number given.
+        got: usize,
+    },
+    /// A screw has a non-finite component.
+    #[error("joint `{joint}` screw {index} has a non-finite component")]
+    NonFiniteScrew {
+        /// The joint.
+        joint: String,
+        /// Which of its screws.
+        index: usize,
+    },
+    /// A screw is zero (a zero axis).
+    #[error("joint `{joint}` screw {index} is zero (zero axis)")]
+    ZeroScrew {
+        /// The joint.
+        joint: String,
+        /// Which of its screws.
+        index: usize,
+    },
+}
 
 /// Per-instant data of a mechanism: joint screws in the base frame, the constraint
 /// factorisation, joint rates, link twists and the axis table.
@@ -94,8 +128,8 @@ impl Workspace {
             scale: MotionScale::unit(),
             analysed: false,
             solved: false,
-            rank_tol: crate::velocity::RANK_TOL,
-            sqr: crate::velocity::constraint_layout(mech),
+            rank_tol: constraint::RANK_TOL,
+            sqr: constraint::layout(mech),
             tmp2: vec![0.0; f],
             sqr_max_dropped: 0.0,
             sqr_free: 0,
@@ -128,10 +162,10 @@ impl Workspace {
         mech: &Mechanism,
         joint: JointId,
         screws: &[Twist],
-    ) -> Result<(), VelocityError> {
+    ) -> Result<(), ScrewError> {
         let j = mech.joint(joint);
         if screws.len() != j.kind.dof() {
-            return Err(VelocityError::ScrewCount {
+            return Err(ScrewError::ScrewCount {
                 joint: j.name.clone(),
                 kind: j.kind.symbol(),
                 expected: j.kind.dof(),
@@ -140,13 +174,13 @@ impl Workspace {
         }
         for (i, s) in screws.iter().enumerate() {
             if !s.is_finite() {
-                return Err(VelocityError::NonFiniteScrew {
+                return Err(ScrewError::NonFiniteScrew {
                     joint: j.name.clone(),
                     index: i,
                 });
             }
             if s.w.norm() == 0.0 && s.v.norm() == 0.0 {
-                return Err(VelocityError::ZeroScrew {
+                return Err(ScrewError::ZeroScrew {
                     joint: j.name.clone(),
                     index: i,
                 });
