@@ -8,7 +8,7 @@ use axode::kinematics::{log_se3, KinematicModel};
 use axode::math::{vec3, Iso3, Vec3};
 use axode::position::{PositionError, PositionSolver};
 use axode::report::axes_report;
-use axode::{velocity, Input, LinkId, Workspace};
+use axode::{velocity, Input, Workspace};
 use std::f64::consts::PI;
 use std::path::PathBuf;
 
@@ -199,7 +199,7 @@ fn check_rates_against_positions(file: &str, driver: &str, at: f64) {
     let length = model.length();
     for l in 0..model.links().len() {
         let fd: axode::Twist = log_se3(&(pp[l] * pm[l].inverse())) * (1.0 / (2.0 * h));
-        let tw = ws.twist_of(LinkId(model.body_of(l)));
+        let tw = ws.twist_of(model.body_of(l));
         assert!(
             (fd - tw).magnitude(length) < 1e-6 * (1.0 + tw.magnitude(length)),
             "{file} link {}: twist {tw:?} vs {fd:?}",

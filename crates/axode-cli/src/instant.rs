@@ -141,11 +141,7 @@ pub fn model_instant(
                 let id = model.link_id(l).ok_or_else(|| CliError::BadArgument {
                     message: format!("--links: `{l}` is not a link of {}", model.name()),
                 })?;
-                let body = model
-                    .mechanism()
-                    .link(axode_core::LinkId(model.body_of(id)))
-                    .name
-                    .clone();
+                let body = model.mechanism().link(model.body_of(id)).name.clone();
                 if !bodies.contains(&body) {
                     bodies.push(body);
                 }

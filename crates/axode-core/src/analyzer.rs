@@ -450,7 +450,7 @@ fn select(
                 .link_id(&mech.link(LinkId(b)).name)
                 .unwrap_or_else(|| {
                     (0..model.links().len())
-                        .find(|&l| model.body_of(l) == b)
+                        .find(|&l| model.body_of(l) == LinkId(b))
                         .unwrap_or(root)
                 })
         })
@@ -460,7 +460,7 @@ fn select(
             pair: pair.to_string(),
             link: name.to_string(),
         })?;
-        Ok(LinkId(model.body_of(l)))
+        Ok(model.body_of(l))
     };
     let shown: Vec<String> = model.default_links();
     let mut selected = Vec::new();
@@ -481,7 +481,7 @@ fn select(
             }
         }
         PairSelection::Ground => {
-            let g = LinkId(model.body_of(base_link));
+            let g = model.body_of(base_link);
             let gname = mech.link(g).name.clone();
             for b in &shown {
                 let lb = body(b, b)?;
@@ -1751,7 +1751,9 @@ fn idle_links(model: &KinematicModel, ws: &Workspace) -> Vec<Vec<LinkId>> {
     let mech = model.mechanism();
     let n = mech.links().len();
     let free = ws.free_directions();
-    let bodies: Vec<usize> = (0..n).filter(|&b| !model.body_is_frame_only(b)).collect();
+    let bodies: Vec<usize> = (0..n)
+        .filter(|&b| !model.body_is_frame_only(LinkId(b)))
+        .collect();
     let scale = ws.motion_scale();
     let entries = |d: usize, l: usize| -> [Real; 6] {
         let t = ws.free_twist_of(d, LinkId(l));

@@ -40,6 +40,24 @@
 //! `T_0_P origin_j Rot(a, q0)`; a spherical joint has the three rotations about the
 //! axes of `T_0_P origin_j` through its centre.
 //!
+//! ## Index spaces
+//! The model numbers what the file declares, with plain `usize` indices:
+//!
+//! | index | into | e.g. |
+//! |---|---|---|
+//! | URDF link `l` | [`KinematicModel::links`] (document order) | [`ModelJoint::parent`], [`KinematicModel::root`], [`KinematicModel::link_id`], the `poses` of [`KinematicModel::link_poses`] |
+//! | URDF joint `j` | [`KinematicModel::joints`] (declaration order, fixed joints and closures included) | [`KinematicModel::tree`], [`KinematicModel::closures`], [`KinematicModel::joint_id`], [`ModelJoint::mimic`], [`VirtualHelical`] |
+//! | coordinate `c` | the configuration vector `q` ([`KinematicModel::coords`]) | [`ModelJoint::first_coord`] |
+//! | freedom `f` | all URDF joints' freedoms ([`KinematicModel::freedoms`]) | [`ModelJoint::first_freedom`], [`KinematicModel::freedom_joint`] |
+//!
+//! The [`Mechanism`]'s typed ids are another space: a [`LinkId`] is a rigid body
+//! (URDF link `l` belongs to [`KinematicModel::body_of`]`(l)`; several links joined by
+//! fixed joints share one) and a [`JointId`] a non-fixed joint
+//! ([`ModelJoint::mech_joint`]; a fixed joint has none) or a virtual helical pair
+//! ([`VirtualHelical::mech_joint`]). The Mechanism's freedoms ([`crate::Joint::freedoms`])
+//! are numbered apart from the URDF freedoms. Where the model hands out a Mechanism
+//! index it is typed; a plain `usize` is always a URDF one.
+//!
 //! ## Rigid bodies and the Mechanism
 //! A URDF `fixed` joint is not a freedom: links joined by fixed joints (tree or closure)
 //! form one rigid body, which is one link of the [`Mechanism`], named after its link
@@ -55,7 +73,7 @@
 use crate::joint::JointKind;
 use crate::load_error::UrdfError;
 use crate::math::{Iso3, Real, Rot3, Vec3};
-use crate::mechanism::{JointId, Mechanism, MechanismBuilder};
+use crate::mechanism::{JointId, LinkId, Mechanism, MechanismBuilder};
 use crate::screw::Twist;
 use crate::velocity::VelocityError;
 use crate::workspace::Workspace;
@@ -739,20 +757,20 @@ impl KinematicModel {
     pub fn virtual_helical(&self) -> &[VirtualHelical] {
         &self.helical
     }
-    /// Rigid body (Mechanism link index) of URDF link `l`.
-    pub fn body_of(&self, l: usize) -> usize {
-        self.body[l]
+    /// Rigid body (the [`Mechanism`] link) of URDF link `l`.
+    pub fn body_of(&self, l: usize) -> LinkId {
+        LinkId(self.body[l])
     }
     /// True when some link of body `b` has an inertial, visual or collision element.
-    pub fn body_has_geometry(&self, b: usize) -> bool {
-        self.body_geometry[b]
+    pub fn body_has_geometry(&self, b: LinkId) -> bool {
+        self.body_geometry[b.0]
     }
     /// True when body `b` is only an intermediate frame of a composed joint (no geometry,
     /// two or more joints, every joint frame at one point or every joint along one line at
     /// the reference pose, not the root's body): it cannot be a rigid body of its own, so
     /// it is left out of the default selection.
-    pub fn body_is_frame_only(&self, b: usize) -> bool {
-        self.body_frame_only.get(b).copied().unwrap_or(false)
+    pub fn body_is_frame_only(&self, b: LinkId) -> bool {
+        self.body_frame_only.get(b.0).copied().unwrap_or(false)
     }
     /// Names of the Mechanism links that are rigid bodies of their own (every body but
     /// the intermediate frames of composed joints, [`KinematicModel::body_is_frame_only`];
@@ -762,7 +780,7 @@ impl KinematicModel {
         self.body_names
             .iter()
             .enumerate()
-            .filter(|(b, _)| !self.body_is_frame_only(*b))
+            .filter(|(b, _)| !self.body_is_frame_only(LinkId(*b)))
             .map(|(_, n)| n.clone())
             .collect()
     }
@@ -772,7 +790,7 @@ impl KinematicModel {
         self.body_names
             .iter()
             .enumerate()
-            .filter(|(b, _)| self.body_is_frame_only(*b))
+            .filter(|(b, _)| self.body_is_frame_only(LinkId(*b)))
             .map(|(_, n)| n.clone())
             .collect()
     }

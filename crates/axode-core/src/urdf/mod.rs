@@ -223,13 +223,7 @@ impl PosedModel {
     /// one is a frame of that body); `None` when a name is not a link.
     pub fn body_name(&self, link: &str) -> Option<&str> {
         let l = self.model.link_id(link)?;
-        Some(
-            &self
-                .model
-                .mechanism()
-                .link(crate::mechanism::LinkId(self.model.body_of(l)))
-                .name,
-        )
+        Some(&self.model.mechanism().link(self.model.body_of(l)).name)
     }
 
     /// Freezes the current configuration: the Mechanism and a workspace holding every
