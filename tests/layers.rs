@@ -93,3 +93,26 @@ fn the_core_has_no_ros_dds_cdr_ipc_or_cli_dependency() {
     .unwrap();
     assert!(lib.contains("#![forbid(unsafe_code)]"));
 }
+
+/// The code (not the doc comments) of a core source file.
+fn core_code(file: &str) -> String {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("crates/axode-core/src")
+        .join(file);
+    std::fs::read_to_string(&path)
+        .unwrap()
+        .lines()
+        .filter(|l| !l.trim_start().starts_with("//"))
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+#[test]
+fn the_workspace_does_not_import_the_velocity_analysis() {
+    // velocity -> workspace -> constraint, one way (docs/ARCHITECTURE.md).
+    for file in ["workspace.rs", "constraint.rs"] {
+        let code = core_code(file);
+        assert!(!code.contains("crate::velocity"), "{file} imports velocity");
+    }
+    assert!(!core_code("constraint.rs").contains("crate::workspace"));
+}
