@@ -108,11 +108,15 @@ fn core_code(file: &str) -> String {
 }
 
 #[test]
-fn the_workspace_does_not_import_the_velocity_analysis() {
-    // velocity -> workspace -> constraint, one way (docs/ARCHITECTURE.md).
-    for file in ["workspace.rs", "constraint.rs"] {
+fn the_workspace_does_not_import_the_velocity_analysis_or_the_axis_table() {
+    // velocity, axis_table -> workspace -> constraint, isa: one way (docs/ARCHITECTURE.md).
+    for file in ["workspace.rs", "constraint.rs", "isa.rs"] {
         let code = core_code(file);
         assert!(!code.contains("crate::velocity"), "{file} imports velocity");
+        assert!(
+            !code.contains("crate::axis_table"),
+            "{file} imports axis_table"
+        );
     }
     assert!(!core_code("constraint.rs").contains("crate::workspace"));
 }

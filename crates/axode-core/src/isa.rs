@@ -11,6 +11,7 @@
 //! [`MotionScale`].
 
 use crate::math::{Real, Vec3};
+use crate::mechanism::LinkId;
 use crate::screw::Twist;
 
 /// The scale on which a twist counts as zero: a characteristic length of the
@@ -237,5 +238,62 @@ pub fn line_distance(p1: Vec3, d1: Vec3, p2: Vec3, d2: Vec3) -> Real {
         (r.dot(&n) / nn).abs()
     } else {
         (r - d1 * r.dot(&d1)).norm()
+    }
+}
+
+/// One pair's entry of the axis table ([`crate::axis_table`], stored in the
+/// [`crate::Workspace`]): the motion of `b` relative to `a`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PairAxis {
+    /// First link (the reference).
+    pub a: LinkId,
+    /// Second link (the moving one).
+    pub b: LinkId,
+    /// Twist of b relative to a, in the base frame, referred to the origin.
+    pub twist: Twist,
+    /// The ISA of `twist`.
+    pub isa: Isa,
+    /// For a pair joined by a one-freedom joint: that joint's axis (unit rate), which is
+    /// the pair's ISA even when the joint's rate is zero at this instant.
+    pub primary: Option<Isa>,
+    /// False when the inputs leave this pair's relative motion free (idle freedoms,
+    /// [`crate::velocity::solve_rates_partial`]): `twist` and `isa` are then only the
+    /// least-norm completion and must not be shown as the pair's axis.
+    pub determined: bool,
+}
+
+impl PairAxis {
+    pub(crate) fn empty(a: LinkId, b: LinkId) -> Self {
+        PairAxis {
+            a,
+            b,
+            twist: Twist::ZERO,
+            isa: Isa::Rest,
+            primary: None,
+            determined: true,
+        }
+    }
+
+    /// The kind of relative motion ([`MotionKind::Undetermined`] when the inputs do not
+    /// fix it).
+    pub fn motion(&self) -> MotionKind {
+        if self.determined {
+            self.isa.kind()
+        } else {
+            MotionKind::Undetermined
+        }
+    }
+
+    /// The pair's axis: the ISA of its twist, or the joint's own axis for a
+    /// one-freedom pair at rest. `None` for a pair at rest with no such joint, and for
+    /// an undetermined pair.
+    pub fn axis(&self) -> Option<Isa> {
+        if !self.determined {
+            return None;
+        }
+        match (self.isa, self.primary) {
+            (Isa::Rest, p) => p,
+            (isa, _) => Some(isa),
+        }
     }
 }

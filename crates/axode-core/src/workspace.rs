@@ -1,9 +1,8 @@
 //! The reusable per-update buffers of one [`Mechanism`] (Pinocchio's `Data`): built once,
 //! then every analysis writes into it without allocating.
 
-use crate::axis_table::PairAxis;
 use crate::constraint::{self, Analysis, VelocityMethod, VelocityPath};
-use crate::isa::MotionScale;
+use crate::isa::{MotionScale, PairAxis};
 use crate::linalg::BandedQr;
 use crate::mechanism::{JointId, LinkId, Mechanism};
 use crate::screw::Twist;
