@@ -40,8 +40,9 @@
 
 use crate::axis_table::{axis_table, compute_axis_pairs, compute_axis_table, AxisTable, PairAxis};
 use crate::isa::{Isa, MotionScale};
+use crate::joint::JointKind;
 use crate::kennedy::AxisClass;
-use crate::kinematics::{rotation_vector, JointType, KinematicModel};
+use crate::kinematics::{rotation_vector, KinematicModel};
 use crate::math::{Iso3, Real, Vec3};
 use crate::mechanism::{pair_index, LinkId, Mechanism};
 use crate::position::{ClosureGap, PositionError, PositionSolver, SolverOptions};
@@ -449,7 +450,7 @@ fn select(
                 .link_id(&mech.link(LinkId(b)).name)
                 .unwrap_or_else(|| {
                     (0..model.links().len())
-                        .find(|&l| model.body_of(l) == b)
+                        .find(|&l| model.body_of(l) == LinkId(b))
                         .unwrap_or(root)
                 })
         })
@@ -459,7 +460,7 @@ fn select(
             pair: pair.to_string(),
             link: name.to_string(),
         })?;
-        Ok(LinkId(model.body_of(l)))
+        Ok(model.body_of(l))
     };
     let shown: Vec<String> = model.default_links();
     let mut selected = Vec::new();
@@ -480,7 +481,7 @@ fn select(
             }
         }
         PairSelection::Ground => {
-            let g = LinkId(model.body_of(base_link));
+            let g = model.body_of(base_link);
             let gname = mech.link(g).name.clone();
             for b in &shown {
                 let lb = body(b, b)?;
@@ -1214,7 +1215,7 @@ impl Analyzer {
         let jt = &self.model.joints()[m.joint];
         let d = m.value - self.solver.q()[m.coord];
         match jt.jtype {
-            JointType::Prismatic => d / self.model.length(),
+            JointKind::Prismatic => d / self.model.length(),
             _ => wrap_angle(d),
         }
     }
@@ -1371,7 +1372,7 @@ impl Analyzer {
                         .mech_joint
                         .map(|mj| mech.joint(mj).first_freedom);
                     let scale = match self.model.joints()[m.joint].jtype {
-                        JointType::Prismatic => 1.0 / self.model.length(),
+                        JointKind::Prismatic => 1.0 / self.model.length(),
                         _ => 1.0,
                     };
                     self.jac[r * nd + k] = c
@@ -1424,7 +1425,7 @@ impl Analyzer {
             let m = self.measured[at.unwrap_or(0)];
             let jt = &self.model.joints()[m.joint];
             let (distance, unit) = match jt.jtype {
-                JointType::Prismatic => (dist * self.model.length(), "m"),
+                JointKind::Prismatic => (dist * self.model.length(), "m"),
                 _ => (dist, "rad"),
             };
             return Err(ComputeError::InconsistentInput {
@@ -1750,7 +1751,9 @@ fn idle_links(model: &KinematicModel, ws: &Workspace) -> Vec<Vec<LinkId>> {
     let mech = model.mechanism();
     let n = mech.links().len();
     let free = ws.free_directions();
-    let bodies: Vec<usize> = (0..n).filter(|&b| !model.body_is_frame_only(b)).collect();
+    let bodies: Vec<usize> = (0..n)
+        .filter(|&b| !model.body_is_frame_only(LinkId(b)))
+        .collect();
     let scale = ws.motion_scale();
     let entries = |d: usize, l: usize| -> [Real; 6] {
         let t = ws.free_twist_of(d, LinkId(l));
