@@ -38,8 +38,7 @@ pub const CLEAR_DEPENDENT: Real = 1e-10;
 
 /// True when every unit vector of `xs` lies within `within` of `span(a ∪ b)`, for
 /// orthonormal sets `a` and `b`, with every rank decision on the way clear. Gram-Schmidt
-/// of `b` against `a` (classical, reorthogonalised when a residual falls below half its
-/// norm) and
+/// of `b` against `a` (classical, reorthogonalised when a residual is short) and
 /// the residual of each `x`; it answers `true` only when each vector of `b` leaves a
 /// residual either above [`CLEAR_INDEPENDENT`] or below [`CLEAR_DEPENDENT`] (far from
 /// [`RANK_TOL`]) and each of `xs` a residual below `within`. With `within =`
@@ -48,33 +47,33 @@ pub const CLEAR_DEPENDENT: Real = 1e-10;
 /// CONTAIN_TOL / 10` with [`Subspace::contains`] on the sum.
 pub fn clearly_in_span(a: &[[Real; 6]], b: &[[Real; 6]], xs: &[[Real; 6]], within: Real) -> bool {
     // Sizes known at compile time for the common small cases (the loops unroll).
-    match a.len() + b.len() {
-        0..=2 => span_kernel::<2>(a, b, xs, within),
-        3 => span_kernel::<3>(a, b, xs, within),
-        4 => span_kernel::<4>(a, b, xs, within),
-        5 | 6 => span_kernel::<6>(a, b, xs, within),
+    match (a.len(), b.len()) {
+        (1, 1) => span_kernel::<1, 1>(a, b, xs, within),
+        (1, 2) => span_kernel::<1, 2>(a, b, xs, within),
+        (2, 1) => span_kernel::<2, 1>(a, b, xs, within),
+        (2, 2) => span_kernel::<2, 2>(a, b, xs, within),
+        (na, nb) if na + nb <= 6 => span_kernel::<0, 0>(a, b, xs, within),
         _ => false,
     }
 }
 
-/// [`clearly_in_span`] with room for `K >= a.len() + b.len()` basis vectors: the slots of
-/// dependent (and unused) vectors stay zero, so every projection runs over all K.
+/// [`clearly_in_span`] for `a.len() == NA` and `b.len() == NB` (both 0: any sizes).
 #[inline(always)]
-fn span_kernel<const K: usize>(
+fn span_kernel<const NA: usize, const NB: usize>(
     a: &[[Real; 6]],
     b: &[[Real; 6]],
     xs: &[[Real; 6]],
     within: Real,
 ) -> bool {
     // Classical Gram-Schmidt steps: the dot products are independent of each other (and
-    // summed pairwise), so they pipeline; one pass against an orthonormal set.
+    // summed pairwise), so they pipeline.
     #[inline(always)]
     fn dot(u: &[Real; 6], w: &[Real; 6]) -> Real {
         (u[0] * w[0] + u[1] * w[1]) + (u[2] * w[2] + u[3] * w[3]) + (u[4] * w[4] + u[5] * w[5])
     }
     #[inline(always)]
-    fn project_out<const K: usize>(q: &[[Real; 6]; K], w: &mut [Real; 6]) {
-        let mut d = [0.0; K];
+    fn project_out(q: &[[Real; 6]], w: &mut [Real; 6]) {
+        let mut d = [0.0; 6];
         for (d, u) in d.iter_mut().zip(q) {
             *d = dot(u, w);
         }
@@ -84,27 +83,36 @@ fn span_kernel<const K: usize>(
             }
         }
     }
-    let mut q = [[0.0; 6]; K];
-    q[..a.len()].copy_from_slice(a);
-    for (k, v) in (a.len()..).zip(b) {
+    let (na, nb) = if NA + NB == 0 {
+        (a.len(), b.len())
+    } else {
+        (NA, NB)
+    };
+    let mut q = [[0.0; 6]; 6];
+    q[..na].copy_from_slice(&a[..na]);
+    let mut k = na;
+    for v in &b[..nb] {
         let mut w = *v;
-        project_out(&q, &mut w);
+        project_out(&q[..k], &mut w);
         let mut n2 = dot(&w, &w);
-        if n2 < 0.25 {
-            project_out(&q, &mut w);
+        // One pass leaves w orthogonal to q within eps / |w|: reorthogonalise only when
+        // the residual is short (|w| < 1e-2), far below the decisions' scale otherwise.
+        if n2 < 1e-4 {
+            project_out(&q[..k], &mut w);
             n2 = dot(&w, &w);
         }
         if n2 > CLEAR_INDEPENDENT * CLEAR_INDEPENDENT {
             let r = 1.0 / n2.sqrt();
             w.iter_mut().for_each(|x| *x *= r);
             q[k] = w;
+            k += 1;
         } else if n2 >= CLEAR_DEPENDENT * CLEAR_DEPENDENT {
             return false;
         }
     }
     xs.iter().all(|x| {
         let mut w = *x;
-        project_out(&q, &mut w);
+        project_out(&q[..k], &mut w);
         dot(&w, &w) < within * within
     })
 }
