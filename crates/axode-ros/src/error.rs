@@ -24,6 +24,9 @@ pub enum LoadError {
         /// The cause.
         message: String,
     },
+    /// The loader thread ended without a result (it panicked).
+    #[error("the loader thread ended without a result")]
+    Worker,
     /// `base_frame` or `pairs` do not fit the model.
     #[error("{origin}: {source}")]
     Setup {

@@ -29,6 +29,7 @@ pub mod engine;
 pub mod error;
 pub mod frames;
 pub mod latency;
+pub mod loader;
 pub mod log;
 pub use axode_msg::markers;
 pub mod names;
@@ -224,39 +225,35 @@ impl Stats {
 /// Where the model comes from: the `robot_description` text, else the file
 /// `urdf_path` (a URDF or a YAML closure sidecar naming one, as the CLI takes), else,
 /// with `--demo`, the built-in four-bar. `None`: no source yet (the topic may bring one).
-/// With the analyzer: the origin and the description text (what the logger records).
-fn load_model(p: &NodeParams, demo: bool) -> Result<Option<(Analyzer, String, String)>, LoadError> {
-    let (e, origin) = if !p.robot_description.is_empty() {
-        let origin = "robot_description";
-        (
-            load_engine(&p.robot_description, origin, p)?,
-            origin.to_string(),
-        )
+/// A file that cannot be read is an error here; the parse is [`loader::ModelSource::build`].
+fn model_source(p: &NodeParams, demo: bool) -> Result<Option<loader::ModelSource>, LoadError> {
+    Ok(Some(if !p.robot_description.is_empty() {
+        loader::ModelSource::text(p.robot_description.clone(), "robot_description")
     } else if !p.urdf_path.is_empty() {
-        let model = axode_core::urdf::load_file(std::path::Path::new(&p.urdf_path)).map_err(
-            |e| match e {
-                UrdfError::Io { path, message } => LoadError::UrdfPath { path, message },
-                other => LoadError::Urdf(other),
-            },
-        )?;
-        (analyzer_for(model, &p.urdf_path, p)?, p.urdf_path.clone())
+        loader::ModelSource::file(&p.urdf_path)?
     } else if demo {
-        let origin = "built-in four-bar";
-        (
-            load_engine(demo::BUILTIN_URDF, origin, p)?,
-            origin.to_string(),
-        )
+        loader::ModelSource::text(demo::BUILTIN_URDF.to_string(), "built-in four-bar")
     } else {
         return Ok(None);
+    }))
+}
+
+/// [`model_source`] built here: the analyzer, its origin and the description text (what
+/// the logger records).
+fn load_model(p: &NodeParams, demo: bool) -> Result<Option<(Analyzer, String, String)>, LoadError> {
+    let Some(s) = model_source(p, demo)? else {
+        return Ok(None);
     };
-    let text = if !p.robot_description.is_empty() {
-        p.robot_description.clone()
-    } else if !p.urdf_path.is_empty() {
-        frames::description_of_file(&p.urdf_path)
-    } else {
-        demo::BUILTIN_URDF.to_string()
-    };
-    Ok(Some((e, origin, text)))
+    Ok(Some((s.build(p)?, s.origin, s.text)))
+}
+
+/// Builds an analyzer from the file `path` (a URDF or a YAML closure sidecar).
+fn load_file_engine(path: &str, p: &NodeParams) -> Result<Analyzer, LoadError> {
+    let model = axode_core::urdf::load_file(std::path::Path::new(path)).map_err(|e| match e {
+        UrdfError::Io { path, message } => LoadError::UrdfPath { path, message },
+        other => LoadError::Urdf(other),
+    })?;
+    analyzer_for(model, path, p)
 }
 
 /// Builds an analyzer from URDF text (a `robot_description` message).
@@ -313,6 +310,8 @@ struct Outputs {
     frames: frames::FrameOutput,
     demo: Option<demo::Demo>,
     warm: warm::KeepWarm,
+    /// A big model being built on a worker thread (see `loader`).
+    loader: loader::Loader,
     /// A computation is due (new input, or a selection or style change).
     dirty: bool,
     min_period: Duration,
@@ -396,6 +395,23 @@ impl Outputs {
         self.engine = Some(e);
         self.dirty = false;
         self.warm.disarm();
+        // The latest model wins: one still building is dropped unread.
+        self.loader.cancel();
+    }
+
+    /// Builds `source` on the loader's worker; the current model serves meanwhile.
+    fn load_in_background(&mut self, source: loader::ModelSource, p: &NodeParams) {
+        node_info!(
+            "loading the model from {} ({} bytes) on a worker thread; the current model serves until it is ready{}",
+            source.origin,
+            source.text.len(),
+            if self.loader.pending() {
+                " (superseding the load in flight)"
+            } else {
+                ""
+            }
+        );
+        self.loader.start(source, p);
     }
 
     /// A new selection (`base_frame`, `pairs`) took effect: the publishers follow.
@@ -459,17 +475,25 @@ impl param_services::Apply for Live<'_> {
         };
         let source_changed =
             old.robot_description != new.robot_description || old.urdf_path != new.urdf_path;
-        // Both empty: no source to load, the current model stays.
-        let loaded = if source_changed {
-            load_model(new, self.demo_mode)?
+        // Both empty: no source to load, the current model stays. A small model is built
+        // here (a URDF that does not load refuses the set); a big one on the loader's
+        // worker once the set is accepted (an unreadable file still refuses it).
+        let source = if source_changed {
+            model_source(new, self.demo_mode)?
         } else {
             None
+        };
+        let (loaded, background) = match source {
+            Some(s) if s.is_big() => (None, Some(s)),
+            Some(s) => (Some((s.build(new)?, s.origin, s.text)), None),
+            None => (None, None),
         };
         if let (Some((e, _, _)), true) = (&loaded, self.demo_mode) {
             demo::Demo::new(e, new)?;
         }
-        let reselect =
-            loaded.is_none() && (old.pairs != new.pairs || old.base_frame != new.base_frame);
+        // With a new model coming, the selection and tolerances go with it.
+        let reload = loaded.is_some() || background.is_some();
+        let reselect = !reload && (old.pairs != new.pairs || old.base_frame != new.base_frame);
         if reselect {
             if let Some(e) = self.out.engine.as_mut() {
                 // The last fallible step; all or nothing itself.
@@ -477,7 +501,7 @@ impl param_services::Apply for Live<'_> {
             }
         }
         // From here on nothing fails.
-        if loaded.is_none() && old.tolerances != new.tolerances {
+        if !reload && old.tolerances != new.tolerances {
             if let Some(e) = self.out.engine.as_mut() {
                 e.set_tolerances(new.tolerances);
                 self.out.dirty = e.computed().is_some();
@@ -498,6 +522,11 @@ impl param_services::Apply for Live<'_> {
         if let Some((e, origin, text)) = loaded {
             self.out
                 .install(e, &origin, &text, self.names, new, self.demo_mode);
+        } else if let Some(s) = background {
+            self.out.load_in_background(s, new);
+        } else if source_changed {
+            // No source left: the current model stays, a load in flight is dropped.
+            self.out.loader.cancel();
         } else if reselect {
             self.out.reselected(self.names, new);
         }
@@ -652,6 +681,7 @@ impl Node {
             frames,
             demo: None,
             warm: warm::KeepWarm::new(p.keep_warm_rate, p.marker.clone()),
+            loader: loader::Loader::default(),
             dirty: false,
             min_period: min_period(p.max_rate),
             live: LiveAxodes::new(live_settings(&p)),
@@ -738,14 +768,25 @@ impl Node {
         // After the joint states: an update's latency does not wait for the description
         // and parameter readers (what they bring applies from the next update on).
         if let Some(text) = self.out.dds.take_description() {
-            match load_engine(&text, &self.p.robot_description_topic, &self.p) {
-                Ok(e) => {
-                    let origin = self.p.robot_description_topic.clone();
-                    self.out
-                        .install(e, &origin, &text, &self.names, &self.p, self.demo_mode);
+            let source = loader::ModelSource::text(text, &self.p.robot_description_topic);
+            if source.is_big() {
+                self.out.load_in_background(source, &self.p);
+            } else {
+                match source.build(&self.p) {
+                    Ok(e) => self.out.install(
+                        e,
+                        &source.origin,
+                        &source.text,
+                        &self.names,
+                        &self.p,
+                        self.demo_mode,
+                    ),
+                    Err(e) => node_warn!("ignoring the new robot description: {e}"),
                 }
-                Err(e) => node_warn!("ignoring the new robot description: {e}"),
             }
+        }
+        if let Some(done) = self.out.loader.poll() {
+            self.install_loaded(done);
         }
         // Parameter requests: a few per turn, so that a flood of them cannot starve the
         // joint states (the rest is taken on the next turn, without waiting).
@@ -764,12 +805,50 @@ impl Node {
         true
     }
 
+    /// A model built on the loader's worker: installed with the parameters as they are
+    /// now (a `pairs`, `base_frame` or tolerance set while it was building applies to
+    /// it), or, if it failed, logged (the current model stays).
+    fn install_loaded(&mut self, done: loader::Loaded) {
+        let origin = &done.source.origin;
+        let mut e = match done.result {
+            Ok(e) => e,
+            Err(err) => {
+                node_warn!("the model from {origin} did not load (the current model stays): {err}");
+                return;
+            }
+        };
+        node_info!(
+            "the model from {origin} was built on a worker thread in {:.1} ms",
+            done.took.as_secs_f64() * 1e3
+        );
+        let p = &self.p;
+        if p.base_frame != done.params.base_frame || p.pairs != done.params.pairs {
+            if let Err(err) = e.reselect(&p.base_frame, &p.pairs) {
+                node_warn!(
+                    "the model from {origin} keeps the selection it was built with: {err}"
+                );
+            }
+        }
+        e.set_tolerances(p.tolerances);
+        self.out.install(
+            e,
+            origin,
+            &done.source.text,
+            &self.names,
+            &self.p,
+            self.demo_mode,
+        );
+    }
+
     /// Waits for data, a due computation, the demo's next tick or a keep-warm pass.
     fn wait(&mut self) {
         let now = Instant::now();
         let mut timeout = Duration::from_millis(50);
         if self.params_pending {
             timeout = Duration::ZERO;
+        } else if self.out.loader.pending() {
+            // The worker's result is polled, not signalled.
+            timeout = timeout.min(Duration::from_millis(5));
         }
         if self.out.dirty {
             let due = self.last_compute.map_or(now, |t| t + self.out.min_period);
