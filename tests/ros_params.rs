@@ -1023,3 +1023,123 @@ fn keep_warm_passes_run_while_idle_and_publish_nothing() {
         "{passes} passes in {idle_s:.1} s idle: {err}"
     );
 }
+
+/// Polls the node's stderr until it contains `what` (at most `timeout`); the stderr.
+fn wait_stderr(node: &Node, what: &str, timeout: Duration) -> String {
+    let t0 = std::time::Instant::now();
+    loop {
+        let err = node.stderr();
+        if err.contains(what) {
+            return err;
+        }
+        assert!(
+            t0.elapsed() < timeout,
+            "no {what:?} within {timeout:?}: {err}"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+/// A big model set by `urdf_path` is built on the loader's worker: the set is answered
+/// at once, get_parameters and list_parameters are answered while the load is in flight
+/// (held there by `AXODE_LOAD_GATE` until the test creates the file, so no timing is
+/// assumed), a second set supersedes the first (which is never installed), and once the
+/// gate opens the latest model is installed and computes the next JointState.
+#[test]
+fn a_big_model_loads_on_a_worker_while_the_services_answer() {
+    use axode_core::generate::{Family, Generated};
+    let domain = 205;
+    let dir = std::env::temp_dir().join(format!("axode-ros-load-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let gate = dir.join("gate");
+    let _ = std::fs::remove_file(&gate);
+    let first = Generated::with_links(Family::ScissorLift, 120, 3);
+    let last = Generated::with_links(Family::ScissorLift, 200, 3);
+    let (first_path, last_path) = (dir.join("first.urdf"), dir.join("last.urdf"));
+    std::fs::write(&first_path, &first.urdf).unwrap();
+    std::fs::write(&last_path, &last.urdf).unwrap();
+    let (first_path, last_path) = (
+        first_path.to_str().unwrap().to_string(),
+        last_path.to_str().unwrap().to_string(),
+    );
+    let node = NodeProcess::spawn(
+        domain,
+        &[],
+        &["-p", "ipc.enabled:=false", "-p", "urdf_path:=urdf/fourbar.urdf"],
+        &[
+            ("RMW_IMPLEMENTATION", Some("rmw_cyclonedds_cpp")),
+            ("AXODE_LOAD_GATE", Some(gate.to_str().unwrap())),
+        ],
+    );
+    let mut c = Client::start(domain, "/axode");
+    c.wait_services();
+
+    // Accepted at once; the parse and the analyzer are the worker's.
+    let (ok, reason) = c.set("urdf_path", json!({ "string": first_path }));
+    assert!(ok, "{reason}");
+    // Answered while the load is in flight (the gate is closed).
+    assert_eq!(
+        typed(&c.get(&["urdf_path"])[0]),
+        (STRING, json!(first_path))
+    );
+    let list = c.call("list_parameters", json!({"prefixes": [], "depth": 0}));
+    assert_eq!(names_of(&list["result"]["names"]), ALL, "{list}");
+    // A second big model supersedes the first.
+    let (ok, reason) = c.set("urdf_path", json!({ "string": last_path }));
+    assert!(ok, "{reason}");
+    assert_eq!(typed(&c.get(&["urdf_path"])[0]), (STRING, json!(last_path)));
+    let err = wait_stderr(
+        &node,
+        "on a worker thread; the current model serves until it is ready (superseding the load in flight)",
+        Duration::from_secs(30),
+    );
+    let loading_first = err
+        .find(&format!("loading the model from {first_path} ("))
+        .unwrap_or_else(|| panic!("{err}"));
+    let loading_last = err
+        .find(&format!("loading the model from {last_path} ("))
+        .unwrap_or_else(|| panic!("{err}"));
+    assert!(loading_first < loading_last, "{err}");
+    assert!(!err.contains("loaded `scissor_lift"), "installed early: {err}");
+
+    // The gate opens: the latest model is installed, the superseded one never.
+    std::fs::write(&gate, b"").unwrap();
+    let loaded = format!(
+        "loaded `scissor_lift_{}` from {last_path}: {} links, ",
+        last.cells, last.links
+    );
+    let err = wait_stderr(&node, &loaded, Duration::from_secs(120));
+    assert!(
+        err.contains(&format!(
+            "the model from {last_path} was built on a worker thread in "
+        )),
+        "{err}"
+    );
+    assert!(
+        !err.contains(&format!("scissor_lift_{}`", first.cells)),
+        "the superseded model was installed: {err}"
+    );
+    let line = err.lines().find(|l| l.contains(&loaded)).unwrap();
+    let selected: usize = line[line.find(&loaded).unwrap() + loaded.len()..]
+        .split(' ')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap_or_else(|e| panic!("{line}: {e}"));
+    assert!(selected >= 100, "{line}");
+    // And it is the model in use: its driver's JointState is computed, every pair.
+    let r = c.cmd(
+        json!({"op": "publish_js", "stamp": [7, 1], "name": [last.driver], "position": [0.05],
+               "timeout": 90, "settle": 0.2}),
+        Duration::from_secs(110),
+    );
+    assert_eq!(r["ok"], true, "{r}: {}", node.stderr());
+    assert_eq!(r["axes"].as_array().unwrap().len(), selected, "{r}");
+    assert_eq!(
+        typed(&c.get(&["urdf_path"])[0]),
+        (STRING, json!(last_path))
+    );
+    drop(c);
+    drop(node);
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -196,3 +196,61 @@ fn normal_scheduling() {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::{defaults, NodeParams};
+    use axode_core::generate::{Family, Generated};
+
+    fn wait(l: &mut Loader) -> Loaded {
+        let t0 = Instant::now();
+        loop {
+            if let Some(done) = l.poll() {
+                return done;
+            }
+            assert!(t0.elapsed() < Duration::from_secs(120), "no result");
+            std::thread::sleep(Duration::from_millis(5));
+        }
+    }
+
+    #[test]
+    fn the_latest_load_wins_and_a_failure_is_a_result() {
+        let p = NodeParams::from_params(&defaults()).unwrap();
+        let big = Generated::with_links(Family::ScissorLift, 120, 3).urdf;
+        let small = Generated::with_links(Family::ScissorLift, 10, 3).urdf;
+        assert!(ModelSource::text(big.clone(), "a").is_big());
+        assert!(!ModelSource::text(small, "s").is_big());
+        let mut l = Loader::default();
+        assert!(l.poll().is_none() && !l.pending());
+        l.start(ModelSource::text(big.clone(), "first"), &p);
+        l.start(ModelSource::text(big.clone(), "second"), &p);
+        assert!(l.pending());
+        let done = wait(&mut l);
+        assert_eq!(done.source.origin, "second");
+        let e = done.result.unwrap();
+        assert_eq!(e.model().mechanism().links().len(), 120);
+        assert!(!l.pending() && l.poll().is_none());
+        // The first one's result never comes.
+        std::thread::sleep(Duration::from_millis(50));
+        assert!(l.poll().is_none());
+
+        // A big text that does not parse: an error, handed out like a model.
+        let broken = big.replacen("</robot>", "", 1);
+        l.start(ModelSource::text(broken, "broken"), &p);
+        assert!(matches!(wait(&mut l).result, Err(LoadError::Urdf(_))));
+        // Cancelled: nothing is handed out.
+        l.start(ModelSource::text(big, "cancelled"), &p);
+        l.cancel();
+        assert!(!l.pending() && l.poll().is_none());
+    }
+
+    #[test]
+    fn an_unreadable_file_is_refused_before_any_worker() {
+        let e = ModelSource::file("/nonexistent/axode.urdf").unwrap_err();
+        assert!(
+            e.to_string().starts_with("cannot read urdf_path /nonexistent/axode.urdf: "),
+            "{e}"
+        );
+    }
+}
