@@ -1139,6 +1139,25 @@ fn a_big_model_loads_on_a_worker_while_the_services_answer() {
         typed(&c.get(&["urdf_path"])[0]),
         (STRING, json!(last_path))
     );
+
+    // A big file that reads but does not parse: accepted, then logged; the model stays.
+    let broken_path = dir.join("broken.urdf");
+    std::fs::write(&broken_path, last.urdf.replacen("</robot>", "", 1)).unwrap();
+    let broken_path = broken_path.to_str().unwrap().to_string();
+    let (ok, reason) = c.set("urdf_path", json!({ "string": broken_path }));
+    assert!(ok, "{reason}");
+    wait_stderr(
+        &node,
+        &format!("the model from {broken_path} did not load (the current model stays): "),
+        Duration::from_secs(120),
+    );
+    let r = c.cmd(
+        json!({"op": "publish_js", "stamp": [7, 2], "name": [last.driver], "position": [0.06],
+               "timeout": 90, "settle": 0.2}),
+        Duration::from_secs(110),
+    );
+    assert_eq!(r["ok"], true, "{r}: {}", node.stderr());
+    assert_eq!(r["axes"].as_array().unwrap().len(), selected, "{r}");
     drop(c);
     drop(node);
     let _ = std::fs::remove_dir_all(&dir);
