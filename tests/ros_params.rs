@@ -1065,7 +1065,12 @@ fn a_big_model_loads_on_a_worker_while_the_services_answer() {
     let node = NodeProcess::spawn(
         domain,
         &[],
-        &["-p", "ipc.enabled:=false", "-p", "urdf_path:=urdf/fourbar.urdf"],
+        &[
+            "-p",
+            "ipc.enabled:=false",
+            "-p",
+            "urdf_path:=urdf/fourbar.urdf",
+        ],
         &[
             ("RMW_IMPLEMENTATION", Some("rmw_cyclonedds_cpp")),
             ("AXODE_LOAD_GATE", Some(gate.to_str().unwrap())),
@@ -1100,7 +1105,33 @@ fn a_big_model_loads_on_a_worker_while_the_services_answer() {
         .find(&format!("loading the model from {last_path} ("))
         .unwrap_or_else(|| panic!("{err}"));
     assert!(loading_first < loading_last, "{err}");
-    assert!(!err.contains("loaded `scissor_lift"), "installed early: {err}");
+    assert!(
+        !err.contains("loaded `scissor_lift"),
+        "installed early: {err}"
+    );
+    // Both workers are alive, held by the gate, with the stop signals blocked (they stay
+    // the main thread's).
+    let loaders = |pid| -> Vec<(String, u64)> {
+        use axode::node::signals::{blocked_mask, STOP_SIGNAL_BITS};
+        thread_files(pid, "comm")
+            .into_iter()
+            .filter(|(_, comm)| comm.trim() == "axode-load")
+            .filter_map(|(tid, _)| {
+                let mask = blocked_mask(pid, tid.parse().ok()?)?;
+                Some((tid, mask & STOP_SIGNAL_BITS))
+            })
+            .collect()
+    };
+    let pid = node.pid();
+    let workers = loaders(pid);
+    assert_eq!(workers.len(), 2, "{workers:?}");
+    for (_, blocked) in &workers {
+        assert_eq!(
+            *blocked,
+            axode::node::signals::STOP_SIGNAL_BITS,
+            "{workers:?}"
+        );
+    }
 
     // The gate opens: the latest model is installed, the superseded one never.
     std::fs::write(&gate, b"").unwrap();
@@ -1120,6 +1151,12 @@ fn a_big_model_loads_on_a_worker_while_the_services_answer() {
         "the superseded model was installed: {err}"
     );
     let line = err.lines().find(|l| l.contains(&loaded)).unwrap();
+    // Both workers end (the superseded one's result dropped unread).
+    let t0 = std::time::Instant::now();
+    while !loaders(pid).is_empty() {
+        assert!(t0.elapsed() < Duration::from_secs(60), "{:?}", loaders(pid));
+        std::thread::sleep(Duration::from_millis(50));
+    }
     let selected: usize = line[line.find(&loaded).unwrap() + loaded.len()..]
         .split(' ')
         .next()
@@ -1135,10 +1172,7 @@ fn a_big_model_loads_on_a_worker_while_the_services_answer() {
     );
     assert_eq!(r["ok"], true, "{r}: {}", node.stderr());
     assert_eq!(r["axes"].as_array().unwrap().len(), selected, "{r}");
-    assert_eq!(
-        typed(&c.get(&["urdf_path"])[0]),
-        (STRING, json!(last_path))
-    );
+    assert_eq!(typed(&c.get(&["urdf_path"])[0]), (STRING, json!(last_path)));
 
     // A big file that reads but does not parse: accepted, then logged; the model stays.
     let broken_path = dir.join("broken.urdf");

@@ -19,7 +19,7 @@
 //! [`markers`] (MarkerArray), [`publish`] (the DDS side), [`demo`] (`--demo`),
 //! [`frames`] (one iceoryx2 frame per update, the built-in logger), [`param_services`]
 //! (the ROS 2 parameter services, polled from the same loop: `ros2 param set` takes
-//! effect at once).
+//! effect at once), [`loader`] (a big model reloaded on a worker thread).
 #![warn(missing_docs)]
 
 pub mod args;
@@ -447,7 +447,9 @@ fn warn_marker_cap(e: &Analyzer, max_pairs: usize, max_twists: usize) {
 /// The running node as a parameter set sees it: [`param_services::Apply`] for the
 /// parameters that change at runtime.
 /// - `robot_description` / `urdf_path`: the model is reloaded as from the
-///   robot_description topic (a URDF that does not load refuses the set);
+///   robot_description topic (a small URDF that does not load refuses the set; a big one
+///   is built on the loader's worker and a failure is logged, see [`loader`]; a file
+///   that cannot be read refuses the set either way);
 /// - `pairs`, `base_frame`: the analyzer re-selects (an unknown link refuses the set),
 ///   the twist publishers follow, the removed pairs' markers get DELETEALL with the next
 ///   array, which is computed at once from the last joint state;
@@ -593,7 +595,7 @@ pub fn main_with_args(argv: Vec<String>) -> i32 {
 /// model and the loop's bookkeeping. [`Node::start`] sets it up; each
 /// [`Node::update`] is one turn of the loop; [`Node::shutdown`] clears and disposes.
 ///
-/// One thread runs everything: a mio poll on the subscriptions with a timeout (at most
+/// One thread runs everything but the build of a big reloaded model ([`loader`]): a mio poll on the subscriptions with a timeout (at most
 /// 50 ms, so a signal is seen promptly). Each turn drains every queued JointState into
 /// the analyzer (cheap), then computes at most once, and not sooner than `1/max_rate`
 /// after the previous computation: a burst is coalesced and the newest state is always
@@ -824,9 +826,7 @@ impl Node {
         let p = &self.p;
         if p.base_frame != done.params.base_frame || p.pairs != done.params.pairs {
             if let Err(err) = e.reselect(&p.base_frame, &p.pairs) {
-                node_warn!(
-                    "the model from {origin} keeps the selection it was built with: {err}"
-                );
+                node_warn!("the model from {origin} keeps the selection it was built with: {err}");
             }
         }
         e.set_tolerances(p.tolerances);

@@ -9,7 +9,8 @@
 //! the finished result to the node, which installs it or logs why it failed (the
 //! previous model stays).
 //!
-//! The worker runs with normal scheduling (`SCHED_OTHER`) even when the node's threads
+//! The worker is born with SIGINT and SIGTERM blocked (they stay the main thread's, see
+//! [`signals`](super::signals)), and runs with normal scheduling (`SCHED_OTHER`) even when the node's threads
 //! run `SCHED_FIFO` (`thread_priority`): a FIFO worker would hold the loop's CPU.
 //!
 //! `AXODE_LOAD_GATE=<file>` (tests only): a worker holds its finished result until the
@@ -117,6 +118,9 @@ impl Loader {
         let (tx, rx) = mpsc::sync_channel(1);
         let (src, params) = (source.clone(), p.clone());
         let gate = std::env::var_os("AXODE_LOAD_GATE");
+        // SIGINT and SIGTERM stay the main thread's (see `signals`): the worker is born
+        // with them blocked.
+        let blocked = super::signals::block_stop_signals();
         let spawned = std::thread::Builder::new()
             .name("axode-load".into())
             .spawn(move || {
@@ -133,6 +137,7 @@ impl Loader {
                 // The receiver is gone if a newer load superseded this one.
                 let _ = tx.send(result);
             });
+        drop(blocked);
         let started = Instant::now();
         match spawned {
             Ok(_) => {
@@ -249,7 +254,8 @@ mod tests {
     fn an_unreadable_file_is_refused_before_any_worker() {
         let e = ModelSource::file("/nonexistent/axode.urdf").unwrap_err();
         assert!(
-            e.to_string().starts_with("cannot read urdf_path /nonexistent/axode.urdf: "),
+            e.to_string()
+                .starts_with("cannot read urdf_path /nonexistent/axode.urdf: "),
             "{e}"
         );
     }
