@@ -16,7 +16,7 @@
 
 #[path = "common/ros.rs"]
 mod ros_common;
-use ros_common::{python_script, NodeProcess};
+use ros_common::{peer, python_script, NodeProcess};
 use serde_json::{json, Value};
 use std::io::{BufRead, BufReader, Write};
 use std::process::{Child, ChildStdin};
@@ -1195,4 +1195,48 @@ fn a_big_model_loads_on_a_worker_while_the_services_answer() {
     drop(c);
     drop(node);
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A big model from the `/robot_description` topic is built on the loader's worker too:
+/// the node keeps the four-bar meanwhile, then computes the new model's JointState (its
+/// driver is no joint of the four-bar: no answer comes before the new model is in).
+#[test]
+fn a_big_description_from_the_topic_loads_on_a_worker() {
+    use axode_core::generate::{Family, Generated};
+    let domain = 206;
+    let g = Generated::with_links(Family::ScissorLift, 200, 3);
+    let node = Node::start(domain, &["-p", "urdf_path:=urdf/fourbar.urdf"]);
+    let js = json!({"stamp": [9, 1], "name": [g.driver], "position": [0.05], "velocity": []});
+    let spec = json!({
+        "steps": [
+            {"description": g.urdf},
+            {"publish": js, "until_reply": true},
+            {"expect": [9, 1], "timeout": 90},
+        ]
+    });
+    let r = peer(domain, &spec, Duration::from_secs(150));
+    assert!(
+        r["ok"].as_bool().unwrap(),
+        "peer: {}\nnode stderr:\n{}",
+        r["errors"],
+        node.stderr()
+    );
+    assert_eq!(
+        r["expect"][0]["axes"]["mechanism"],
+        format!("scissor_lift_{}", g.cells)
+    );
+    let err = node.stderr();
+    let loading = err
+        .find("loading the model from /robot_description (")
+        .unwrap_or_else(|| panic!("{err}"));
+    let built = err
+        .find("the model from /robot_description was built on a worker thread in ")
+        .unwrap_or_else(|| panic!("{err}"));
+    let loaded = err
+        .find(&format!(
+            "loaded `scissor_lift_{}` from /robot_description: {} links",
+            g.cells, g.links
+        ))
+        .unwrap_or_else(|| panic!("{err}"));
+    assert!(loading < built && built < loaded, "{err}");
 }
