@@ -566,6 +566,12 @@ fn invalid_sets_change_nothing() {
             json!({"string": "urdf/no_such.urdf"}),
             "cannot read urdf_path",
         ),
+        // Type checked before reading: never read until memory runs out.
+        (
+            "urdf_path",
+            json!({"string": "/dev/zero"}),
+            "not a regular file",
+        ),
     ] {
         let (ok, reason) = c.set(name, value.clone());
         assert!(!ok, "{name} := {value} accepted");

@@ -91,20 +91,24 @@ pub fn freedom_names(mech: &axode_core::Mechanism) -> Vec<String> {
 
 /// The robot description text of a model loaded from the file `path` (as the node's
 /// `urdf_path`): the file, or for a YAML closure sidecar the URDF it names (the
-/// sidecar's closures are not part of that text). Empty when it cannot be read.
+/// sidecar's closures are not part of that text). Empty when it cannot be read or is
+/// not a regular file of at most [`axode_core::urdf::MAX_INPUT_BYTES`].
 pub fn description_of_file(path: &str) -> String {
     let p = std::path::Path::new(path);
-    let Ok(text) = std::fs::read_to_string(p) else {
-        return String::new();
+    let read = |p: &std::path::Path| {
+        axode_core::bounded::read_text(p, axode_core::urdf::MAX_INPUT_BYTES).unwrap_or_default()
     };
+    let text = read(p);
+    if text.is_empty() {
+        return text;
+    }
     if !matches!(p.extension().and_then(|e| e.to_str()), Some("yaml" | "yml")) {
         return text;
     }
     match axode_core::urdf::Sidecar::parse(&text, path) {
         Ok(axode_core::urdf::Sidecar {
             urdf: Some(urdf), ..
-        }) => std::fs::read_to_string(p.parent().unwrap_or(std::path::Path::new(".")).join(urdf))
-            .unwrap_or_default(),
+        }) => read(&p.parent().unwrap_or(std::path::Path::new(".")).join(urdf)),
         _ => String::new(),
     }
 }

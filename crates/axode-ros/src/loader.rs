@@ -54,9 +54,13 @@ impl ModelSource {
     /// The file `path`, read now (a file that cannot be read is refused here, before
     /// any worker); the parse is [`ModelSource::build`]'s.
     pub fn file(path: &str) -> Result<ModelSource, LoadError> {
-        std::fs::read(path).map_err(|e| LoadError::UrdfPath {
-            path: path.to_string(),
-            message: e.to_string(),
+        // Type and size checked before reading (a FIFO or /dev/zero is refused).
+        let limit = axode_core::urdf::MAX_INPUT_BYTES;
+        axode_core::bounded::read_text(std::path::Path::new(path), limit).map_err(|e| {
+            LoadError::UrdfPath {
+                path: path.to_string(),
+                message: e.to_string(),
+            }
         })?;
         Ok(ModelSource {
             kind: Kind::File(path.to_string()),
