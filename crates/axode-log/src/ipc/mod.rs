@@ -383,21 +383,34 @@ impl IpcConfig {
     /// these settings; a service that exists with other settings gives
     /// [`IpcError::Mismatch`].
     pub fn open_service(&self, node: &Node<ipc::Service>) -> Result<FrameService, IpcError> {
-        let name = ServiceName::new(&self.service_name).map_err(|e| IpcError::Config {
+        let name = self.frame_service_name()?;
+        self.service_builder(node, &name)
+            .subscriber_max_buffer_size(self.subscriber_buffer)
+            .open_or_create()
+            .map_err(|e| self.open_error(e))
+    }
+
+    fn frame_service_name(&self) -> Result<ServiceName, IpcError> {
+        ServiceName::new(&self.service_name).map_err(|e| IpcError::Config {
             setting: "service_name",
             reason: format!("`{}`: {e:?}", self.service_name),
-        })?;
-        node.service_builder(&name)
+        })
+    }
+
+    /// The frame service's builder with every setting but the subscriber buffer.
+    fn service_builder(
+        &self,
+        node: &Node<ipc::Service>,
+        name: &ServiceName,
+    ) -> iceoryx2::service::builder::publish_subscribe::Builder<[FrameWord], (), ipc::Service> {
+        node.service_builder(name)
             .publish_subscribe::<[FrameWord]>()
-            .subscriber_max_buffer_size(self.subscriber_buffer)
             .history_size(self.history)
             .max_subscribers(self.max_subscribers)
             .max_publishers(self.max_publishers)
             .max_nodes(self.max_nodes)
             .enable_safe_overflow(self.safe_overflow)
             .subscriber_max_borrowed_samples(SUBSCRIBER_BORROWED)
-            .open_or_create()
-            .map_err(|e| self.open_error(e))
     }
 
     /// Opens the frame service with these settings but whatever subscriber buffer it has
@@ -409,20 +422,8 @@ impl IpcConfig {
         node: &Node<ipc::Service>,
         create_buffer: Option<usize>,
     ) -> Result<FrameService, IpcError> {
-        let name = ServiceName::new(&self.service_name).map_err(|e| IpcError::Config {
-            setting: "service_name",
-            reason: format!("`{}`: {e:?}", self.service_name),
-        })?;
-        let builder = || {
-            node.service_builder(&name)
-                .publish_subscribe::<[FrameWord]>()
-                .history_size(self.history)
-                .max_subscribers(self.max_subscribers)
-                .max_publishers(self.max_publishers)
-                .max_nodes(self.max_nodes)
-                .enable_safe_overflow(self.safe_overflow)
-                .subscriber_max_borrowed_samples(SUBSCRIBER_BORROWED)
-        };
+        let name = self.frame_service_name()?;
+        let builder = || self.service_builder(node, &name);
         let open_err =
             |e| self.open_error(PublishSubscribeOpenOrCreateError::PublishSubscribeOpenError(e));
         // Two tries: another process may create it between our open and our create.
