@@ -36,7 +36,7 @@ use axode::position::PositionSolver;
 use axode::velocity::{analyse, solve_rates};
 use axode::{Input, Workspace};
 use criterion::Criterion;
-use growth::slope;
+use growth::{sizes, slope};
 use std::hint::black_box;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -81,26 +81,6 @@ fn bench(c: &mut Criterion) {
     }
 }
 
-/// Run by `cargo bench` (criterion's `--bench`), not as a test.
-fn benchmarking() -> bool {
-    std::env::args().any(|a| a == "--bench")
-}
-
-/// Sizes of the generated mechanisms: `AXODE_KENNEDY_LINKS=50,200`, else 25 to 200 links
-/// (10 and 25 when `cargo test --all-targets` runs the benchmark once, in debug).
-fn sizes() -> Vec<usize> {
-    std::env::var("AXODE_KENNEDY_LINKS")
-        .ok()
-        .map(|s| s.split(',').filter_map(|x| x.trim().parse().ok()).collect())
-        .unwrap_or_else(|| {
-            if benchmarking() {
-                vec![25, 50, 100, 200]
-            } else {
-                vec![10, 25]
-            }
-        })
-}
-
 /// CPU time of the whole process, every thread (`getrusage(RUSAGE_SELF)`).
 fn process_cpu_seconds() -> f64 {
     // SAFETY: an all-zero rusage is a valid value for getrusage to overwrite.
@@ -122,7 +102,7 @@ fn generated() {
     );
     for family in Family::ALL {
         let mut points = Vec::new();
-        for &links in &sizes() {
+        for &links in &sizes("AXODE_KENNEDY_LINKS", &[25, 50, 100, 200], &[10, 25]) {
             let g = Generated::with_links(family, links, 3);
             let model = axode::urdf::load_str(&g.urdf, "generated.urdf", None).unwrap();
             let solver = PositionSolver::new(&model);

@@ -30,31 +30,12 @@ use axode::position::PositionSolver;
 use axode::velocity::{analyse, solve_rates, VelocityMethod};
 use axode::{Input, Workspace};
 use criterion::{BenchmarkId, Criterion};
-use growth::slope;
+use growth::{benchmarking, sizes, slope};
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
 /// A seed whose mechanisms follow the oscillation at every size (see axode_core::generate).
 const SEED: u64 = 3;
-
-fn sizes() -> Vec<usize> {
-    std::env::var("AXODE_SCALE_LINKS")
-        .ok()
-        .map(|s| s.split(',').filter_map(|x| x.trim().parse().ok()).collect())
-        .unwrap_or_else(|| {
-            if benchmarking() {
-                vec![10, 25, 50, 100, 200]
-            } else {
-                // `cargo test --all-targets` runs every benchmark once, in debug: small sizes.
-                vec![10, 25]
-            }
-        })
-}
-
-/// Run by `cargo bench` (criterion's `--bench`), not as a test.
-fn benchmarking() -> bool {
-    std::env::args().any(|a| a == "--bench")
-}
 
 /// The driver oscillating within +-0.05 rad by 0.01 rad steps.
 struct Osc {
@@ -233,7 +214,7 @@ fn main() {
         .configure_from_args();
     let mut cases: Vec<Case> = Vec::new();
     for family in Family::ALL {
-        for &n in &sizes() {
+        for &n in &sizes("AXODE_SCALE_LINKS", &[10, 25, 50, 100, 200], &[10, 25]) {
             cases.push(Case::new(family, n));
         }
     }

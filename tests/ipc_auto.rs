@@ -143,19 +143,7 @@ fn a_200_link_model_is_recorded_with_the_default_ipc_settings() {
         stdout.contains(&format!("{frames} frames")) && stdout.contains(" 0 missing in 0 gaps"),
         "{stdout}"
     );
-    let names: Vec<String> = src
-        .mechanism()
-        .links()
-        .iter()
-        .map(|l| l.name.clone())
-        .collect();
-    let links = names.len();
-    let mut want = Vec::with_capacity(links * (links - 1) / 2);
-    for a in 0..links {
-        for b in a + 1..links {
-            want.push((names[a].clone(), names[b].clone()));
-        }
-    }
+    let want = common::every_pair_names(src.mechanism());
     let got = recorded_axes(&out);
     assert_eq!(got.len() as u64, frames);
     for (k, (pairs, rates)) in got.iter().enumerate() {

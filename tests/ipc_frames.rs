@@ -513,18 +513,7 @@ fn big_mechanism_end_to_end(links: usize, frames: u64) -> (usize, Duration) {
         meta.contains(&format!("message_count: {}", summary.messages)),
         "{meta}"
     );
-    let names: Vec<String> = src
-        .mechanism()
-        .links()
-        .iter()
-        .map(|l| l.name.clone())
-        .collect();
-    let mut want: Vec<(String, String)> = Vec::with_capacity(pairs);
-    for a in 0..links {
-        for b in a + 1..links {
-            want.push((names[a].clone(), names[b].clone()));
-        }
-    }
+    let want = common::every_pair_names(src.mechanism());
     let mut k = 0;
     for file in &summary.files {
         let bytes = std::fs::read(file).unwrap();

@@ -75,6 +75,20 @@ impl Drop for TempDir {
     }
 }
 
+/// The link names of every pair `(a, b)`, `a < b`, in the order of the axis table and
+/// the frames.
+#[allow(dead_code)]
+pub fn every_pair_names(mech: &axode::Mechanism) -> Vec<(String, String)> {
+    let names: Vec<&String> = mech.links().iter().map(|l| &l.name).collect();
+    let mut pairs = Vec::with_capacity(names.len() * names.len().saturating_sub(1) / 2);
+    for a in 0..names.len() {
+        for b in a + 1..names.len() {
+            pairs.push((names[a].clone(), names[b].clone()));
+        }
+    }
+    pairs
+}
+
 /// The four-bar ground-crank-coupler-rocker with revolute joints J12, J23, J34, J41.
 pub fn four_bar() -> axode::Mechanism {
     let mut b = axode::MechanismBuilder::new("four_bar");

@@ -65,12 +65,9 @@ fn span_kernel<const NA: usize, const NB: usize>(
     xs: &[[Real; 6]],
     within: Real,
 ) -> bool {
-    // Classical Gram-Schmidt steps: the dot products are independent of each other (and
-    // summed pairwise), so they pipeline.
-    #[inline(always)]
-    fn dot(u: &[Real; 6], w: &[Real; 6]) -> Real {
-        (u[0] * w[0] + u[1] * w[1]) + (u[2] * w[2] + u[3] * w[3]) + (u[4] * w[4] + u[5] * w[5])
-    }
+    // Classical Gram-Schmidt steps: the dot products are independent of each other, so
+    // they pipeline.
+    use dot6 as dot;
     #[inline(always)]
     fn project_out(q: &[[Real; 6]], w: &mut [Real; 6]) {
         let mut d = [0.0; 6];
@@ -115,6 +112,12 @@ fn span_kernel<const NA: usize, const NB: usize>(
         project_out(&q[..k], &mut w);
         dot(&w, &w) < within * within
     })
+}
+
+/// The dot product of two 6-vectors, summed pairwise (three independent products).
+#[inline(always)]
+pub(crate) fn dot6(u: &[Real; 6], w: &[Real; 6]) -> Real {
+    (u[0] * w[0] + u[1] * w[1]) + (u[2] * w[2] + u[3] * w[3]) + (u[4] * w[4] + u[5] * w[5])
 }
 
 /// The Klein form's matrix `Q = [[0, I], [I, 0]]` applied to a 6-vector.

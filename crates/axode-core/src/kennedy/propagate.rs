@@ -17,7 +17,7 @@
 //! in one screw, which is the linear form of the thesis's simultaneous system 6.5.2.
 
 use super::annihilator::{
-    clearly_in_span, Subspace, CLEAR_DEPENDENT, CLEAR_INDEPENDENT, CONTAIN_TOL,
+    clearly_in_span, dot6, Subspace, CLEAR_DEPENDENT, CLEAR_INDEPENDENT, CONTAIN_TOL,
 };
 use super::frame::{Frame, Vec6};
 use super::AxisClass;
@@ -59,24 +59,39 @@ impl Side {
 /// times `sin(y,z) / sin(x,z)`), below [`CONTAIN_TOL`]: no triangle of these three pairs is
 /// a violation, so [`State::violations`] skips the three separate tests.
 fn clearly_consistent(x: &[Real; 6], y: &[Real; 6], z: &[Real; 6]) -> bool {
-    let dot = |u: &[Real; 6], v: &[Real; 6]| -> Real { (0..6).map(|i| u[i] * v[i]).sum() };
     const MIN_SIN2: Real = 1e-4;
-    let (cxy, cxz, cyz) = (dot(x, y), dot(x, z), dot(y, z));
+    let (cxy, cxz, cyz) = (dot6(x, y), dot6(x, z), dot6(y, z));
     if 1.0 - cxy * cxy < MIN_SIN2 || 1.0 - cxz * cxz < MIN_SIN2 || 1.0 - cyz * cyz < MIN_SIN2 {
         return false;
     }
     let mut q2 = [0.0; 6];
     (0..6).for_each(|i| q2[i] = z[i] - cyz * y[i]);
-    let s = dot(&q2, &q2).sqrt();
+    let s = dot6(&q2, &q2).sqrt();
     if s * s < MIN_SIN2 {
         return false;
     }
     q2.iter_mut().for_each(|v| *v /= s);
-    let c2 = dot(x, &q2);
+    let c2 = dot6(x, &q2);
     let r2: Real = (0..6)
         .map(|i| (x[i] - cxy * y[i] - c2 * q2[i]).powi(2))
         .sum();
     r2 < CLEAR_DEPENDENT * CLEAR_DEPENDENT
+}
+
+/// `work(t)` for `t` in `0..threads`, on scoped threads when more than one, the results
+/// in the order of `t`.
+fn on_threads<T: Send>(threads: usize, work: impl Fn(usize) -> T + Sync) -> Vec<T> {
+    if threads <= 1 {
+        return vec![work(0)];
+    }
+    let work = &work;
+    std::thread::scope(|scope| {
+        let handles: Vec<_> = (0..threads).map(|t| scope.spawn(move || work(t))).collect();
+        handles
+            .into_iter()
+            .map(|h| h.join().expect("a propagation thread panicked"))
+            .collect()
+    })
 }
 
 /// Bytes of one entry of the sides table (for [`super::estimate_bytes`]).
@@ -312,22 +327,13 @@ impl State {
                 .collect()
         };
         let threads = threads(self.pairs.len(), self.threads);
-        if threads <= 1 {
-            return work(0..self.pairs.len());
-        }
         let chunk = self.pairs.len().div_ceil(threads);
-        std::thread::scope(|scope| {
-            let handles: Vec<_> = (0..threads)
-                .map(|t| {
-                    let range = t * chunk..((t + 1) * chunk).min(self.pairs.len());
-                    scope.spawn(move || work(range))
-                })
-                .collect();
-            handles
-                .into_iter()
-                .flat_map(|h| h.join().expect("a sweep thread panicked"))
-                .collect()
+        on_threads(threads, |t| {
+            work(t * chunk..((t + 1) * chunk).min(self.pairs.len()))
         })
+        .into_iter()
+        .flatten()
+        .collect()
     }
 
     /// The update of pair `p` from the triangles whose sides changed, if any narrows it.
@@ -505,30 +511,19 @@ impl State {
                 }
             }
         };
-        let mut count = vec![0; self.pairs.len()];
         let threads = threads(self.pairs.len(), self.threads);
-        if threads <= 1 {
-            (0..n).for_each(|a| triangles_from(a, &mut count));
-            return count;
-        }
         // Links interleaved over the threads (the triangles from a fall with a).
-        std::thread::scope(|scope| {
-            let handles: Vec<_> = (0..threads)
-                .map(|t| {
-                    scope.spawn(move || {
-                        let mut count = vec![0; self.pairs.len()];
-                        (t..n)
-                            .step_by(threads)
-                            .for_each(|a| triangles_from(a, &mut count));
-                        count
-                    })
-                })
-                .collect();
-            for h in handles {
-                let part = h.join().expect("a violations thread panicked");
-                count.iter_mut().zip(part).for_each(|(c, p)| *c += p);
-            }
+        let parts = on_threads(threads, |t| {
+            let mut count = vec![0; self.pairs.len()];
+            (t..n)
+                .step_by(threads)
+                .for_each(|a| triangles_from(a, &mut count));
+            count
         });
+        let mut count = vec![0; self.pairs.len()];
+        for part in parts {
+            count.iter_mut().zip(part).for_each(|(c, p)| *c += p);
+        }
         count
     }
 
@@ -557,7 +552,7 @@ impl State {
         // Kennedy lines meet at far centres, where the axes are least accurate).
         let tol = if sa.dim == 1 && sb.dim == 1 {
             let (y, z) = (&sa.v[0], &sb.v[0]);
-            let c: Real = (0..6).map(|i| y[i] * z[i]).sum();
+            let c = dot6(y, z);
             let s = (0..6)
                 .map(|i| (z[i] - c * y[i]).powi(2))
                 .sum::<Real>()
